@@ -1,0 +1,171 @@
+#include "commands.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "vct/image/metrics.h"
+#include "vct/scene/load.h"
+
+namespace vct::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+int fail(const std::string& message) {
+    std::fprintf(stderr, "vct: error: %s\n", message.c_str());
+    return 2;
+}
+
+std::string lowerExtension(const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
+
+json vec3Json(vec3 v) { return json::array({v.x, v.y, v.z}); }
+
+bool isPowerOfTwoInRange(int r) { return r >= 16 && r <= 1024 && (r & (r - 1)) == 0; }
+
+}  // namespace
+
+int runRender(const RenderArgs& args) {
+    std::string output = args.output;
+    if (output.empty())
+        output = "out/" + (args.scene.empty() ? std::string("demo") : fs::path(args.scene).stem().string()) + ".png";
+    const std::string ext = lowerExtension(output);
+    if (ext != ".png" && ext != ".exr")
+        return fail(fmt::format("{}: unsupported output format '{}' (use .png or .exr)", output, ext));
+
+    Scene scene;
+    if (args.scene.empty()) {
+        scene = makeCornellBox();
+    } else {
+        Result<Scene> loaded = loadScene(args.scene);
+        if (!loaded) return fail(loaded.error().message);
+        scene = std::move(loaded).value();
+    }
+    // Command-line overrides, validated like the scene file's values.
+    if (args.width != -1) scene.render.width = args.width;
+    if (args.height != -1) scene.render.height = args.height;
+    if (args.bounces != -1) scene.render.bounces = args.bounces;
+    if (args.voxelRes != -1) scene.render.voxelResolution = args.voxelRes;
+    const RenderSettings& rs = scene.render;
+    if (rs.width < 1 || rs.width > 16384 || rs.height < 1 || rs.height > 16384)
+        return fail(fmt::format("--width/--height {}x{}: each must be in 1..16384", rs.width, rs.height));
+    if (rs.bounces < 0 || rs.bounces > 64) return fail(fmt::format("--bounces {} is outside 0..64", rs.bounces));
+    if (!isPowerOfTwoInRange(rs.voxelResolution))
+        return fail(fmt::format("--voxel-res {} is not a power of two in 16..1024", rs.voxelResolution));
+    if (args.spp < 0) return fail(fmt::format("--spp {} is negative", args.spp));
+    if (!(args.timeLimit >= 0.0)) return fail(fmt::format("--time-limit {} is negative", args.timeLimit));
+    if (!std::isfinite(args.exposure)) return fail("--exposure is not finite");
+
+    RenderOptions options;
+    options.mode = args.mode == "reference" ? RenderMode::Reference : RenderMode::Direct;
+    options.width = rs.width;
+    options.height = rs.height;
+    options.bounces = rs.bounces;
+    options.spp = args.spp;
+    options.aa = args.aa;
+    options.seed = args.seed;
+    options.timeLimitS = args.timeLimit;
+    options.progress = true;
+    RenderStats stats;
+    Result<Image> image = renderImage(scene, options, &stats);
+    if (!image) return fail((args.scene.empty() ? std::string("built-in scene") : args.scene) + ": " +
+                            image.error().message);
+
+    const fs::path parent = fs::path(output).parent_path();
+    std::error_code ec;
+    if (!parent.empty()) fs::create_directories(parent, ec);
+    if (Status s = writeImage(output, *image, WriteOptions{.exposureEv = args.exposure}); !s)
+        return fail(s.error().message);
+    std::printf("vct: wrote %s (%dx%d, %s, %d spp, %.2f s)\n", output.c_str(), rs.width, rs.height,
+                args.mode.c_str(), stats.samplesPerPixel, stats.seconds);
+    return 0;
+}
+
+int runInfo(const std::string& path) {
+    Result<Scene> loaded = loadScene(path);
+    if (!loaded) return fail(loaded.error().message);
+    const Scene& scene = *loaded;
+    json j;
+    j["file"] = path;
+    j["triangles"] = scene.triangleCount();
+    j["degenerate_triangles"] = countDegenerateTriangles(scene);
+    j["vertices"] = scene.vertexCount();
+    j["meshes"] = scene.meshes.size();
+    j["materials"] = scene.materials.size();
+    j["textures"] = scene.textures.size();
+    const Bounds b = scene.worldBounds();
+    j["bounds"] = {{"min", vec3Json(b.min)}, {"max", vec3Json(b.max)}};
+    json lights = json::array();
+    for (const Light& l : scene.lights) {
+        json lj;
+        switch (l.type) {
+            case LightType::Directional:
+                lj = {{"type", "directional"}, {"direction", vec3Json(l.direction)}, {"irradiance", vec3Json(l.irradiance)}};
+                break;
+            case LightType::Point:
+                lj = {{"type", "point"}, {"position", vec3Json(l.position)}, {"intensity", vec3Json(l.intensity)}};
+                break;
+            case LightType::Spot:
+                lj = {{"type", "spot"},
+                      {"position", vec3Json(l.position)},
+                      {"direction", vec3Json(l.direction)},
+                      {"intensity", vec3Json(l.intensity)},
+                      {"inner_deg", glm::degrees(std::acos(l.cosInner))},
+                      {"outer_deg", glm::degrees(std::acos(l.cosOuter))}};
+                break;
+        }
+        lights.push_back(lj);
+    }
+    j["lights"] = lights;
+    size_t emissive = 0;
+    for (const Mesh& m : scene.meshes)
+        for (uint32_t id : m.materialIds) emissive += maxComponent(scene.materials[id].emission) > 0.0f;
+    j["emissive_triangles"] = emissive;
+    j["camera"] = {{"position", vec3Json(scene.camera.position)},
+                   {"target", vec3Json(scene.camera.target)},
+                   {"up", vec3Json(scene.camera.up)},
+                   {"fov_y_deg", scene.camera.fovYDeg}};
+    j["environment"] = scene.environment.map ? json{{"map", scene.environment.mapPath}, {"scale", scene.environment.scale}}
+                                             : json{{"radiance", vec3Json(scene.environment.radiance)}};
+    j["render"] = {{"width", scene.render.width},
+                   {"height", scene.render.height},
+                   {"voxel_resolution", scene.render.voxelResolution},
+                   {"bounces", scene.render.bounces}};
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+}
+
+int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct) {
+    auto load = [](const std::string& p) { return readImage(p); };
+    Result<Image> ia = load(a), ib = load(b);
+    if (!ia) return fail(ia.error().message);
+    if (!ib) return fail(ib.error().message);
+    auto toJson = [](const ImageMetrics& m) {
+        return json{{"energy_ratio", m.energyRatio}, {"mae_rel", m.maeRel}, {"relmse", m.relMse},
+                    {"rmse", m.rmse},         {"ssim", m.ssim}};
+    };
+    Result<ImageMetrics> m = compareImages(*ia, *ib);
+    if (!m) return fail(fmt::format("{} vs {}: {}", a, b, m.error().message));
+    json j = toJson(*m);
+    if (direct.size() == 2) {
+        Result<Image> da = load(direct[0]), db = load(direct[1]);
+        if (!da) return fail(da.error().message);
+        if (!db) return fail(db.error().message);
+        if (da->width != ia->width || da->height != ia->height || db->width != ib->width || db->height != ib->height)
+            return fail("--direct images must have the sizes of A and B");
+        Result<ImageMetrics> mi = compareImages(subtract(*ia, *da), subtract(*ib, *db));
+        if (!mi) return fail(mi.error().message);
+        j["indirect"] = toJson(*mi);
+    }
+    std::printf("%s\n", j.dump(2).c_str());
+    return 0;
+}
+
+}  // namespace vct::cli

@@ -1,0 +1,28 @@
+// The subcommands of the `vct` command line. Each returns the process exit code: 0 success,
+// 2 bad input or runtime failure (the message on stderr names the file and the place).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "vct/render/renderer.h"
+
+namespace vct::cli {
+
+struct RenderArgs {
+    std::string scene;  // empty = the built-in Cornell box
+    std::string output;
+    std::string mode = "direct";
+    int width = -1, height = -1, bounces = -1, voxelRes = -1;  // -1 = from the scene
+    int spp = 0;
+    int aa = 1;
+    uint64_t seed = 1;
+    float exposure = 0.0f;
+    double timeLimit = 0.0;
+};
+
+int runRender(const RenderArgs& args);
+int runInfo(const std::string& scene);
+int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct);
+
+}  // namespace vct::cli

@@ -1,0 +1,56 @@
+// vct: render, inspect and compare. Exit codes: 0 success, 1 usage, 2 bad input or failure.
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+    CLI::App app{"vct: real-time global illumination by voxel cone tracing (CPU reference backend)", "vct"};
+    app.set_version_flag("--version", std::string("vct ") + VCT_VERSION);
+    app.require_subcommand(1);
+
+    vct::cli::RenderArgs r;
+    CLI::App* render = app.add_subcommand("render", "Render a scene (default: the built-in Cornell box)");
+    render->add_option("scene", r.scene, "Scene JSON, or a bare .obj/.gltf/.glb");
+    render->add_option("-o,--output", r.output, "Output image (.png or .exr); default out/<scene>.png");
+    render->add_option("--mode", r.mode, "direct | reference")->check(CLI::IsMember({"direct", "reference"}));
+    render->add_option("--width", r.width, "Image width in pixels (default: the scene's, else 640)");
+    render->add_option("--height", r.height, "Image height in pixels (default: the scene's, else 360)");
+    render->add_option("--spp", r.spp, "reference: paths per pixel (64); direct: light samples per pixel (16)");
+    render->add_option("--aa", r.aa, "direct: jittered primary samples per pixel (1 = the pixel centre)");
+    render->add_option("--bounces", r.bounces, "Reflections after light leaves its source (default 1)");
+    render->add_option("--voxel-res", r.voxelRes, "Finest voxel resolution R, a power of two in 16..1024");
+    render->add_option("--seed", r.seed, "Random seed (renders are deterministic for a seed)");
+    render->add_option("--exposure", r.exposure, "PNG exposure in EV (pixel × 2^EV)");
+    render->add_option("--time-limit", r.timeLimit, "reference: stop after this many seconds with what it has");
+
+    std::string infoScene;
+    CLI::App* info = app.add_subcommand("info", "Print facts about a scene as JSON");
+    info->add_option("scene", infoScene, "Scene JSON, or a bare .obj/.gltf/.glb")->required();
+
+    std::string a, b;
+    std::vector<std::string> direct;
+    CLI::App* compare = app.add_subcommand("compare", "Compare image A against reference B (JSON)");
+    compare->add_option("a", a, "Image under test (.exr for linear radiance)")->required();
+    compare->add_option("b", b, "Reference image")->required();
+    compare->add_option("--direct", direct, "DA DB: also compare the indirect parts A−DA against B−DB")
+            ->expected(2);
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        const int code = app.exit(e);
+        return code == 0 ? 0 : 1;
+    }
+    try {
+        if (*render) return vct::cli::runRender(r);
+        if (*info) return vct::cli::runInfo(infoScene);
+        if (*compare) return vct::cli::runCompare(a, b, direct);
+    } catch (const std::bad_alloc&) {
+        std::fprintf(stderr, "vct: error: out of memory\n");
+        return 2;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "vct: error: %s\n", e.what());
+        return 2;
+    }
+    return 1;
+}

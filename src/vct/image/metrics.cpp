@@ -1,0 +1,162 @@
+#include "vct/image/metrics.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include <fmt/format.h>
+
+namespace vct {
+namespace {
+
+constexpr int kSsimWindow = 11;
+constexpr double kSsimSigma = 1.5;
+constexpr double kSsimK1 = 0.01;
+constexpr double kSsimK2 = 0.03;
+constexpr double kSsimRange = 1.0;  // L: display values lie in [0, 1]
+constexpr double kRelMseEpsilon = 0.01;
+
+// The circular Gaussian is separable, so the 2D window (and its truncation to a rectangle, once
+// renormalized) is the outer product of two 1D windows.
+std::vector<double> ssimTaps(int extent) {
+    const int size = std::min(kSsimWindow, extent);
+    const int first = (kSsimWindow - size) / 2;
+    std::vector<double> taps(size_t(size), 0.0);
+    double sum = 0.0;
+    for (int i = 0; i < size; ++i) {
+        const double d = double(first + i - kSsimWindow / 2);
+        taps[size_t(i)] = std::exp(-d * d / (2.0 * kSsimSigma * kSsimSigma));
+        sum += taps[size_t(i)];
+    }
+    for (double& t : taps) t /= sum;
+    return taps;
+}
+
+std::vector<double> displayLuminance(const Image& image) {
+    std::vector<double> v(image.pixels.size());
+    for (size_t i = 0; i < v.size(); ++i)
+        v[i] = double(linearToSrgb(glm::clamp(luminance(image.pixels[i]), 0.0f, 1.0f)));
+    return v;
+}
+
+}  // namespace
+
+double ssim(const Image& a, const Image& b) {
+    VCT_CHECK_EQ(a.width, b.width);
+    VCT_CHECK_EQ(a.height, b.height);
+    VCT_CHECK_GT(a.width, 0);
+    VCT_CHECK_GT(a.height, 0);
+    const int width = a.width;
+    const int height = a.height;
+    const std::vector<double> x = displayLuminance(a);
+    const std::vector<double> y = displayLuminance(b);
+    const std::vector<double> tapsX = ssimTaps(width);
+    const std::vector<double> tapsY = ssimTaps(height);
+    const int kx = int(tapsX.size());
+    const int ky = int(tapsY.size());
+    const int outWidth = width - kx + 1;
+    const int outHeight = height - ky + 1;
+    const double c1 = (kSsimK1 * kSsimRange) * (kSsimK1 * kSsimRange);
+    const double c2 = (kSsimK2 * kSsimRange) * (kSsimK2 * kSsimRange);
+
+    // Horizontal passes of the five moments (x, y, x², y², xy) are kept for the last ky rows only,
+    // so memory stays O(ky · width) for large renders.
+    constexpr int kMoments = 5;
+    std::vector<double> rows(size_t(ky) * kMoments * size_t(outWidth));
+    const auto row = [&](int inputRow, int moment) {
+        return rows.data() + (size_t(inputRow % ky) * kMoments + size_t(moment)) * size_t(outWidth);
+    };
+
+    double sum = 0.0;
+    for (int iy = 0; iy < height; ++iy) {
+        const double* px = x.data() + size_t(iy) * size_t(width);
+        const double* py = y.data() + size_t(iy) * size_t(width);
+        for (int ox = 0; ox < outWidth; ++ox) {
+            std::array<double, kMoments> m{};
+            for (int k = 0; k < kx; ++k) {
+                const double w = tapsX[size_t(k)];
+                const double vx = px[ox + k];
+                const double vy = py[ox + k];
+                m[0] += w * vx;
+                m[1] += w * vy;
+                m[2] += w * vx * vx;
+                m[3] += w * vy * vy;
+                m[4] += w * vx * vy;
+            }
+            for (int q = 0; q < kMoments; ++q) row(iy, q)[ox] = m[size_t(q)];
+        }
+        if (iy < ky - 1) continue;
+        const int oy = iy - ky + 1;
+        for (int ox = 0; ox < outWidth; ++ox) {
+            std::array<double, kMoments> m{};
+            for (int k = 0; k < ky; ++k)
+                for (int q = 0; q < kMoments; ++q) m[size_t(q)] += tapsY[size_t(k)] * row(oy + k, q)[ox];
+            const double muX = m[0];
+            const double muY = m[1];
+            const double varX = m[2] - muX * muX;
+            const double varY = m[3] - muY * muY;
+            const double covXY = m[4] - muX * muY;
+            sum += ((2.0 * muX * muY + c1) * (2.0 * covXY + c2)) /
+                   ((muX * muX + muY * muY + c1) * (varX + varY + c2));
+        }
+    }
+    return sum / (double(outWidth) * double(outHeight));
+}
+
+Result<ImageMetrics> compareImages(const Image& a, const Image& b) {
+    if (a.width != b.width || a.height != b.height)
+        return Error{fmt::format("cannot compare images of different sizes: {}x{} vs {}x{} (reference)",
+                                 a.width, a.height, b.width, b.height)};
+    if (a.pixels.empty()) return Error{fmt::format("cannot compare empty images ({}x{})", a.width, a.height)};
+
+    const double n = double(a.pixels.size());
+    double sumYA = 0.0;
+    double sumYB = 0.0;
+    double sumAbsDY = 0.0;
+    double sumRel = 0.0;
+    double sumSq = 0.0;
+    for (size_t i = 0; i < a.pixels.size(); ++i) {
+        const vec3 pa = a.pixels[i];
+        const vec3 pb = b.pixels[i];
+        const double ya = luminance(pa);
+        const double yb = luminance(pb);
+        sumYA += ya;
+        sumYB += yb;
+        sumAbsDY += std::abs(ya - yb);
+        for (int c = 0; c < 3; ++c) {
+            const double d = double(pa[c]) - double(pb[c]);
+            sumSq += d * d;
+            sumRel += d * d / (double(pb[c]) * double(pb[c]) + kRelMseEpsilon);
+        }
+    }
+    const double meanYA = sumYA / n;
+    const double meanYB = sumYB / n;
+    const double mae = sumAbsDY / n;
+    constexpr double kInf = std::numeric_limits<double>::infinity();
+
+    ImageMetrics m;
+    // A black reference has no energy to be relative to: only an equally black A matches it.
+    if (meanYB != 0.0) {
+        m.energyRatio = meanYA / meanYB;
+        m.maeRel = mae / meanYB;
+    } else {
+        m.energyRatio = meanYA == 0.0 ? 1.0 : kInf;
+        m.maeRel = mae == 0.0 ? 0.0 : kInf;
+    }
+    m.relMse = sumRel / (3.0 * n);
+    m.rmse = std::sqrt(sumSq / (3.0 * n));
+    m.ssim = ssim(a, b);
+    return m;
+}
+
+Image subtract(const Image& a, const Image& b) {
+    VCT_CHECK_EQ(a.width, b.width);
+    VCT_CHECK_EQ(a.height, b.height);
+    Image out(a.width, a.height);
+    for (size_t i = 0; i < out.pixels.size(); ++i) out.pixels[i] = a.pixels[i] - b.pixels[i];
+    return out;
+}
+
+}  // namespace vct

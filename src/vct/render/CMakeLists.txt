@@ -1,0 +1,7 @@
+target_sources(vct_lib PRIVATE
+  ray_scene.cpp
+  surface.cpp
+  lights.cpp
+  gbuffer.cpp
+  direct.cpp
+  renderer.cpp)

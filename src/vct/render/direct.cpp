@@ -1,0 +1,73 @@
+#include "vct/render/direct.h"
+
+namespace vct {
+namespace {
+
+float powerHeuristic(float a, float b) {
+    const float a2 = a * a, b2 = b * b;
+    return a2 + b2 > 0.0f ? a2 / (a2 + b2) : 0.0f;
+}
+
+bool visible(const RayScene& rays, const SurfacePoint& sp, vec3 wi, float distance) {
+    Ray shadow{offsetRayOrigin(sp.position, sp.ng, wi), wi, 0.0f,
+               std::isfinite(distance) ? distance * (1.0f - 1e-4f) : std::numeric_limits<float>::infinity()};
+    return !rays.occluded(shadow);
+}
+
+}  // namespace
+
+vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo) {
+    vec3 sum(0.0f);
+    for (size_t i = 0; i < lights.deltaCount(); ++i) {
+        const LightSample ls = lights.sampleDelta(i, sp.position);
+        const float cosN = glm::dot(ls.wi, sp.n);
+        if (cosN <= 0.0f || maxComponent(ls.radiance) <= 0.0f) continue;
+        const vec3 f = evalBsdf(sp, wo, ls.wi);
+        if (maxComponent(f) <= 0.0f || !visible(rays, sp, ls.wi, ls.distance)) continue;
+        sum += f * ls.radiance * cosN;
+    }
+    return sum;
+}
+
+vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo, Rng& rng) {
+    vec3 sum = directFromDeltaLights(rays, lights, sp, wo);
+    if (!lights.hasEmitters() && !lights.hasEnvironment()) return sum;
+
+    auto addLightSample = [&](const LightSample& ls, bool isEnvironment) {
+        const float cosN = glm::dot(ls.wi, sp.n);
+        if (ls.pdf <= 0.0f || cosN <= 0.0f || maxComponent(ls.radiance) <= 0.0f) return;
+        const vec3 f = evalBsdf(sp, wo, ls.wi);
+        if (maxComponent(f) <= 0.0f || !visible(rays, sp, ls.wi, ls.distance)) return;
+        (void)isEnvironment;
+        const float w = powerHeuristic(ls.pdf, pdfBsdf(sp, wo, ls.wi));
+        sum += f * ls.radiance * (cosN * w / ls.pdf);
+    };
+    if (lights.hasEmitters()) addLightSample(lights.sampleEmitter(sp.position, rng), false);
+    if (lights.hasEnvironment()) addLightSample(lights.sampleEnvironment(sp.n, rng), true);
+
+    // One BSDF sample, weighted against whichever strategy could have produced its direction.
+    const BsdfSample bs = sampleBsdf(sp, wo, rng);
+    const float cosN = glm::dot(bs.wi, sp.n);
+    if (bs.pdf <= 0.0f || cosN <= 0.0f) return sum;
+    const Ray ray{offsetRayOrigin(sp.position, sp.ng, bs.wi), bs.wi};
+    const Hit hit = rays.intersect(ray);
+    if (!hit.valid()) {
+        if (!lights.hasEnvironment()) return sum;
+        const float w = powerHeuristic(bs.pdf, lights.pdfEnvironment(sp.n, bs.wi));
+        sum += bs.f * lights.environment(bs.wi) * (cosN * w / bs.pdf);
+        return sum;
+    }
+    if (!lights.hasEmitters()) return sum;
+    const vec3 le = emissionAt(rays.scene(), hit.mesh, hit.triangle, hit.u, hit.v);
+    if (maxComponent(le) <= 0.0f) return sum;
+    const WorldMesh& wm = rays.worldMesh(hit.mesh);
+    const uint32_t* idx = &rays.scene().meshes[hit.mesh].indices[3 * size_t(hit.triangle)];
+    const vec3 p0 = wm.positions[idx[0]], p1 = wm.positions[idx[1]], p2 = wm.positions[idx[2]];
+    const vec3 y = ray.origin + hit.t * ray.dir;
+    const vec3 ngY = glm::normalize(glm::cross(p1 - p0, p2 - p0));
+    const float w = powerHeuristic(bs.pdf, lights.pdfEmitter(ray.origin, hit.mesh, hit.triangle, y, ngY));
+    sum += bs.f * le * (cosN * w / bs.pdf);
+    return sum;
+}
+
+}  // namespace vct

@@ -1,0 +1,19 @@
+// Direct lighting at a surface point: every delta light exactly (one shadow ray each), emissive
+// triangles and the sky by multiple importance sampling (Veach 1995, power heuristic) of one
+// light sample and one BSDF sample. Shared by `--mode direct` and the reference path tracer so
+// that the two agree by construction at --bounces 0.
+#pragma once
+
+#include "vct/core/rng.h"
+#include "vct/render/lights.h"
+#include "vct/render/surface.h"
+
+namespace vct {
+
+/// Radiance (W/(m²·sr)) reflected at sp towards wo from direct light; emission of sp excluded.
+vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo, Rng& rng);
+
+/// Delta lights only (exact, no randomness).
+vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo);
+
+}  // namespace vct

@@ -1,0 +1,70 @@
+#include "vct/render/gbuffer.h"
+
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
+
+#include <fmt/format.h>
+
+namespace vct {
+
+Result<CameraFrame> makeCameraFrame(const Camera& camera, int width, int height) {
+    if (width <= 0 || height <= 0) return Error{fmt::format("image size {}x{} is not positive", width, height)};
+    const vec3 view = camera.target - camera.position;
+    const float len = glm::length(view);
+    if (!(len > 1e-9f) || !isFinite(view))
+        return Error{"camera: position and target coincide (or are not finite); the view direction is undefined"};
+    CameraFrame f;
+    f.origin = camera.position;
+    f.forward = view / len;
+    const vec3 right = glm::cross(f.forward, camera.up);
+    const float rl = glm::length(right);
+    if (!(rl > 1e-6f * std::max(1.0f, glm::length(camera.up))))
+        return Error{"camera: up is parallel to the view direction (or zero); the image orientation is undefined"};
+    f.right = right / rl;
+    f.up = glm::cross(f.right, f.forward);
+    if (!(camera.fovYDeg > 0.0f && camera.fovYDeg < 180.0f))
+        return Error{fmt::format("camera: fov_y_deg {} is outside (0, 180)", camera.fovYDeg)};
+    f.tanHalfFovY = std::tan(glm::radians(camera.fovYDeg) * 0.5f);
+    f.width = width;
+    f.height = height;
+    f.pixelSpread = 2.0f * f.tanHalfFovY / float(height);
+    return f;
+}
+
+vec2 pixelSamplePosition(int x, int y, int s, int samplesPerPixel, uint64_t seed) {
+    if (samplesPerPixel <= 1) return vec2(float(x) + 0.5f, float(y) + 0.5f);
+    Rng rng(hashSeed(seed, uint64_t(y) << 32 | uint32_t(x), uint64_t(s)), 0x9e37);
+    const float jx = rng.next(), jy = rng.next();
+    return vec2(float(x) + jx, float(y) + jy);
+}
+
+GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesPerPixel, uint64_t seed) {
+    GBuffer g;
+    g.width = camera.width;
+    g.height = camera.height;
+    g.samplesPerPixel = std::max(1, samplesPerPixel);
+    g.samples.resize(size_t(g.width) * size_t(g.height) * size_t(g.samplesPerPixel));
+    tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 16, 0, g.width, 16), [&](const auto& r) {
+        for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
+            for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
+                for (int s = 0; s < g.samplesPerPixel; ++s) {
+                    const vec2 p = pixelSamplePosition(x, y, s, g.samplesPerPixel, seed);
+                    const Ray ray = camera.ray(p.x, p.y);
+                    GSample& gs = g.at(x, y, s);
+                    gs.viewDir = ray.dir;
+                    const Hit hit = rays.intersect(ray);
+                    if (!hit.valid()) {
+                        gs.depth = std::numeric_limits<float>::infinity();
+                        continue;
+                    }
+                    gs.hit = true;
+                    gs.depth = hit.t;
+                    gs.surface = makeSurfacePoint(rays, hit, ray.dir, hit.t * camera.pixelSpread);
+                }
+            }
+        }
+    });
+    return g;
+}
+
+}  // namespace vct

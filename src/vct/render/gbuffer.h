@@ -1,0 +1,40 @@
+// The G-buffer: what the primary rays see, per pixel and per anti-aliasing sample. It is the
+// input of every shading pass (direct light now, cone-traced indirect light later).
+#pragma once
+
+#include <vector>
+
+#include "vct/render/camera.h"
+#include "vct/render/surface.h"
+
+namespace vct {
+
+struct GSample {
+    SurfacePoint surface;  // valid only if hit
+    vec3 viewDir{0.0f};    // unit, from the camera towards the sample
+    float depth = 0.0f;    // distance along the ray (m); infinity on a miss
+    bool hit = false;
+};
+
+struct GBuffer {
+    int width = 0;
+    int height = 0;
+    int samplesPerPixel = 1;
+    std::vector<GSample> samples;  // (y·width + x)·samplesPerPixel + s
+
+    GSample& at(int x, int y, int s) {
+        return samples[(size_t(y) * size_t(width) + size_t(x)) * size_t(samplesPerPixel) + size_t(s)];
+    }
+    const GSample& at(int x, int y, int s) const {
+        return samples[(size_t(y) * size_t(width) + size_t(x)) * size_t(samplesPerPixel) + size_t(s)];
+    }
+};
+
+/// Pixel-sample positions: with one sample the pixel centre, else jittered uniformly within the
+/// pixel (deterministic for the seed).
+vec2 pixelSamplePosition(int x, int y, int s, int samplesPerPixel, uint64_t seed);
+
+/// Traces the primary rays (multi-threaded over tiles).
+GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesPerPixel, uint64_t seed);
+
+}  // namespace vct

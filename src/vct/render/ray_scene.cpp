@@ -1,0 +1,153 @@
+#include "vct/render/ray_scene.h"
+
+#include <embree3/rtcore.h>
+
+#include <fmt/format.h>
+
+namespace vct {
+
+struct RayScene::Impl {
+    RTCDevice device = nullptr;
+    RTCScene scene = nullptr;
+    std::vector<uint32_t> meshOfGeometry;
+    struct FilterData {
+        const RayScene* owner;
+        uint32_t mesh;
+    };
+    std::vector<std::unique_ptr<FilterData>> filterData;
+};
+
+namespace {
+
+void alphaFilter(const RTCFilterFunctionNArguments* args) {
+    const auto* data = static_cast<const RayScene::Impl::FilterData*>(args->geometryUserPtr);
+    for (unsigned i = 0; i < args->N; ++i) {
+        if (args->valid[i] != -1) continue;
+        const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
+        const float u = RTCHitN_u(args->hit, args->N, i);
+        const float v = RTCHitN_v(args->hit, args->N, i);
+        if (data->owner->isHole(data->mesh, prim, u, v)) args->valid[i] = 0;
+    }
+}
+
+bool meshHasAlphaMask(const Scene& scene, const Mesh& mesh) {
+    if (mesh.uvs.empty()) return false;
+    for (uint32_t m : mesh.materialIds)
+        if (m < scene.materials.size() && scene.materials[m].alphaMask) return true;
+    return false;
+}
+
+}  // namespace
+
+RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
+    impl_->device = rtcNewDevice("threads=0");
+    VCT_CHECK(impl_->device != nullptr);
+    impl_->scene = rtcNewScene(impl_->device);
+    rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
+    world_.resize(scene.meshes.size());
+    for (uint32_t mi = 0; mi < scene.meshes.size(); ++mi) {
+        const Mesh& mesh = scene.meshes[mi];
+        WorldMesh& wm = world_[mi];
+        wm.positions.resize(mesh.positions.size());
+        for (size_t i = 0; i < mesh.positions.size(); ++i)
+            wm.positions[i] = vec3(mesh.worldFromObject * vec4(mesh.positions[i], 1.0f));
+        if (!mesh.normals.empty()) {
+            const mat3 normalFromObject = glm::transpose(glm::inverse(mat3(mesh.worldFromObject)));
+            wm.normals.resize(mesh.normals.size());
+            for (size_t i = 0; i < mesh.normals.size(); ++i) {
+                const vec3 n = normalFromObject * mesh.normals[i];
+                const float len = glm::length(n);
+                wm.normals[i] = len > 0.0f ? n / len : vec3(0.0f, 1.0f, 0.0f);
+            }
+        }
+        if (mesh.triangleCount() == 0) continue;
+
+        RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+        auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                               3 * sizeof(float), wm.positions.size()));
+        for (size_t i = 0; i < wm.positions.size(); ++i) {
+            vb[3 * i] = wm.positions[i].x;
+            vb[3 * i + 1] = wm.positions[i].y;
+            vb[3 * i + 2] = wm.positions[i].z;
+        }
+        auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                                  3 * sizeof(uint32_t), mesh.triangleCount()));
+        std::copy(mesh.indices.begin(), mesh.indices.end(), ib);
+        if (meshHasAlphaMask(scene, mesh)) {
+            impl_->filterData.push_back(std::make_unique<Impl::FilterData>(Impl::FilterData{this, mi}));
+            rtcSetGeometryUserData(geom, impl_->filterData.back().get());
+            rtcSetGeometryIntersectFilterFunction(geom, alphaFilter);
+            rtcSetGeometryOccludedFilterFunction(geom, alphaFilter);
+        }
+        rtcCommitGeometry(geom);
+        const unsigned id = rtcAttachGeometry(impl_->scene, geom);
+        rtcReleaseGeometry(geom);
+        if (impl_->meshOfGeometry.size() <= id) impl_->meshOfGeometry.resize(id + 1, UINT32_MAX);
+        impl_->meshOfGeometry[id] = mi;
+    }
+    rtcCommitScene(impl_->scene);
+}
+
+RayScene::~RayScene() {
+    if (impl_->scene) rtcReleaseScene(impl_->scene);
+    if (impl_->device) rtcReleaseDevice(impl_->device);
+}
+
+bool RayScene::isHole(uint32_t mesh, uint32_t triangle, float u, float v) const {
+    const Mesh& m = scene_.meshes[mesh];
+    const Material& mat = scene_.materials[m.materialIds[triangle]];
+    if (!mat.alphaMask) return false;
+    float alpha = mat.alphaFactor;
+    if (mat.alphaTexture >= 0 && !m.uvs.empty()) {
+        const uint32_t* idx = &m.indices[3 * size_t(triangle)];
+        const vec2 uv = (1.0f - u - v) * m.uvs[idx[0]] + u * m.uvs[idx[1]] + v * m.uvs[idx[2]];
+        alpha *= scene_.textures[size_t(mat.alphaTexture)].sample(uv, 0.0f)[mat.alphaChannel];
+    }
+    return alpha < mat.alphaCutoff;
+}
+
+Hit RayScene::intersect(const Ray& ray) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rh{};
+    rh.ray.org_x = ray.origin.x;
+    rh.ray.org_y = ray.origin.y;
+    rh.ray.org_z = ray.origin.z;
+    rh.ray.dir_x = ray.dir.x;
+    rh.ray.dir_y = ray.dir.y;
+    rh.ray.dir_z = ray.dir.z;
+    rh.ray.tnear = ray.tMin;
+    rh.ray.tfar = ray.tMax;
+    rh.ray.mask = 0xFFFFFFFFu;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(impl_->scene, &context, &rh);
+    Hit hit;
+    if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
+    hit.t = rh.ray.tfar;
+    hit.mesh = impl_->meshOfGeometry[rh.hit.geomID];
+    hit.triangle = rh.hit.primID;
+    hit.u = rh.hit.u;
+    hit.v = rh.hit.v;
+    return hit;
+}
+
+bool RayScene::occluded(const Ray& ray) const {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRay r{};
+    r.org_x = ray.origin.x;
+    r.org_y = ray.origin.y;
+    r.org_z = ray.origin.z;
+    r.dir_x = ray.dir.x;
+    r.dir_y = ray.dir.y;
+    r.dir_z = ray.dir.z;
+    r.tnear = ray.tMin;
+    r.tfar = ray.tMax;
+    r.mask = 0xFFFFFFFFu;
+    rtcOccluded1(impl_->scene, &context, &r);
+    return r.tfar < 0.0f;
+}
+
+}  // namespace vct

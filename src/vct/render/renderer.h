@@ -1,0 +1,40 @@
+// The render modes behind `vct render`. Each mode is a list of passes over plain data:
+//   direct:    G-buffer → direct light (exact delta lights; emitters and sky sampled)
+//   reference: the unidirectional path tracer (reference/path_tracer.h)
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "vct/core/result.h"
+#include "vct/image/image.h"
+#include "vct/scene/scene.h"
+
+namespace vct {
+
+enum class RenderMode { Direct, Reference };
+
+struct RenderOptions {
+    RenderMode mode = RenderMode::Direct;
+    int width = 640;
+    int height = 360;
+    int bounces = 1;        // reflections after light leaves its source (reference mode)
+    int spp = 0;            // 0 = the mode's default (direct: 16 light samples, reference: 64 paths)
+    int aa = 1;             // primary samples per pixel in direct mode (1 = the pixel centre)
+    uint64_t seed = 1;
+    double timeLimitS = 0;  // reference: stop after the pass that crosses it (0 = none)
+    bool progress = false;  // progress on stderr
+};
+
+int defaultSpp(RenderMode mode);
+
+struct RenderStats {
+    int samplesPerPixel = 0;  // reference: completed paths per pixel
+    double seconds = 0.0;
+    uint64_t rays = 0;  // reference: primary + secondary + shadow rays traced (approximate)
+};
+
+/// Renders the scene; errors for a degenerate camera, an empty scene or bad sizes.
+Result<Image> renderImage(const Scene& scene, const RenderOptions& options, RenderStats* stats = nullptr);
+
+}  // namespace vct

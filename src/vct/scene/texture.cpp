@@ -1,0 +1,144 @@
+// Mip-mapped 8-bit textures. sRGB decoding goes through a 256-entry table so that texels stay
+// 4 bytes (Crytek Sponza's textures would take ~1.8 GB as float RGBA).
+#include "vct/scene/texture.h"
+
+#include <stb/stb_image.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <fmt/format.h>
+
+namespace vct {
+namespace {
+
+const std::array<float, 256>& srgbTable() {
+    static const std::array<float, 256> table = [] {
+        std::array<float, 256> t{};
+        for (int i = 0; i < 256; ++i) t[size_t(i)] = srgbToLinear(float(i) / 255.0f);
+        return t;
+    }();
+    return table;
+}
+
+uint8_t encode(float linear, bool srgb) {
+    const float v = srgb ? linearToSrgb(std::clamp(linear, 0.0f, 1.0f)) : std::clamp(linear, 0.0f, 1.0f);
+    return uint8_t(std::lround(v * 255.0f));
+}
+
+Texture::Level downsample(const Texture::Level& src, bool srgb) {
+    Texture::Level dst;
+    dst.width = std::max(1, src.width / 2);
+    dst.height = std::max(1, src.height / 2);
+    dst.rgba.resize(size_t(dst.width) * size_t(dst.height) * 4);
+    const auto& table = srgbTable();
+    for (int y = 0; y < dst.height; ++y) {
+        for (int x = 0; x < dst.width; ++x) {
+            for (int c = 0; c < 4; ++c) {
+                const bool decode = srgb && c < 3;
+                float sum = 0.0f;
+                int n = 0;
+                for (int dy = 0; dy < 2; ++dy) {
+                    for (int dx = 0; dx < 2; ++dx) {
+                        const int sx = std::min(2 * x + dx, src.width - 1);
+                        const int sy = std::min(2 * y + dy, src.height - 1);
+                        const uint8_t v = src.rgba[(size_t(sy) * size_t(src.width) + size_t(sx)) * 4 + size_t(c)];
+                        sum += decode ? table[v] : float(v) / 255.0f;
+                        ++n;
+                    }
+                }
+                dst.rgba[(size_t(y) * size_t(dst.width) + size_t(x)) * 4 + size_t(c)] = encode(sum / float(n), decode);
+            }
+        }
+    }
+    return dst;
+}
+
+vec4 fetch(const Texture::Level& level, int x, int y, bool srgb) {
+    x %= level.width;
+    y %= level.height;
+    if (x < 0) x += level.width;
+    if (y < 0) y += level.height;
+    const uint8_t* p = &level.rgba[(size_t(y) * size_t(level.width) + size_t(x)) * 4];
+    if (srgb) {
+        const auto& t = srgbTable();
+        return vec4(t[p[0]], t[p[1]], t[p[2]], float(p[3]) / 255.0f);
+    }
+    return vec4(p[0], p[1], p[2], p[3]) / 255.0f;
+}
+
+vec4 bilinear(const Texture::Level& level, vec2 uv, bool srgb) {
+    const float fx = uv.x * float(level.width) - 0.5f;
+    const float fy = uv.y * float(level.height) - 0.5f;
+    const float x0 = std::floor(fx);
+    const float y0 = std::floor(fy);
+    const float tx = fx - x0;
+    const float ty = fy - y0;
+    // Wrap in floating point first so that huge UVs do not overflow the integer conversion.
+    const int ix = int(std::fmod(x0, float(level.width)));
+    const int iy = int(std::fmod(y0, float(level.height)));
+    const vec4 a = fetch(level, ix, iy, srgb);
+    const vec4 b = fetch(level, ix + 1, iy, srgb);
+    const vec4 c = fetch(level, ix, iy + 1, srgb);
+    const vec4 d = fetch(level, ix + 1, iy + 1, srgb);
+    return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);
+}
+
+}  // namespace
+
+vec4 Texture::sample(vec2 uv, float lod) const {
+    if (levels.empty()) return vec4(1.0f);
+    if (!std::isfinite(uv.x) || !std::isfinite(uv.y)) uv = vec2(0.0f);
+    const float maxLevel = float(levels.size() - 1);
+    const float l = std::isfinite(lod) ? std::clamp(lod, 0.0f, maxLevel) : 0.0f;
+    const int l0 = int(l);
+    const int l1 = std::min(l0 + 1, int(levels.size()) - 1);
+    const float t = l - float(l0);
+    const vec4 a = bilinear(levels[size_t(l0)], uv, srgb);
+    if (t <= 0.0f || l0 == l1) return a;
+    return glm::mix(a, bilinear(levels[size_t(l1)], uv, srgb), t);
+}
+
+Texture makeTexture(std::string path, int width, int height, int channels, const uint8_t* pixels, bool srgb) {
+    VCT_CHECK_GT(width, 0);
+    VCT_CHECK_GT(height, 0);
+    VCT_CHECK(channels >= 1 && channels <= 4);
+    Texture tex;
+    tex.path = std::move(path);
+    tex.srgb = srgb;
+    tex.fileChannels = channels;
+    Texture::Level base;
+    base.width = width;
+    base.height = height;
+    base.rgba.resize(size_t(width) * size_t(height) * 4);
+    for (size_t i = 0; i < size_t(width) * size_t(height); ++i) {
+        const uint8_t* s = pixels + i * size_t(channels);
+        uint8_t* d = &base.rgba[i * 4];
+        switch (channels) {
+            case 1: d[0] = d[1] = d[2] = s[0], d[3] = 255; break;
+            case 2: d[0] = d[1] = d[2] = s[0], d[3] = s[1]; break;
+            case 3: d[0] = s[0], d[1] = s[1], d[2] = s[2], d[3] = 255; break;
+            default: d[0] = s[0], d[1] = s[1], d[2] = s[2], d[3] = s[3]; break;
+        }
+    }
+    tex.levels.push_back(std::move(base));
+    while (tex.levels.back().width > 1 || tex.levels.back().height > 1)
+        tex.levels.push_back(downsample(tex.levels.back(), srgb));
+    return tex;
+}
+
+Result<Texture> loadTexture(const std::string& path, bool srgb) {
+    int w = 0, h = 0, n = 0;
+    stbi_uc* data = stbi_load(path.c_str(), &w, &h, &n, 0);
+    if (!data) return Error{fmt::format("'{}': cannot read image ({})", path, stbi_failure_reason())};
+    if (w <= 0 || h <= 0 || n < 1 || n > 4) {
+        stbi_image_free(data);
+        return Error{fmt::format("'{}': unsupported image ({}x{}, {} channels)", path, w, h, n)};
+    }
+    Texture tex = makeTexture(path, w, h, n, data, srgb);
+    stbi_image_free(data);
+    return tex;
+}
+
+}  // namespace vct

@@ -1,0 +1,156 @@
+// End to end through the `vct` binary: exit codes (0 ok, 1 usage, 2 bad input), messages that
+// name the file and the place, and no output file left behind by a failed render.
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "support/run.h"
+#include "support/test_scenes.h"
+#include "vct/image/image.h"
+
+namespace vct {
+namespace {
+
+using test::runVct;
+using test::TempDir;
+using test::writeText;
+namespace fs = std::filesystem;
+
+TEST(Cli, RendersTheBuiltInDemo) {
+    TempDir dir;
+    const std::string out = dir.file("demo.png");
+    const auto r = runVct("render --width 48 --height 48 -o " + out);
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_NE(r.out.find(out), std::string::npos);  // says where it wrote
+    Result<Image> img = readImage(out);
+    ASSERT_TRUE(img.ok());
+    EXPECT_EQ(img->width, 48);
+    EXPECT_GT(luminance(test::meanPixel(*img)), 0.01f);
+}
+
+TEST(Cli, ExrOutputIsLinearRadiance) {
+    TempDir dir;
+    const auto r = runVct("render --width 16 --height 16 --exposure 3 -o " + dir.file("a.exr"));
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto r2 = runVct("render --width 16 --height 16 -o " + dir.file("b.exr"));
+    ASSERT_EQ(r2.exitCode, 0) << r2.err;
+    // Exposure applies to PNG only: both EXRs hold the same radiance.
+    const auto c = runVct("compare " + dir.file("a.exr") + " " + dir.file("b.exr"));
+    ASSERT_EQ(c.exitCode, 0) << c.err;
+    const auto j = nlohmann::json::parse(c.out);
+    EXPECT_DOUBLE_EQ(j["energy_ratio"].get<double>(), 1.0);
+    EXPECT_DOUBLE_EQ(j["rmse"].get<double>(), 0.0);
+    EXPECT_NEAR(j["ssim"].get<double>(), 1.0, 1e-9);
+}
+
+TEST(Cli, CompareWithDirectPartsReportsIndirect) {
+    TempDir dir;
+    ASSERT_EQ(runVct("render --width 16 --height 16 --mode reference --spp 4 --bounces 1 -o " + dir.file("r1.exr")).exitCode, 0);
+    ASSERT_EQ(runVct("render --width 16 --height 16 --mode reference --spp 4 --bounces 0 -o " + dir.file("r0.exr")).exitCode, 0);
+    const auto c = runVct("compare " + dir.file("r1.exr") + " " + dir.file("r1.exr") + " --direct " + dir.file("r0.exr") +
+                          " " + dir.file("r0.exr"));
+    ASSERT_EQ(c.exitCode, 0) << c.err;
+    const auto j = nlohmann::json::parse(c.out);
+    EXPECT_DOUBLE_EQ(j["indirect"]["energy_ratio"].get<double>(), 1.0);
+    // One bounce adds light to the closed-ish box: the 1-bounce image is brighter.
+    const auto c2 = runVct("compare " + dir.file("r1.exr") + " " + dir.file("r0.exr"));
+    EXPECT_GT(nlohmann::json::parse(c2.out)["energy_ratio"].get<double>(), 1.05);
+}
+
+TEST(Cli, UsageErrorsExitWithOne) {
+    EXPECT_EQ(runVct("").exitCode, 1);
+    EXPECT_EQ(runVct("render --no-such-flag").exitCode, 1);
+    EXPECT_EQ(runVct("render --mode nonsense").exitCode, 1);
+    EXPECT_EQ(runVct("--help").exitCode, 0);
+    const auto v = runVct("--version");
+    EXPECT_EQ(v.exitCode, 0);
+    EXPECT_NE(v.out.find("vct"), std::string::npos);
+}
+
+struct BadRun {
+    std::string args;
+    std::string expected;  // in stderr
+};
+
+TEST(Cli, BadInputExitsWithTwoAndLeavesNoFile) {
+    TempDir dir;
+    writeText(dir.file("nan.obj"), "v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n");
+    writeText(dir.file("idx.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n");
+    writeText(dir.file("tri.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    writeText(dir.file("key.json"), R"({"meshes": [{"file": "tri.obj"}], "render": {"widht": 4}})");
+    writeText(dir.file("cam.json"),
+              R"({"camera": {"position": [0,0,1], "target": [0,0,1]}, "meshes": [{"file": "tri.obj"}]})");
+    const std::string out = dir.file("out.png");
+    const BadRun cases[] = {
+            {"render " + dir.file("missing.json") + " -o " + out, "missing.json"},
+            {"render " + dir.file("nan.obj") + " -o " + out, "nan.obj:2:"},
+            {"render " + dir.file("idx.obj") + " -o " + out, "idx.obj:4:"},
+            {"render " + dir.file("key.json") + " -o " + out, "/render/widht"},
+            {"render " + dir.file("cam.json") + " -o " + out, "camera"},
+            {"render --width 0 -o " + out, "width"},
+            {"render --voxel-res 3 -o " + out, "voxel-res"},
+            {"render --spp -1 -o " + out, "spp"},
+            {"render -o " + dir.file("out.bmp"), "out.bmp"},
+            {"info " + dir.file("missing.obj"), "missing.obj"},
+            {"compare " + dir.file("none.exr") + " " + dir.file("none2.exr"), "none.exr"},
+    };
+    for (const BadRun& c : cases) {
+        const auto r = runVct(c.args);
+        EXPECT_EQ(r.exitCode, 2) << c.args << "\n" << r.err;
+        EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.args << "\n" << r.err;
+        EXPECT_FALSE(fs::exists(out)) << c.args;
+    }
+}
+
+TEST(Cli, InfoReportsCountsAndBounds) {
+    TempDir dir;
+    writeText(dir.file("two.obj"), "v 0 0 0\nv 2 0 0\nv 0 3 0\nv 1 1 1\nf 1 2 3\nf 1 2 4\nf 1 1 2\n");
+    const auto r = runVct("info " + dir.file("two.obj"));
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["triangles"].get<int>(), 3);  // degenerate ones included
+    EXPECT_EQ(j["degenerate_triangles"].get<int>(), 1);
+    EXPECT_EQ(j["bounds"]["max"][1].get<float>(), 3.0f);
+    // A bare model gets the default sun.
+    ASSERT_EQ(j["lights"].size(), 1u);
+    EXPECT_EQ(j["lights"][0]["type"], "directional");
+}
+
+TEST(Cli, ObjAndGltfOfTheSameGeometryAgree) {
+    TempDir dir;
+    writeText(dir.file("q.obj"), "v 0 0 0\nv 1 0 0\nv 1 2 0\nv 0 2 0\nf 1 2 3 4\n");
+    // The same quad as glTF: 4 float positions, 6 ushort indices, in one base64 buffer.
+    const float pos[12] = {0, 0, 0, 1, 0, 0, 1, 2, 0, 0, 2, 0};
+    const uint16_t idx[6] = {0, 1, 2, 0, 2, 3};
+    std::string bytes(reinterpret_cast<const char*>(pos), sizeof pos);
+    bytes += std::string(reinterpret_cast<const char*>(idx), sizeof idx);
+    static const char* kB64 = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    std::string b64;
+    for (size_t i = 0; i < bytes.size(); i += 3) {
+        uint32_t n = uint32_t(uint8_t(bytes[i])) << 16;
+        if (i + 1 < bytes.size()) n |= uint32_t(uint8_t(bytes[i + 1])) << 8;
+        if (i + 2 < bytes.size()) n |= uint32_t(uint8_t(bytes[i + 2]));
+        b64 += kB64[(n >> 18) & 63];
+        b64 += kB64[(n >> 12) & 63];
+        b64 += i + 1 < bytes.size() ? kB64[(n >> 6) & 63] : '=';
+        b64 += i + 2 < bytes.size() ? kB64[n & 63] : '=';
+    }
+    writeText(dir.file("q.gltf"), R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
+      "nodes": [{"mesh": 0}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+      "buffers": [{"byteLength": 60, "uri": "data:application/octet-stream;base64,)" + b64 + R"("}],
+      "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
+      "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,2,0]},
+                    {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]})");
+    const auto a = runVct("info " + dir.file("q.obj"));
+    const auto b = runVct("info " + dir.file("q.gltf"));
+    ASSERT_EQ(a.exitCode, 0) << a.err;
+    ASSERT_EQ(b.exitCode, 0) << b.err;
+    const auto ja = nlohmann::json::parse(a.out), jb = nlohmann::json::parse(b.out);
+    EXPECT_EQ(ja["triangles"], jb["triangles"]);
+    EXPECT_EQ(ja["bounds"], jb["bounds"]);  // exact: the same float values
+    EXPECT_EQ(ja["triangles"].get<int>(), 2);
+}
+
+}  // namespace
+}  // namespace vct

@@ -1,0 +1,4 @@
+vct_test(render_tests render
+  analytic_test.cpp
+  direct_vs_reference_test.cpp
+  alpha_mask_test.cpp)

@@ -1,0 +1,73 @@
+// Alpha masks: rays pass through masked texels (Embree filter callbacks), for shadows and for
+// camera rays, without counting a bounce.
+#include <gtest/gtest.h>
+
+#include "support/test_scenes.h"
+#include "vct/render/renderer.h"
+
+namespace vct {
+namespace {
+
+Scene maskedOccluderScene() {
+    Scene s = test::makeLitPlane(0.5f, 5.0f, 0.5f);
+    s.camera.fovYDeg = 60.0f;
+    s.render.width = s.render.height = 32;
+    // An 8×8 checker of alpha 0 / 255 repeated 40 times over a 10 m occluder at y = 1.
+    std::vector<uint8_t> px(8 * 8 * 4);
+    for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) {
+            uint8_t* p = &px[size_t(y * 8 + x) * 4];
+            p[0] = p[1] = p[2] = 200;
+            p[3] = ((x + y) & 1) ? 255 : 0;
+        }
+    s.textures.push_back(makeTexture("checker", 8, 8, 4, px.data(), true));
+    Material occ{.name = "leaves", .albedo = vec3(0.5f)};
+    occ.alphaMask = true;
+    occ.alphaTexture = 0;
+    occ.alphaChannel = 3;
+    s.materials.push_back(occ);
+    test::addQuad(s, vec3(-5, 1, -5), vec3(-5, 1, 5), vec3(5, 1, 5), vec3(5, 1, -5), 1, vec2(40.0f));
+    s.lights = {Light{.type = LightType::Directional, .direction = vec3(0, -1, 0), .irradiance = vec3(4.0f)}};
+    return s;
+}
+
+TEST(AlphaMask, HalfMaskedOccluderPassesHalfTheLight) {
+    const Scene s = maskedOccluderScene();
+    RenderOptions o;
+    o.width = o.height = 32;
+    o.aa = 16;
+    Result<Image> img = renderImage(s, o);
+    ASSERT_TRUE(img.ok());
+    const float unshadowed = 4.0f * 0.5f / kPi;
+    // The camera (below the occluder) sees ≈ 18 checker cells across; their shadows cover half
+    // of the floor. The count of lit cells in view varies by a few percent around one half.
+    EXPECT_NEAR(test::meanPixel(*img).x, 0.5f * unshadowed, 0.05f * unshadowed);
+
+    // Fully opaque alpha: the floor is in shadow.
+    Scene opaque = s;
+    opaque.materials[1].alphaMask = false;
+    Result<Image> dark = renderImage(opaque, o);
+    ASSERT_TRUE(dark.ok());
+    EXPECT_LT(test::meanPixel(*dark).x, 1e-6f);
+}
+
+TEST(AlphaMask, CameraRaysSeeThroughHoles) {
+    Scene s = maskedOccluderScene();
+    s.camera.position = vec3(0, 3, 0);  // above the occluder now
+    s.camera.fovYDeg = 20.0f;
+    s.lights.clear();
+    s.environment.radiance = vec3(0.0f);
+    s.materials[0].emission = vec3(1.0f);  // an emissive floor shows through the holes
+    s.materials[0].albedo = vec3(0.0f);
+    s.materials[1].albedo = vec3(0.0f);
+    RenderOptions o;
+    o.width = o.height = 32;
+    o.aa = 16;
+    Result<Image> img = renderImage(s, o);
+    ASSERT_TRUE(img.ok());
+    // Half of the view is holes onto the floor of radiance 1 (a few percent from cell counts).
+    EXPECT_NEAR(test::meanPixel(*img).x, 0.5f, 0.05f);
+}
+
+}  // namespace
+}  // namespace vct
