@@ -2,7 +2,10 @@
 // (L = E·ρ/π for each light type) and the furnace (a closed emitting sphere).
 #include <gtest/gtest.h>
 
+#include <memory>
+
 #include "support/test_scenes.h"
+#include "vct/image/image.h"
 #include "vct/render/renderer.h"
 
 namespace vct {
@@ -96,6 +99,34 @@ TEST(LitPlane, UniformSkyGivesRhoTimesSkyRadiance) {
         // 64 pixels × 256 samples of a cosine-sampled sky with MIS: the estimator's relative
         // standard deviation is below 1%, the plane (±50 m seen from 0) hides nothing above.
         EXPECT_NEAR(m.x, kRho * 0.3f, kRho * 0.3f * 0.02f) << int(mode);
+    }
+}
+
+TEST(LitPlane, EnvironmentMapIsImportanceSampledWithoutBias) {
+    // An equirectangular map: the upper hemisphere a sky gradient, the lower one black except
+    // a bright band (seen only from below, so it must not light the plane's upper side).
+    auto map = std::make_shared<Image>(64, 32);
+    for (int y = 0; y < 32; ++y)
+        for (int x = 0; x < 64; ++x) {
+            const bool upper = y < 16;
+            map->at(x, y) = upper ? vec3(0.2f + 0.6f * float(x) / 63.0f) : (y == 24 ? vec3(50.0f) : vec3(0.0f));
+        }
+    // E = ∫ L cosθ dω over the upper hemisphere; per texel row, cosθ·sinθ dθ dφ.
+    double e = 0.0;
+    for (int y = 0; y < 16; ++y) {
+        const double t0 = y * kPi / 32.0, t1 = (y + 1) * kPi / 32.0;
+        const double rowWeight = 0.5 * (std::sin(t1) * std::sin(t1) - std::sin(t0) * std::sin(t0));  // ∫cos sin dθ
+        for (int x = 0; x < 64; ++x) e += double(map->at(x, y).x) * rowWeight * (2.0 * kPi / 64.0);
+    }
+    Scene s = makeLitPlane(kRho);
+    s.lights.clear();
+    s.environment.map = map;
+    s.environment.scale = 2.0f;
+    const float expected = float(2.0 * e) * kRho / kPi;
+    for (RenderMode mode : {RenderMode::Direct, RenderMode::Reference}) {
+        const vec3 m = meanPixel(renderOrDie(s, mode, 256));
+        // 64 pixels × 256 MIS samples of a smooth map: < 1% noise; 2% bound.
+        EXPECT_NEAR(m.x, expected, expected * 0.02f) << int(mode);
     }
 }
 

@@ -83,8 +83,10 @@ int runRender(const RenderArgs& args) {
     if (!parent.empty()) fs::create_directories(parent, ec);
     if (Status s = writeImage(output, *image, WriteOptions{.exposureEv = args.exposure}); !s)
         return fail(s.error().message);
-    std::printf("vct: wrote %s (%dx%d, %s, %d spp, %.2f s)\n", output.c_str(), rs.width, rs.height,
-                args.mode.c_str(), stats.samplesPerPixel, stats.seconds);
+    std::string rate;
+    if (stats.rays > 0 && stats.seconds > 0.0) rate = fmt::format(", {:.2f} Mrays/s", double(stats.rays) / stats.seconds * 1e-6);
+    std::printf("vct: wrote %s (%dx%d, %s, %d spp, %.2f s%s)\n", output.c_str(), rs.width, rs.height, args.mode.c_str(),
+                stats.samplesPerPixel, stats.seconds, rate.c_str());
     return 0;
 }
 

@@ -98,12 +98,12 @@ Status prescanObj(const std::string& path) {
     return Ok{};
 }
 
-// A tangent-space normal map is bluish on average (z up); a grey height map is not. MTL files
-// use `bump` for both, so the image decides.
+// A tangent-space normal map is bluish on average (z up, so b clearly above r and g); a grey
+// height map has r ≈ g ≈ b. MTL files use `bump` for both, so the image decides.
 bool looksLikeNormalMap(const Texture& t) {
     if (t.fileChannels < 3 || t.levels.empty()) return false;
     const vec4 mean = t.sample(vec2(0.5f), float(t.levels.size() - 1));
-    return mean.z > 0.6f && std::abs(mean.x - 0.5f) < 0.2f && std::abs(mean.y - 0.5f) < 0.2f;
+    return mean.z > std::max(mean.x, mean.y) + 0.15f;
 }
 
 std::string texturePath(const fs::path& dir, std::string name) {
