@@ -25,5 +25,7 @@ target_link_libraries(vct_test_support PUBLIC vct_lib)
 
 add_subdirectory(image)
 add_subdirectory(scene)
+add_subdirectory(voxelize)
 add_subdirectory(render)
 add_subdirectory(cli)
+add_subdirectory(octree)

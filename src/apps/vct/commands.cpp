@@ -2,11 +2,15 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <unistd.h>
+
 #include "vct/image/metrics.h"
+#include "vct/octree/octree.h"
 #include "vct/scene/load.h"
 
 namespace vct::cli {
@@ -29,6 +33,49 @@ std::string lowerExtension(const std::string& path) {
 json vec3Json(vec3 v) { return json::array({v.x, v.y, v.z}); }
 
 bool isPowerOfTwoInRange(int r) { return r >= 16 && r <= 1024 && (r & (r - 1)) == 0; }
+
+// --max-memory in MiB; 0 means 3/4 of the machine's physical memory.
+uint64_t memoryLimitBytes(double mib) {
+    if (mib > 0.0) return uint64_t(mib * 1048576.0);
+    const long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
+    return pages > 0 && pageSize > 0 ? uint64_t(pages) * uint64_t(pageSize) / 4 * 3 : 0;
+}
+
+json octreeJson(const Octree& o, const OctreeTimings& t) {
+    json perLevel = json::array();
+    size_t bricks = 0;
+    for (int l = 0; l < o.levels(); ++l) {
+        const uint32_t b = o.levelBrickStart[size_t(l) + 1] - o.levelBrickStart[size_t(l)];
+        perLevel.push_back({{"level", l}, {"nodes", o.levelNodeCount(l)}, {"bricks", b}});
+        bricks += b;
+    }
+    const BrickPool& b = o.bricks;
+    const size_t samples = b.opacity.size();
+    json attributes = {{"opacity", samples * sizeof(float)},      {"color", samples * sizeof(vec3)},
+                       {"normal", samples * sizeof(vec3)},        {"emission", samples * sizeof(vec3)},
+                       {"radiance", samples * sizeof(vec3)},      {"light_dir", samples * sizeof(vec3)},
+                       {"directional", o.directional.bytes()}};
+    // A dense R³ grid of the same attributes (one 64-byte sample per cell) with its mip pyramid
+    // (×8/7), plus for anisotropic octrees 6 directional 40-byte values per inner-level sample.
+    const double r3 = std::pow(double(o.grid.resolution), 3.0);
+    double dense = r3 * double(sizeof(svo::SampleAttributes)) * 8.0 / 7.0;
+    if (o.anisotropic) dense += r3 / 7.0 * svo::kFaces * double(sizeof(svo::DirectionalAttributes));
+    const size_t brickBytes = b.bytes() + o.directional.bytes();
+    return {{"resolution", o.grid.resolution},
+            {"levels", o.levels()},
+            {"anisotropic", o.anisotropic},
+            {"region", {{"min", vec3Json(o.grid.origin)}, {"size", o.grid.size}}},
+            {"fragments", o.fragments},
+            {"nodes", o.nodes.size()},
+            {"bricks", bricks},
+            {"per_level", perLevel},
+            {"bytes", {{"node_pool", o.nodeBytes()},
+                       {"brick_pool", brickBytes},
+                       {"total", o.nodeBytes() + brickBytes},
+                       {"per_attribute", attributes}}},
+            {"dense_bytes", dense},
+            {"ms", {{"voxelize", t.voxelizeMs}, {"build", t.buildMs}, {"filter", t.filterMs}}}};
+}
 
 }  // namespace
 
@@ -64,7 +111,41 @@ int runRender(const RenderArgs& args) {
     if (!std::isfinite(args.exposure)) return fail("--exposure is not finite");
 
     RenderOptions options;
-    options.mode = args.mode == "reference" ? RenderMode::Reference : RenderMode::Direct;
+    const std::map<std::string, RenderMode> modes = {{"vct", RenderMode::Vct},
+                                                     {"ao", RenderMode::Ao},
+                                                     {"direct", RenderMode::Direct},
+                                                     {"reference", RenderMode::Reference},
+                                                     {"voxels", RenderMode::Voxels}};
+    options.mode = modes.at(args.mode);
+    if (args.diffuseCones != -1) {
+        if (args.diffuseCones < 1 || args.diffuseCones > 64)
+            return fail(fmt::format("--diffuse-cones {} is outside 1..64", args.diffuseCones));
+        options.diffuseCones = args.diffuseCones;
+    }
+    if (args.coneApertureDeg != -1.0f) {
+        if (!(args.coneApertureDeg > 0.0f && args.coneApertureDeg < 180.0f))
+            return fail(fmt::format("--cone-aperture-deg {} is outside (0, 180)", args.coneApertureDeg));
+        options.coneApertureDeg = args.coneApertureDeg;
+    }
+    if (args.stepFactor != -1.0f) {
+        if (!(args.stepFactor >= 0.05f && args.stepFactor <= 4.0f))
+            return fail(fmt::format("--step-factor {} is outside 0.05..4", args.stepFactor));
+        options.stepFactor = args.stepFactor;
+    }
+    if (args.maxDistance != -1.0f) {
+        if (!(args.maxDistance >= 0.0f) || !std::isfinite(args.maxDistance))
+            return fail(fmt::format("--max-distance {} is negative or not finite", args.maxDistance));
+        options.maxDistance = args.maxDistance;
+    }
+    if (args.aoStrength != -1.0f) {
+        if (!(args.aoStrength >= 0.0f && args.aoStrength <= 1.0f))
+            return fail(fmt::format("--ao-strength {} is outside 0..1", args.aoStrength));
+        options.aoStrength = args.aoStrength;
+    }
+    options.voxelResolution = rs.voxelResolution;
+    options.anisotropic = args.anisotropic;
+    options.level = args.level;
+    options.maxMemoryBytes = memoryLimitBytes(args.maxMemoryMiB);
     options.width = rs.width;
     options.height = rs.height;
     options.bounces = rs.bounces;
@@ -83,6 +164,8 @@ int runRender(const RenderArgs& args) {
     if (!parent.empty()) fs::create_directories(parent, ec);
     if (Status s = writeImage(output, *image, WriteOptions{.exposureEv = args.exposure}); !s)
         return fail(s.error().message);
+    if (args.stats)
+        for (const auto& [stage, ms] : stats.stageMs) std::printf("vct: %-20s %9.1f ms\n", stage.c_str(), ms);
     std::string rate;
     if (stats.rays > 0 && stats.seconds > 0.0) rate = fmt::format(", {:.2f} Mrays/s", double(stats.rays) / stats.seconds * 1e-6);
     std::printf("vct: wrote %s (%dx%d, %s, %d spp, %.2f s%s)\n", output.c_str(), rs.width, rs.height, args.mode.c_str(),
@@ -90,7 +173,8 @@ int runRender(const RenderArgs& args) {
     return 0;
 }
 
-int runInfo(const std::string& path) {
+int runInfo(const InfoArgs& args) {
+    const std::string& path = args.scene;
     Result<Scene> loaded = loadScene(path);
     if (!loaded) return fail(loaded.error().message);
     const Scene& scene = *loaded;
@@ -140,6 +224,17 @@ int runInfo(const std::string& path) {
                    {"height", scene.render.height},
                    {"voxel_resolution", scene.render.voxelResolution},
                    {"bounces", scene.render.bounces}};
+    if (args.octree) {
+        const int r = args.voxelRes != -1 ? args.voxelRes : scene.render.voxelResolution;
+        if (!isPowerOfTwoInRange(r)) return fail(fmt::format("--voxel-res {} is not a power of two in 16..1024", r));
+        OctreeOptions oo;
+        oo.anisotropic = args.anisotropic;
+        oo.maxBytes = memoryLimitBytes(args.maxMemoryMiB);
+        OctreeTimings timings;
+        Result<Octree> octree = buildSceneOctree(scene, r, oo, &timings);
+        if (!octree) return fail(path + ": " + octree.error().message);
+        j["octree"] = octreeJson(*octree, timings);
+    }
     std::printf("%s\n", j.dump(2).c_str());
     return 0;
 }

@@ -12,7 +12,8 @@ int main(int argc, char** argv) {
     CLI::App* render = app.add_subcommand("render", "Render a scene (default: the built-in Cornell box)");
     render->add_option("scene", r.scene, "Scene JSON, or a bare .obj/.gltf/.glb");
     render->add_option("-o,--output", r.output, "Output image (.png or .exr); default out/<scene>.png");
-    render->add_option("--mode", r.mode, "direct | reference")->check(CLI::IsMember({"direct", "reference"}));
+    render->add_option("--mode", r.mode, "vct (default) | ao | direct | reference | voxels")
+            ->check(CLI::IsMember({"vct", "ao", "direct", "reference", "voxels"}));
     render->add_option("--width", r.width, "Image width in pixels (default: the scene's, else 640)");
     render->add_option("--height", r.height, "Image height in pixels (default: the scene's, else 360)");
     render->add_option("--spp", r.spp, "reference: paths per pixel (64); direct: light samples per pixel (16)");
@@ -22,10 +23,23 @@ int main(int argc, char** argv) {
     render->add_option("--seed", r.seed, "Random seed (renders are deterministic for a seed)");
     render->add_option("--exposure", r.exposure, "PNG exposure in EV (pixel × 2^EV)");
     render->add_option("--time-limit", r.timeLimit, "reference: stop after this many seconds with what it has");
+    render->add_option("--level", r.level, "voxels: the octree level shown (0 = root; default the leaf level)");
+    render->add_option("--anisotropic", r.anisotropic, "true | false: 6 directional values on inner levels");
+    render->add_option("--max-memory", r.maxMemoryMiB, "Octree pool limit in MiB (default: 3/4 of the RAM)");
+    render->add_option("--diffuse-cones", r.diffuseCones, "vct: diffuse cones per pixel (default 6)");
+    render->add_option("--cone-aperture-deg", r.coneApertureDeg, "vct: full angle of the diffuse cones (default 60)");
+    render->add_option("--step-factor", r.stepFactor, "vct: cone step / cone diameter (default 0.5)");
+    render->add_option("--max-distance", r.maxDistance, "vct: cone length in metres (default: the region diagonal)");
+    render->add_option("--ao-strength", r.aoStrength, "vct: 0..1, darken indirect diffuse light by AO (default 0)");
+    render->add_flag("--stats", r.stats, "Print milliseconds per stage");
 
-    std::string infoScene;
+    vct::cli::InfoArgs ia;
     CLI::App* info = app.add_subcommand("info", "Print facts about a scene as JSON");
-    info->add_option("scene", infoScene, "Scene JSON, or a bare .obj/.gltf/.glb")->required();
+    info->add_option("scene", ia.scene, "Scene JSON, or a bare .obj/.gltf/.glb")->required();
+    info->add_flag("--octree", ia.octree, "Build the sparse voxel octree and report it");
+    info->add_option("--voxel-res", ia.voxelRes, "Finest voxel resolution R (default: the scene's)");
+    info->add_option("--anisotropic", ia.anisotropic, "true | false");
+    info->add_option("--max-memory", ia.maxMemoryMiB, "Octree pool limit in MiB (default: 3/4 of the RAM)");
 
     std::string a, b;
     std::vector<std::string> direct;
@@ -43,7 +57,7 @@ int main(int argc, char** argv) {
     }
     try {
         if (*render) return vct::cli::runRender(r);
-        if (*info) return vct::cli::runInfo(infoScene);
+        if (*info) return vct::cli::runInfo(ia);
         if (*compare) return vct::cli::runCompare(a, b, direct);
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "vct: error: out of memory\n");

@@ -4,4 +4,6 @@ target_sources(vct_lib PRIVATE
   lights.cpp
   gbuffer.cpp
   direct.cpp
+  voxel_view.cpp
+  vct.cpp
   renderer.cpp)

@@ -1,5 +1,8 @@
 #include "vct/render/direct.h"
 
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
+
 namespace vct {
 namespace {
 
@@ -69,5 +72,40 @@ vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const Surf
     sum += bs.f * le * (cosN * w / bs.pdf);
     return sum;
 }
+
+Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffer& g, int lightSamples,
+                  uint64_t seed) {
+    Image img(g.width, g.height);
+    const int perSample = std::max(1, lightSamples / g.samplesPerPixel);
+    const bool sampled = lights.hasEmitters() || lights.hasEnvironment();
+    tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 16, 0, g.width, 16), [&](const auto& r) {
+        for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
+            for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
+                vec3 sum(0.0f);
+                for (int s = 0; s < g.samplesPerPixel; ++s) {
+                    const GSample& gs = g.at(x, y, s);
+                    if (!gs.hit) {
+                        sum += lights.environment(gs.viewDir);
+                        continue;
+                    }
+                    const vec3 wo = -gs.viewDir;
+                    vec3 l = gs.surface.emission;
+                    if (!sampled) {
+                        l += directFromDeltaLights(rays, lights, gs.surface, wo);
+                    } else {
+                        Rng rng(hashSeed(seed, uint64_t(y) << 32 | uint32_t(x), uint64_t(s)), 0x5eed);
+                        vec3 acc(0.0f);
+                        for (int k = 0; k < perSample; ++k) acc += estimateDirect(rays, lights, gs.surface, wo, rng);
+                        l += acc / float(perSample);
+                    }
+                    sum += l;
+                }
+                img.at(x, y) = sum / float(g.samplesPerPixel);
+            }
+        }
+    });
+    return img;
+}
+
 
 }  // namespace vct

@@ -5,6 +5,8 @@
 #pragma once
 
 #include "vct/core/rng.h"
+#include "vct/image/image.h"
+#include "vct/render/gbuffer.h"
 #include "vct/render/lights.h"
 #include "vct/render/surface.h"
 
@@ -15,5 +17,9 @@ vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const Surf
 
 /// Delta lights only (exact, no randomness).
 vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo);
+
+/// The direct-light pass over a G-buffer: emission seen + direct light, averaged over each pixel's
+/// samples; `lightSamples` per pixel for emitters and sky (delta lights are exact).
+Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffer& g, int lightSamples, uint64_t seed);
 
 }  // namespace vct

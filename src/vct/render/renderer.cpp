@@ -10,48 +10,12 @@
 #include "vct/reference/path_tracer.h"
 #include "vct/render/direct.h"
 #include "vct/render/gbuffer.h"
+#include "vct/render/vct.h"
+#include "vct/render/voxel_view.h"
 
 namespace vct {
 
-int defaultSpp(RenderMode mode) { return mode == RenderMode::Direct ? 16 : 64; }
-
-namespace {
-
-Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffer& g, int lightSamples,
-                  uint64_t seed) {
-    Image img(g.width, g.height);
-    const int perSample = std::max(1, lightSamples / g.samplesPerPixel);
-    const bool sampled = lights.hasEmitters() || lights.hasEnvironment();
-    tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 16, 0, g.width, 16), [&](const auto& r) {
-        for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
-            for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
-                vec3 sum(0.0f);
-                for (int s = 0; s < g.samplesPerPixel; ++s) {
-                    const GSample& gs = g.at(x, y, s);
-                    if (!gs.hit) {
-                        sum += lights.environment(gs.viewDir);
-                        continue;
-                    }
-                    const vec3 wo = -gs.viewDir;
-                    vec3 l = gs.surface.emission;
-                    if (!sampled) {
-                        l += directFromDeltaLights(rays, lights, gs.surface, wo);
-                    } else {
-                        Rng rng(hashSeed(seed, uint64_t(y) << 32 | uint32_t(x), uint64_t(s)), 0x5eed);
-                        vec3 acc(0.0f);
-                        for (int k = 0; k < perSample; ++k) acc += estimateDirect(rays, lights, gs.surface, wo, rng);
-                        l += acc / float(perSample);
-                    }
-                    sum += l;
-                }
-                img.at(x, y) = sum / float(g.samplesPerPixel);
-            }
-        }
-    });
-    return img;
-}
-
-}  // namespace
+int defaultSpp(RenderMode mode) { return mode == RenderMode::Reference ? 64 : 16; }
 
 Result<Image> renderImage(const Scene& scene, const RenderOptions& options, RenderStats* stats) {
     if (scene.triangleCount() == 0) return Error{"the scene has no triangles"};
@@ -68,10 +32,45 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
     const int spp = options.spp > 0 ? options.spp : defaultSpp(options.mode);
     Image image;
     RenderStats local;
-    if (options.mode == RenderMode::Direct) {
+    if (options.mode == RenderMode::Vct || options.mode == RenderMode::Ao) {
+        const auto g0 = std::chrono::steady_clock::now();
+        const GBuffer g = renderGBuffer(rays, *camera, options.aa, options.seed);
+        VctOptions vo;
+        vo.voxelResolution = options.voxelResolution;
+        vo.bounces = options.bounces;
+        vo.diffuseCones = options.diffuseCones;
+        vo.coneApertureDeg = options.coneApertureDeg;
+        vo.stepFactor = options.stepFactor;
+        vo.maxDistance = options.maxDistance;
+        vo.anisotropic = options.anisotropic;
+        vo.aoStrength = options.aoStrength;
+        vo.aoOnly = options.mode == RenderMode::Ao;
+        vo.lightSamples = spp;
+        vo.seed = options.seed;
+        vo.maxMemoryBytes = options.maxMemoryBytes;
+        StageTimes times;
+        times["gbuffer"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
+        Result<Image> img = renderVct(scene, rays, lights, g, vo, &times);
+        if (!img) return img.error();
+        image = std::move(img).value();
+        local.samplesPerPixel = options.aa;
+        local.stageMs = times;
+    } else if (options.mode == RenderMode::Direct) {
         const GBuffer g = renderGBuffer(rays, *camera, options.aa, options.seed);
         image = shadeDirect(rays, lights, g, spp, options.seed);
         local.samplesPerPixel = options.aa;
+    } else if (options.mode == RenderMode::Voxels) {
+        OctreeOptions oo;
+        oo.anisotropic = options.anisotropic;
+        oo.maxBytes = options.maxMemoryBytes;
+        Result<Octree> octree = buildSceneOctree(scene, options.voxelResolution, oo);
+        if (!octree) return octree.error();
+        const int level = options.level < 0 ? octree->leafLevel : options.level;
+        if (level > octree->leafLevel)
+            return Error{fmt::format("--level {} is deeper than the leaf level {} (R = {})", level, octree->leafLevel,
+                                     options.voxelResolution)};
+        image = renderVoxelView(*octree, *camera, level, options.anisotropic);
+        local.samplesPerPixel = 1;
     } else {
         PathTracerOptions pt;
         pt.spp = spp;

@@ -1,9 +1,13 @@
 // The render modes behind `vct render`. Each mode is a list of passes over plain data:
 //   direct:    G-buffer → direct light (exact delta lights; emitters and sky sampled)
 //   reference: the unidirectional path tracer (reference/path_tracer.h)
+//   vct:       G-buffer → the voxel cone tracing pipeline of render/vct.h (the default)
+//   ao:        G-buffer → octree → ambient occlusion from the diffuse cones
+//   voxels:    voxelize → octree → filter → a ray-marched view of one level (debug)
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 
 #include "vct/core/result.h"
@@ -12,10 +16,10 @@
 
 namespace vct {
 
-enum class RenderMode { Direct, Reference };
+enum class RenderMode { Vct, Ao, Direct, Reference, Voxels };
 
 struct RenderOptions {
-    RenderMode mode = RenderMode::Direct;
+    RenderMode mode = RenderMode::Vct;
     int width = 640;
     int height = 360;
     int bounces = 1;        // reflections after light leaves its source (reference mode)
@@ -24,6 +28,16 @@ struct RenderOptions {
     uint64_t seed = 1;
     double timeLimitS = 0;  // reference: stop after the pass that crosses it (0 = none)
     bool progress = false;  // progress on stderr
+    int voxelResolution = 256;  // R for the modes that build an octree
+    bool anisotropic = false;
+    int level = -1;             // voxels: the level shown (-1 = the leaf level)
+    uint64_t maxMemoryBytes = 0;  // octree pools limit (0 = none)
+    // Cone tracing (vct, ao); see render/vct.h.
+    int diffuseCones = 6;
+    float coneApertureDeg = 60.0f;
+    float stepFactor = 0.5f;
+    float maxDistance = 0.0f;  // metres, 0 = the voxel region's diagonal
+    float aoStrength = 0.0f;
 };
 
 int defaultSpp(RenderMode mode);
@@ -32,6 +46,7 @@ struct RenderStats {
     int samplesPerPixel = 0;  // reference: completed paths per pixel
     double seconds = 0.0;
     uint64_t rays = 0;  // reference: primary + secondary + shadow rays traced (approximate)
+    std::map<std::string, double> stageMs;  // vct, ao: milliseconds per stage
 };
 
 /// Renders the scene; errors for a degenerate camera, an empty scene or bad sizes.

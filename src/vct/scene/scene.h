@@ -96,12 +96,6 @@ struct Environment {
     float scale = 1.0f;  // multiplies the map
 };
 
-struct RenderSettings {
-    int width = 640;
-    int height = 360;
-    int voxelResolution = 256;
-    int bounces = 1;
-};
 
 struct Bounds {
     vec3 min{std::numeric_limits<float>::max()};
@@ -113,6 +107,14 @@ struct Bounds {
     bool empty() const { return min.x > max.x; }
     vec3 center() const { return 0.5f * (min + max); }
     vec3 extent() const { return max - min; }
+};
+
+struct RenderSettings {
+    int width = 640;
+    int height = 360;
+    int voxelResolution = 256;  // R, a power of two in 16..1024
+    int bounces = 1;
+    std::optional<Bounds> voxelRegion;  // render.voxel_region; absent = fitted to the scene
 };
 
 struct Scene {

@@ -1,0 +1,53 @@
+#include "vct/cone/cone_trace.h"
+
+#include <algorithm>
+
+#include "vct/octree/sample.h"
+
+namespace vct {
+
+float litSideVisibility(vec3 normal, vec3 lightDir, float opacity, vec3 dir) {
+    if (opacity <= 0.0f) return 1.0f;
+    const vec3 n = normal / opacity;
+    const float len = glm::length(n);
+    if (len < 1e-4f || glm::dot(lightDir, lightDir) <= 0.0f) return 1.0f;
+    const vec3 lit = glm::dot(n, lightDir) >= 0.0f ? n / len : -n / len;
+    // The cone looks along dir, so it sees the face whose normal points back along −dir.
+    const float facing = glm::dot(lit, -dir);
+    const float t = std::clamp(facing * 2.5f + 0.5f, 0.0f, 1.0f);
+    const float v = t * t * (3.0f - 2.0f * t);
+    return 1.0f + (v - 1.0f) * std::min(len, 1.0f);
+}
+
+ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle, const ConeOptions& options) {
+    ConeResult res;
+    const float r = float(o.grid.resolution);
+    const float maxDistance = options.maxDistance > 0.0f ? options.maxDistance : r * std::sqrt(3.0f);
+    const float leaf = float(o.leafLevel);
+    float transmittance = 1.0f;
+    for (float t = 0.0f; t < maxDistance && transmittance > 0.01f;) {
+        const float diameter = std::max(1.0f, 2.0f * t * tanHalfAngle);
+        const vec3 p = origin + t * dir;
+        if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) break;
+        const float level = std::max(0.0f, leaf - std::log2(diameter));
+        const float step = options.stepFactor * diameter;
+        const VoxelSample s = options.anisotropic ? sampleOctree(o, p, level, dir) : sampleOctree(o, p, level);
+        ++res.samples;
+        if (s.opacity > 1e-6f) {
+            // Opacity is per sample spacing of its level (≈ the diameter, the level being chosen so).
+            const float a = std::min(s.opacity, 1.0f);
+            const float corrected = 1.0f - std::pow(1.0f - a, step / diameter);
+            const float weight = transmittance * corrected / s.opacity;  // un-premultiplies
+            const float visible = litSideVisibility(s.normal, s.lightDir, s.opacity, dir);
+            res.radiance += weight * visible * s.radiance;
+            res.emission += weight * s.emission;
+            res.occlusion += transmittance * corrected / (1.0f + options.aoFalloff * t);
+            transmittance *= 1.0f - corrected;
+        }
+        t += step;
+    }
+    res.opacity = 1.0f - transmittance;
+    return res;
+}
+
+}  // namespace vct

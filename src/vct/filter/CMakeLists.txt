@@ -1,0 +1,1 @@
+target_sources(vct_lib PRIVATE mipmap.cpp)

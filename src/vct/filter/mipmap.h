@@ -1,0 +1,28 @@
+// Pre-filtering of the octree (paper §4.2, "mipmapping"): inner bricks from their children,
+// bottom-up level by level.
+//
+// Isotropic: a parent sample is the 3×3×3 tent filter of the child-level corner lattice around it
+// (weights 1/8 centre, 1/16 face, 1/32 edge, 1/64 corner), applied to premultiplied values, so
+// empty space counts as zero and the mean is conserved.
+//
+// Anisotropic (the same plus, per sample, 6 directional values): for direction +X, the three
+// child-lattice layers x = −1, 0, +1 around the sample, each tent-filtered across (y, z) with the
+// 2D weights 1/4 centre, 1/8 edge, 1/16 corner, composited front to back along +X (from −1 to
+// +1). The outer layers are half a child spacing thick, the middle one a whole spacing, so layer
+// opacities are corrected to their thickness, α' = 1 − (1 − α)^t, and the result is the opacity
+// across one parent sample spacing along the direction. Colour-like values follow the corrected
+// opacities. Children on the leaf level have no directions: their isotropic values are used.
+// See docs/octree.md for the derivation and the expected values of the tests.
+#pragma once
+
+#include "vct/octree/octree.h"
+
+namespace vct {
+
+/// Filters every inner level from the level below, bottom-up (all attributes).
+void filterOctree(Octree& octree);
+
+/// Filters one inner level from the level below; `hood` is levelNeighborhood() of `level`.
+void filterLevel(Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& hood);
+
+}  // namespace vct

@@ -1,0 +1,183 @@
+#include "vct/inject/inject.h"
+
+#include <algorithm>
+
+#include <tbb/parallel_for.h>
+
+#include "vct/core/rng.h"
+#include "vct/render/surface.h"
+
+namespace vct {
+namespace {
+
+struct Splat {
+    uint32_t cell;
+    vec3 radianceArea;  // ρ·Φ/π, W/sr
+    vec3 toLight;
+};
+
+uint32_t lookupCell(const Voxelization& voxels, ivec3 c) {
+    const int r = voxels.grid.resolution;
+    if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= r || c.y >= r || c.z >= r) return UINT32_MAX;
+    const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
+    const auto it = std::lower_bound(voxels.cells.begin(), voxels.cells.end(), key,
+                                     [](const VoxelCell& cell, uint32_t k) { return cell.morton < k; });
+    return (it != voxels.cells.end() && it->morton == key) ? uint32_t(it - voxels.cells.begin()) : UINT32_MAX;
+}
+
+// One light view: photons (i, j) of an n×n grid, each traced by `photon(i, j, rng, ray, flux)`
+// returning false for texels outside the light's support.
+template <typename PhotonFn>
+void traceView(const RayScene& rays, const Voxelization& voxels, int n, float footprint, uint64_t seed,
+               PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
+    std::vector<std::vector<Splat>> rows(static_cast<size_t>(n));
+    std::vector<uint64_t> traced(static_cast<size_t>(n), 0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
+        for (int j = r.begin(); j < r.end(); ++j) {
+            auto& row = rows[size_t(j)];
+            for (int i = 0; i < n; ++i) {
+                Rng rng(hashSeed(seed, uint64_t(j), uint64_t(i)), 0x1a7);
+                Ray ray;
+                vec3 flux;
+                if (!photon(i, j, rng, ray, flux)) continue;
+                ++traced[size_t(j)];
+                const Hit hit = rays.intersect(ray);
+                if (!hit.valid()) continue;
+                const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, footprint);
+                const uint32_t cell = findCell(voxels, voxels.grid.voxelFromWorld(sp.position));
+                if (cell == UINT32_MAX) continue;
+                const vec3 toLight = -glm::normalize(ray.dir);
+                row.push_back(Splat{cell, sp.albedo * flux * kInvPi, toLight});
+            }
+        }
+    });
+    for (int j = 0; j < n; ++j) {
+        stats.photons += traced[size_t(j)];
+        out.insert(out.end(), rows[size_t(j)].begin(), rows[size_t(j)].end());
+    }
+}
+
+}  // namespace
+
+uint32_t findCell(const Voxelization& voxels, vec3 p, float slack) {
+    const ivec3 c(glm::floor(p));
+    uint32_t found = lookupCell(voxels, c);
+    if (found != UINT32_MAX) return found;
+    // On (or within rounding of) a cell face, the surface may belong to the cell across it.
+    const vec3 f = p - vec3(c);
+    for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
+        ivec3 d(0);
+        if (f[a] < slack) d[a] = -1;
+        else if (f[a] > 1.0f - slack) d[a] = 1;
+        if (d[a] != 0) found = lookupCell(voxels, c + d);
+    }
+    return found;
+}
+
+std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelization& voxels,
+                                         const InjectionOptions& options, InjectionStats* statsOut) {
+    const Scene& scene = rays.scene();
+    const VoxelGrid& g = voxels.grid;
+    const float h = g.cellSize();
+    const float s = options.photonSpacing * h;  // metres
+    const vec3 centre = g.origin + vec3(0.5f * g.size);
+    const float radius = 0.5f * g.size * std::sqrt(3.0f);
+    InjectionStats stats;
+    std::vector<Splat> splats;
+
+    for (size_t li = 0; li < scene.lights.size(); ++li) {
+        const Light& light = scene.lights[li];
+        const uint64_t seed = hashSeed(options.seed, li);
+        if (light.type == LightType::Directional) {
+            if (maxComponent(light.irradiance) <= 0.0f) continue;
+            const vec3 d = light.direction;
+            vec3 t, b;
+            makeBasis(d, t, b);
+            const int n = std::max(1, int(std::ceil(2.0f * radius / s)));
+            const float step = 2.0f * radius / float(n);
+            const vec3 flux = light.irradiance * step * step;
+            traceView(rays, voxels, n, step, seed,
+                      [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
+                          const float u = -radius + (float(i) + rng.next()) * step;
+                          const float v = -radius + (float(j) + rng.next()) * step;
+                          ray = Ray{centre - d * (2.0f * radius) + u * t + v * b, d, 0.0f, 4.0f * radius};
+                          f = flux;
+                          return true;
+                      },
+                      splats, stats);
+            continue;
+        }
+        if (maxComponent(light.intensity) <= 0.0f) continue;
+        // Perspective views from the light: a face of a cube map (point) or the plane covering the
+        // cone (spot), at an angular spacing that puts photons ≤ s apart at the farthest corner.
+        float farthest = 0.0f;
+        for (int k = 0; k < 8; ++k) {
+            const vec3 corner = g.origin + g.size * vec3(float(k & 1), float((k >> 1) & 1), float(k >> 2));
+            farthest = std::max(farthest, glm::length(corner - light.position));
+        }
+        const float angular = s / std::max(farthest, 1e-6f);
+        struct Face {
+            vec3 forward, right, up;
+            float extent;  // half-size of the image plane at unit distance
+        };
+        std::vector<Face> faces;
+        if (light.type == LightType::Spot) {
+            vec3 r, u;
+            makeBasis(light.direction, r, u);
+            const float tanOuter = std::tan(std::acos(std::clamp(light.cosOuter, -1.0f, 1.0f)));
+            faces.push_back({light.direction, r, u, std::min(tanOuter, 1e3f)});
+        } else {
+            const vec3 axes[3] = {vec3(1, 0, 0), vec3(0, 1, 0), vec3(0, 0, 1)};
+            for (int a = 0; a < 3; ++a)
+                for (float sign : {1.0f, -1.0f}) {
+                    const vec3 f = sign * axes[a];
+                    faces.push_back({f, axes[(a + 1) % 3], axes[(a + 2) % 3], 1.0f});
+                }
+        }
+        for (size_t fi = 0; fi < faces.size(); ++fi) {
+            const Face& face = faces[fi];
+            const int n = std::clamp(int(std::ceil(2.0f * face.extent / angular)), 1, 4096);
+            const float step = 2.0f * face.extent / float(n);
+            traceView(rays, voxels, n, s, hashSeed(seed, fi),
+                      [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
+                          const float u = -face.extent + (float(i) + rng.next()) * step;
+                          const float v = -face.extent + (float(j) + rng.next()) * step;
+                          const vec3 dir = face.forward + u * face.right + v * face.up;
+                          const float len2 = glm::dot(dir, dir);
+                          const vec3 unit = dir / std::sqrt(len2);
+                          float falloff = 1.0f;
+                          if (light.type == LightType::Spot) {
+                              falloff = spotFalloff(light, glm::dot(unit, light.direction));
+                              if (falloff <= 0.0f) return false;
+                          }
+                          // Solid angle of the texel: step² · cos³ / 1 at unit distance.
+                          const float dOmega = step * step / (len2 * std::sqrt(len2));
+                          f = light.intensity * (falloff * dOmega);
+                          ray = Ray{light.position, unit};
+                          return true;
+                      },
+                      splats, stats);
+        }
+    }
+
+    // Reduce in a fixed order (the splat list is in light, row, column order).
+    std::vector<CellLight> out(voxels.cells.size());
+    std::vector<vec3> sum(voxels.cells.size(), vec3(0.0f)), dir(voxels.cells.size(), vec3(0.0f));
+    for (const Splat& sp : splats) {
+        sum[sp.cell] += sp.radianceArea;
+        dir[sp.cell] += luminance(sp.radianceArea) * sp.toLight;
+    }
+    stats.splatted = splats.size();
+    const float h2 = h * h;
+    tbb::parallel_for(size_t(0), out.size(), [&](size_t c) {
+        const VoxelCell& cell = voxels.cells[c];
+        if (cell.area <= 0.0f) return;
+        out[c].radiance = cell.opacity * sum[c] / (cell.area * h2);
+        const float len = glm::length(dir[c]);
+        if (len > 0.0f) out[c].lightDir = cell.opacity * dir[c] / len;
+    });
+    if (statsOut) *statsOut = stats;
+    return out;
+}
+
+}  // namespace vct

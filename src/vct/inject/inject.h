@@ -1,0 +1,47 @@
+// Light injection (paper §5.1): the scene is rendered from each delta light — directional:
+// orthographic over the voxel region; spot: perspective over its cone; point: six cube faces —
+// and every light-view texel that sees a surface is a photon, splatted into the voxel cell it hits.
+//
+// Resolution: photons are at most `photonSpacing` cells apart where they land (default ½ cell,
+// about four photons per cell face turned towards the light), so no lit leaf is missed.
+//
+// Energy: a photon carries flux Φ (directional: E⊥·s², s the photon spacing in metres; spot and
+// point: I(ω)·ΔΩ of its texel) and lands on a patch of area a = Φ-footprint/cosθ, so its
+// contribution to outgoing radiance × area is L·a = ρ·Φ/π, whatever the incidence. A cell's
+// radiance is Σ ρΦ/π over its photons divided by the cell's *whole* surface area (from the
+// voxelization): the mean over all its surface, shadowed parts counting as zero. A uniformly lit
+// plane stores E·ρ/π on average whatever the voxel size or light-view resolution; a cell half in
+// shadow half of it. Per cell, the count of photons varies by the light-view sampling (stratified
+// jitter keeps it unbiased).
+//
+// The light direction (towards the light, radiance-weighted mean) is stored with the radiance so
+// that cones can tell the lit side of a thin wall from the unlit one (cone/cone_trace.h).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vct/octree/octree.h"
+#include "vct/render/ray_scene.h"
+
+namespace vct {
+
+struct InjectionOptions {
+    float photonSpacing = 0.5f;  // cells
+    uint64_t seed = 1;
+};
+
+struct InjectionStats {
+    uint64_t photons = 0;   // light-view texels traced
+    uint64_t splatted = 0;  // photons that landed in a voxel cell
+};
+
+/// Direct light of every delta light of the scene, reflected by each voxel cell's surface.
+std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelization& voxels,
+                                         const InjectionOptions& options, InjectionStats* stats = nullptr);
+
+/// Index of the cell containing voxel-space point p in voxels.cells, or UINT32_MAX. Points within
+/// `slack` cells of a face also try the neighbour across it (a hit on a cell face).
+uint32_t findCell(const Voxelization& voxels, vec3 p, float slack = 1e-3f);
+
+}  // namespace vct

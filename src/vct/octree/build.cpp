@@ -1,0 +1,326 @@
+// Octree construction, top-down level by level (paper §4.1; OpenGL Insights ch. 22 §22.5):
+// flag → allocate child tiles → initialise, from the root to the leaves, then bricks.
+#include <algorithm>
+#include <bit>
+#include <chrono>
+
+#include <tbb/parallel_for.h>
+
+#include <fmt/format.h>
+
+#include "vct/filter/mipmap.h"
+#include "vct/octree/octree.h"
+
+namespace vct {
+
+using svo::kNull;
+
+void BrickPool::resize(uint32_t bricks) {
+    count = bricks;
+    const size_t n = size_t(bricks) * svo::kBrickSamples;
+    opacity.assign(n, 0.0f);
+    for (auto* a : {&color, &normal, &emission, &radiance, &lightDir}) a->assign(n, vec3(0.0f));
+}
+
+size_t BrickPool::bytes() const { return opacity.size() * sizeof(float) + 5 * color.size() * sizeof(vec3); }
+
+void DirectionalPool::resize(uint32_t bricks) {
+    count = bricks;
+    const size_t n = size_t(bricks) * svo::kFaces * svo::kBrickSamples;
+    opacity.assign(n, 0.0f);
+    for (auto* a : {&color, &emission, &radiance}) a->assign(n, vec3(0.0f));
+}
+
+size_t DirectionalPool::bytes() const { return opacity.size() * sizeof(float) + 3 * color.size() * sizeof(vec3); }
+
+size_t Octree::nodeBytes() const {
+    return nodes.size() * sizeof(svo::Node) + nodeKey.size() * sizeof(uint32_t) +
+           neighbors.size() * sizeof(neighbors[0]) + levelStart.size() * sizeof(uint32_t);
+}
+
+uint32_t Octree::findNode(int level, ivec3 c) const {
+    const int n = 1 << level;
+    if (level < 0 || level > leafLevel || c.x < 0 || c.y < 0 || c.z < 0 || c.x >= n || c.y >= n || c.z >= n)
+        return kNull;
+    const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
+    const auto begin = nodeKey.begin() + levelStart[size_t(level)];
+    const auto end = nodeKey.begin() + levelStart[size_t(level) + 1];
+    const auto it = std::lower_bound(begin, end, key);
+    return (it != end && *it == key) ? uint32_t(it - nodeKey.begin()) : kNull;
+}
+
+namespace {
+
+constexpr size_t kNodeRecordBytes = sizeof(svo::Node) + sizeof(uint32_t) + svo::kFaces * sizeof(uint32_t);
+constexpr size_t kBrickBytes = svo::kBrickSamples * sizeof(svo::SampleAttributes);
+constexpr size_t kDirectionalBrickBytes = svo::kBrickSamples * svo::kFaces * sizeof(svo::DirectionalAttributes);
+
+// First index of the cells inside the node with `key` at `level` (cells are Morton-sorted).
+size_t firstCell(const std::vector<VoxelCell>& cells, uint32_t key, int shift) {
+    const uint64_t lo = uint64_t(key) << shift;
+    return size_t(std::lower_bound(cells.begin(), cells.end(), lo,
+                                   [](const VoxelCell& c, uint64_t k) { return uint64_t(c.morton) < k; }) -
+                  cells.begin());
+}
+
+Error limitError(const char* what, uint64_t need, uint64_t limit) {
+    return Error{fmt::format("octree: the {} would need {:.1f} MiB, over the limit of {:.1f} MiB (--max-memory); "
+                             "lower the voxel resolution",
+                             what, double(need) / 1048576.0, double(limit) / 1048576.0)};
+}
+
+}  // namespace
+
+std::vector<std::array<uint32_t, 27>> levelNeighborhood(const Octree& octree, int level,
+                                                        const std::vector<std::array<uint32_t, 27>>& parentLevel) {
+    const uint32_t start = octree.levelStart[size_t(level)];
+    std::vector<std::array<uint32_t, 27>> out(octree.levelNodeCount(level));
+    if (level == 0) {
+        out[0].fill(kNull);
+        out[0][13] = 0;
+        return out;
+    }
+    const uint32_t parentStart = octree.levelStart[size_t(level) - 1];
+    const uint32_t parents = octree.levelNodeCount(level - 1);
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, parents, 256), [&](const tbb::blocked_range<uint32_t>& r) {
+        for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
+            const svo::Node& parent = octree.nodes[parentStart + pi];
+            if (parent.children == kNull) continue;
+            const auto& pn = parentLevel[pi];
+            for (uint32_t ci = 0; ci < 8; ++ci) {
+                const ivec3 bits(int(ci & 1), int((ci >> 1) & 1), int((ci >> 2) & 1));
+                auto& entry = out[parent.children + ci - start];
+                for (int dz = -1; dz <= 1; ++dz)
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx) {
+                            const ivec3 q = bits + ivec3(dx, dy, dz);  // in [−1, 2]: the parent's tile ± 1
+                            const ivec3 po((q.x + 2) / 2 - 1, (q.y + 2) / 2 - 1, (q.z + 2) / 2 - 1);
+                            const uint32_t np = pn[size_t((po.x + 1) + 3 * (po.y + 1) + 9 * (po.z + 1))];
+                            uint32_t n = kNull;
+                            if (np != kNull && octree.nodes[np].children != kNull)
+                                n = octree.nodes[np].children + svo::childIndex(uint32_t(q.x & 1), uint32_t(q.y & 1),
+                                                                                uint32_t(q.z & 1));
+                            entry[size_t((dx + 1) + 3 * (dy + 1) + 9 * (dz + 1))] = n;
+                        }
+            }
+        }
+    });
+    return out;
+}
+
+Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOptions& options) {
+    const int resolution = voxels.grid.resolution;
+    VCT_CHECK(resolution >= 2 && std::has_single_bit(unsigned(resolution)));
+    if (voxels.cells.empty()) return Error{"octree: the scene has no surface inside the voxel region"};
+    Octree o;
+    o.grid = voxels.grid;
+    o.leafLevel = std::countr_zero(unsigned(resolution)) - 1;
+    o.fragments = voxels.fragments;
+    o.anisotropic = options.anisotropic;
+    const int cellLevel = o.leafLevel + 1;
+
+    o.nodes.push_back(svo::Node{});
+    o.nodeKey.push_back(0);
+    o.levelStart = {0, 1};
+    std::vector<uint8_t> holdsData = {1};  // per node: contains voxel cells
+    for (int level = 0; level <= o.leafLevel; ++level) {
+        const uint32_t begin = o.levelStart[size_t(level)], end = o.levelStart[size_t(level) + 1];
+        const int shift = 3 * (cellLevel - level);
+        // Flag: a node holds data if some cell's key has its key as prefix.
+        tbb::parallel_for(tbb::blocked_range<uint32_t>(begin, end, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+            for (uint32_t n = r.begin(); n < r.end(); ++n) {
+                const size_t first = firstCell(voxels.cells, o.nodeKey[n], shift);
+                holdsData[n] = first < voxels.cells.size() &&
+                               (uint64_t(voxels.cells[first].morton) >> shift) == uint64_t(o.nodeKey[n]);
+            }
+        });
+        if (level == o.leafLevel) break;
+        // Allocate: an exclusive prefix sum over the flags numbers the child tiles.
+        uint32_t tiles = 0;
+        for (uint32_t n = begin; n < end; ++n) {
+            if (!holdsData[n]) continue;
+            o.nodes[n].children = end + svo::kTileNodes * tiles++;
+        }
+        const uint64_t nodeCount = uint64_t(end) + uint64_t(svo::kTileNodes) * tiles;
+        if (nodeCount >= kNull) return Error{fmt::format("octree: {} nodes exceed the node pool's 32-bit index", nodeCount)};
+        if (options.maxBytes && nodeCount * kNodeRecordBytes > options.maxBytes)
+            return limitError("node pool", nodeCount * kNodeRecordBytes, options.maxBytes);
+        // Initialise the new tiles: empty nodes whose keys extend their parent's.
+        o.nodes.resize(nodeCount);
+        o.nodeKey.resize(nodeCount);
+        holdsData.resize(nodeCount, 0);
+        tbb::parallel_for(tbb::blocked_range<uint32_t>(begin, end, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+            for (uint32_t n = r.begin(); n < r.end(); ++n) {
+                const uint32_t t = o.nodes[n].children;
+                if (t == kNull) continue;
+                for (uint32_t c = 0; c < 8; ++c) o.nodeKey[t + c] = (o.nodeKey[n] << 3) | c;
+            }
+        });
+        o.levelStart.push_back(uint32_t(nodeCount));
+    }
+
+    // Bricks: one per node that holds data, numbered in node order (so by level, root first).
+    o.levelBrickStart.assign(size_t(o.levels()) + 1, 0);
+    uint32_t bricks = 0;
+    for (int level = 0; level <= o.leafLevel; ++level) {
+        o.levelBrickStart[size_t(level)] = bricks;
+        for (uint32_t n = o.levelStart[size_t(level)]; n < o.levelStart[size_t(level) + 1]; ++n)
+            if (holdsData[n]) o.nodes[n].brick = bricks++;
+    }
+    o.levelBrickStart[size_t(o.levels())] = bricks;
+    const uint32_t innerBricks = o.levelBrickStart[size_t(o.leafLevel)];
+    const uint64_t total = uint64_t(o.nodes.size()) * kNodeRecordBytes + uint64_t(bricks) * kBrickBytes +
+                           (options.anisotropic ? uint64_t(innerBricks) * kDirectionalBrickBytes : 0);
+    if (options.maxBytes && total > options.maxBytes) return limitError("node and brick pools", total, options.maxBytes);
+    o.bricks.resize(bricks);
+    if (options.anisotropic) o.directional.resize(innerBricks);
+
+    // Face neighbour links, from the 26-neighbourhoods computed top-down.
+    o.neighbors.assign(o.nodes.size(), {kNull, kNull, kNull, kNull, kNull, kNull});
+    std::vector<std::array<uint32_t, 27>> hood;
+    for (int level = 0; level <= o.leafLevel; ++level) {
+        hood = levelNeighborhood(o, level, hood);
+        const uint32_t start = o.levelStart[size_t(level)];
+        for (uint32_t i = 0; i < hood.size(); ++i) {
+            const auto& h = hood[i];
+            o.neighbors[start + i] = {h[12], h[14], h[10], h[16], h[4], h[22]};
+        }
+    }
+    return o;
+}
+
+namespace {
+
+// Calls fn(brick, block) for every leaf with a brick, where block holds the indices (into
+// voxels.cells, or kNull) of the 4×4×4 cells around the leaf: its own 2×2×2 and a one-cell shell
+// taken from the 26 neighbouring leaves. Multi-threaded over leaves.
+template <typename Fn>
+void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
+    const int leaf = o.leafLevel;
+    std::vector<std::array<uint32_t, 27>> hood;
+    for (int level = 0; level <= leaf; ++level) hood = levelNeighborhood(o, level, hood);
+    const uint32_t start = o.levelStart[size_t(leaf)];
+    const uint32_t count = o.levelNodeCount(leaf);
+    // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
+    std::vector<uint32_t> cellBegin(count), cellCount(count);
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+        for (uint32_t i = r.begin(); i < r.end(); ++i) {
+            const uint32_t key = o.nodeKey[start + i];
+            const size_t first = firstCell(voxels.cells, key, 3);
+            size_t last = first;
+            while (last < voxels.cells.size() && (voxels.cells[last].morton >> 3) == key) ++last;
+            cellBegin[i] = uint32_t(first);
+            cellCount[i] = uint32_t(last - first);
+        }
+    });
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 256), [&](const tbb::blocked_range<uint32_t>& r) {
+        std::array<uint32_t, 64> block;
+        for (uint32_t i = r.begin(); i < r.end(); ++i) {
+            const svo::Node& node = o.nodes[start + i];
+            if (node.brick == kNull) continue;
+            block.fill(kNull);
+            for (int k = 0; k < 27; ++k) {
+                const uint32_t nb = hood[i][size_t(k)];
+                if (nb == kNull) continue;
+                const ivec3 off(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
+                const uint32_t j = nb - start;
+                for (uint32_t c = cellBegin[j]; c < cellBegin[j] + cellCount[j]; ++c) {
+                    const uint32_t local = voxels.cells[c].morton & 7u;
+                    // Block coordinate: 2·offset + local bit + 1, keep those in [0, 4).
+                    const ivec3 bc = 2 * off + ivec3(int(local & 1), int((local >> 1) & 1), int(local >> 2)) + 1;
+                    if (bc.x < 0 || bc.y < 0 || bc.z < 0 || bc.x > 3 || bc.y > 3 || bc.z > 3) continue;
+                    block[size_t(bc.x + 4 * bc.y + 16 * bc.z)] = c;
+                }
+            }
+            fn(node.brick, block);
+        }
+    });
+}
+
+// The 8 cells around corner (sx, sy, sz) of the leaf are block cells (s + {0,1})³, summed in this
+// fixed order so that every brick sharing the corner gets the same bits.
+template <typename Fn>
+void forCornerCells(const std::array<uint32_t, 64>& block, uint32_t sx, uint32_t sy, uint32_t sz, Fn&& fn) {
+    for (uint32_t cz = 0; cz < 2; ++cz)
+        for (uint32_t cy = 0; cy < 2; ++cy)
+            for (uint32_t cx = 0; cx < 2; ++cx) {
+                const uint32_t c = block[(sx + cx) + 4 * (sy + cy) + 16 * (sz + cz)];
+                if (c != kNull) fn(c);
+            }
+}
+
+}  // namespace
+
+void writeLeafBricks(Octree& o, const Voxelization& voxels) {
+    BrickPool& b = o.bricks;
+    forEachLeafBlock(o, voxels, [&](uint32_t brick, const std::array<uint32_t, 64>& block) {
+        for (uint32_t sz = 0; sz < 3; ++sz)
+            for (uint32_t sy = 0; sy < 3; ++sy)
+                for (uint32_t sx = 0; sx < 3; ++sx) {
+                    float a = 0.0f;
+                    vec3 col(0.0f), nrm(0.0f), em(0.0f);
+                    forCornerCells(block, sx, sy, sz, [&](uint32_t c) {
+                        const VoxelCell& cell = voxels.cells[c];
+                        a += cell.opacity;
+                        col += cell.color;
+                        nrm += cell.normal;
+                        em += cell.emission;
+                    });
+                    const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
+                    b.opacity[s] = a * 0.125f;
+                    b.color[s] = col * 0.125f;
+                    b.normal[s] = nrm * 0.125f;
+                    b.emission[s] = em * 0.125f;
+                }
+    });
+}
+
+void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<CellLight>& light) {
+    VCT_CHECK_EQ(light.size(), voxels.cells.size());
+    BrickPool& b = o.bricks;
+    forEachLeafBlock(o, voxels, [&](uint32_t brick, const std::array<uint32_t, 64>& block) {
+        for (uint32_t sz = 0; sz < 3; ++sz)
+            for (uint32_t sy = 0; sy < 3; ++sy)
+                for (uint32_t sx = 0; sx < 3; ++sx) {
+                    vec3 rad(0.0f), dir(0.0f);
+                    forCornerCells(block, sx, sy, sz, [&](uint32_t c) {
+                        rad += light[c].radiance;
+                        dir += light[c].lightDir;
+                    });
+                    const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
+                    b.radiance[s] = rad * 0.125f;
+                    b.lightDir[s] = dir * 0.125f;
+                }
+    });
+}
+
+Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const OctreeOptions& options,
+                                OctreeTimings* timings) {
+    using Clock = std::chrono::steady_clock;
+    auto ms = [](Clock::time_point a, Clock::time_point b) {
+        return std::chrono::duration<double, std::milli>(b - a).count();
+    };
+    Result<VoxelGrid> grid = makeVoxelGrid(scene, resolution);
+    if (!grid) return grid.error();
+    const auto t0 = Clock::now();
+    const Voxelization voxels = voxelize(scene, *grid);
+    const auto t1 = Clock::now();
+    Result<Octree> o = buildOctreeStructure(voxels, options);
+    if (!o) return o;
+    writeLeafBricks(*o, voxels);
+    const auto t2 = Clock::now();
+    filterOctree(*o);
+    const auto t3 = Clock::now();
+    if (timings) *timings = OctreeTimings{ms(t0, t1), ms(t1, t2), ms(t2, t3)};
+    return o;
+}
+
+Result<Octree> buildOctree(const Voxelization& voxels, const OctreeOptions& options) {
+    Result<Octree> o = buildOctreeStructure(voxels, options);
+    if (!o) return o;
+    writeLeafBricks(*o, voxels);
+    filterOctree(*o);
+    return o;
+}
+
+}  // namespace vct

@@ -1,0 +1,112 @@
+// The sparse voxel octree (paper §4, OpenGL Insights ch. 22) built on the CPU from a voxelization:
+// node pool + brick pool (layout.h), built top-down level by level, leaf bricks filled from the
+// voxel cells, inner bricks filtered bottom-up (filter/mipmap.h).
+//
+// Space: voxel coordinates of the R³ grid (voxelize.h): cell (i,j,k) spans [i,i+1)×[j,j+1)×[k,k+1).
+// A node at level L spans R/2^L cells per axis; leaves (level log2(R) − 1) span 2 cells, so a leaf
+// brick's samples are one cell apart, at cell corners.
+//
+// Leaf samples: a sample at a cell corner is shared by up to 8 cells (and up to 8 leaves); its
+// value is the mean of those 8 cells' (premultiplied) values, empty cells counting as zero — a box
+// filter of the cells onto the corner lattice. Every brick holding a sample computes it from the
+// same cells in the same order, so shared samples are equal bit for bit (the border transfer of
+// the paper is built into the gather; see docs/octree.md).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "vct/core/math.h"
+#include "vct/core/result.h"
+#include "vct/octree/layout.h"
+#include "vct/voxelize/voxelize.h"
+
+namespace vct {
+
+struct OctreeOptions {
+    bool anisotropic = true;    // 6 directional values per sample on inner levels
+    uint64_t maxBytes = 0;      // 0 = no limit; else the build fails before allocating more
+};
+
+/// Flat arrays, one per attribute, indexed by brickSampleIndex (layout.h).
+struct BrickPool {
+    uint32_t count = 0;
+    std::vector<float> opacity;
+    std::vector<vec3> color, normal, emission, radiance, lightDir;
+    void resize(uint32_t bricks);
+    size_t bytes() const;
+};
+
+/// Directional values of the inner bricks (bricks [0, count) are the inner ones: bricks are
+/// allocated level by level from the root), indexed by directionalIndex (layout.h).
+struct DirectionalPool {
+    uint32_t count = 0;
+    std::vector<float> opacity;
+    std::vector<vec3> color, emission, radiance;
+    void resize(uint32_t bricks);
+    size_t bytes() const;
+};
+
+struct Octree {
+    VoxelGrid grid;
+    int leafLevel = 0;  // log2(R) − 1; levels 0..leafLevel
+    std::vector<svo::Node> nodes;
+    std::vector<uint32_t> nodeKey;     // Morton key of the node's coordinates at its level
+    std::vector<uint32_t> levelStart;  // nodes of level L are [levelStart[L], levelStart[L+1]), sorted by key
+    std::vector<std::array<uint32_t, svo::kFaces>> neighbors;  // face neighbours at the same level, or kNull
+    std::vector<uint32_t> levelBrickStart;  // bricks of level L: [levelBrickStart[L], levelBrickStart[L+1])
+    BrickPool bricks;
+    DirectionalPool directional;  // empty unless anisotropic
+    bool anisotropic = false;
+    uint64_t fragments = 0;
+
+    int levels() const { return leafLevel + 1; }
+    uint32_t levelNodeCount(int level) const { return levelStart[size_t(level) + 1] - levelStart[size_t(level)]; }
+    /// Node at `level` with integer coordinates c, or kNull if the octree has none there.
+    uint32_t findNode(int level, ivec3 c) const;
+    size_t nodeBytes() const;
+};
+
+/// Top-down build of the node pool and brick allocation (paper §4.1): per level, flag the nodes
+/// that contain voxel cells, give each flagged node a 2×2×2 child tile, initialise, repeat to the
+/// leaves; then one brick per node that holds data. Allocation uses an exclusive prefix sum over
+/// the flags — the deterministic equivalent of the paper's atomic counter: the same tiles, in key
+/// order whatever the thread schedule. Errors when options.maxBytes would be exceeded.
+Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOptions& options);
+
+/// Fills the leaf bricks' opacity, colour, normal and emission from the voxel cells (see the top
+/// comment).
+void writeLeafBricks(Octree& octree, const Voxelization& voxels);
+
+/// Light of one voxel cell (light injection), premultiplied like VoxelCell.
+struct CellLight {
+    vec3 radiance{0.0f};  // opacity × mean outgoing diffuse radiance over all the cell's surface
+    vec3 lightDir{0.0f};  // opacity × mean unit direction towards the light (radiance-weighted)
+};
+
+/// Fills the leaf bricks' radiance and light direction from per-cell light (indexed like
+/// voxels.cells), with the same box filter as writeLeafBricks.
+void writeLeafRadiance(Octree& octree, const Voxelization& voxels, const std::vector<CellLight>& light);
+
+/// The whole static build: structure, leaf bricks, filtering of the inner levels.
+Result<Octree> buildOctree(const Voxelization& voxels, const OctreeOptions& options);
+
+struct OctreeTimings {
+    double voxelizeMs = 0.0;
+    double buildMs = 0.0;   // structure + leaf bricks
+    double filterMs = 0.0;  // inner levels
+};
+
+/// From a scene: voxel grid at `resolution`, voxelization, build, filtering, timed.
+Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const OctreeOptions& options,
+                                OctreeTimings* timings = nullptr);
+
+/// The 26 same-level neighbours of every node of `level`, as an array of 27 entries per node
+/// (offset (dx,dy,dz) ∈ {−1,0,1}³ at (dx+1) + 3(dy+1) + 9(dz+1); entry 13 is the node itself),
+/// derived top-down from the parent level's — O(1) per node. Used by the passes that gather
+/// across node borders.
+std::vector<std::array<uint32_t, 27>> levelNeighborhood(const Octree& octree, int level,
+                                                        const std::vector<std::array<uint32_t, 27>>& parentLevel);
+
+}  // namespace vct

@@ -1,0 +1,220 @@
+#include "vct/render/vct.h"
+
+#include <atomic>
+#include <chrono>
+
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "vct/cone/cone_trace.h"
+#include "vct/filter/mipmap.h"
+#include "vct/inject/inject.h"
+#include "vct/render/direct.h"
+
+namespace vct {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+// Offset of a cone origin from the surface, in cells: the surface's own voxels spread one cell
+// on each side of it (corner samples box-filter the cells), so cones start clear of them.
+constexpr float kConeOriginOffset = 1.0f;
+
+struct GatherResult {
+    vec3 radiance{0.0f};
+    vec3 emissionAndSky{0.0f};
+    float occlusion = 0.0f;
+};
+
+// Cosine-weighted diffuse gather at voxel-space point p with normal n.
+GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n, float tanHalf,
+                           const ConeOptions& co, const LightSampler* sky) {
+    vec3 t, b;
+    makeBasis(n, t, b);
+    GatherResult g;
+    const vec3 origin = p + n * kConeOriginOffset;
+    for (size_t k = 0; k < cones.dirs.size(); ++k) {
+        const vec3 d = glm::normalize(cones.dirs[k].x * t + cones.dirs[k].y * b + cones.dirs[k].z * n);
+        const ConeResult r = traceCone(o, origin, d, tanHalf, co);
+        g.radiance += cones.weights[k] * r.radiance;
+        g.occlusion += cones.weights[k] * r.occlusion;
+        if (sky) g.emissionAndSky += cones.weights[k] * (r.emission + (1.0f - r.opacity) * sky->environment(d));
+    }
+    return g;
+}
+
+// A voxel-space gather at every cell: adds albedo × gathered light to the cells' radiance.
+// `emitters` gathers emission and sky (the first bounce of those lights), else voxel radiance.
+void voxelBounce(const Octree& o, const Voxelization& voxels, const ConeSet& cones, float tanHalf,
+                 const ConeOptions& co, const LightSampler& lights, bool emitters, std::vector<CellLight>& light) {
+    std::vector<vec3> added(voxels.cells.size(), vec3(0.0f));
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, voxels.cells.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t c = r.begin(); c < r.end(); ++c) {
+            const VoxelCell& cell = voxels.cells[c];
+            if (cell.opacity <= 0.0f || maxComponent(cell.color) <= 0.0f) continue;
+            const float len = glm::length(cell.normal);
+            if (len < 1e-6f) continue;
+            const vec3 n = cell.normal / len;
+            const vec3 p = vec3(mortonDecode(cell.morton)) + 0.5f;
+            const GatherResult g = gatherDiffuse(o, cones, p, n, tanHalf, co, emitters ? &lights : nullptr);
+            // cell.color is opacity × albedo: the result is premultiplied like the radiance.
+            added[c] = cell.color * (emitters ? g.emissionAndSky : g.radiance);
+        }
+    });
+    for (size_t c = 0; c < light.size(); ++c) {
+        if (maxComponent(added[c]) <= 0.0f) continue;
+        // The gathered light came over the normal's hemisphere: that side is lit too.
+        const float wOld = luminance(light[c].radiance), wNew = luminance(added[c]);
+        const VoxelCell& cell = voxels.cells[c];
+        const vec3 n = glm::normalize(cell.normal);
+        const vec3 dir = wOld * (glm::length(light[c].lightDir) > 0.0f ? glm::normalize(light[c].lightDir) : n) + wNew * n;
+        light[c].radiance += added[c];
+        if (glm::length(dir) > 0.0f) light[c].lightDir = cell.opacity * glm::normalize(dir);
+    }
+}
+
+}  // namespace
+
+ConeSet coneSet(int count) {
+    ConeSet s;
+    count = std::max(1, count);
+    s.dirs.push_back(vec3(0, 0, 1));
+    s.weights.push_back(1.0f);
+    const float theta = glm::radians(60.0f);
+    for (int k = 0; k < count - 1; ++k) {
+        const float phi = kTwoPi * float(k) / float(count - 1);
+        s.dirs.push_back(vec3(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)));
+        s.weights.push_back(std::cos(theta));  // equal solid angles: weight ∝ cos θ
+    }
+    float sum = 0.0f;
+    for (float w : s.weights) sum += w;
+    for (float& w : s.weights) w /= sum;
+    return s;
+}
+
+float glossyConeTanHalf(float exponent) {
+    return std::clamp(std::sqrt(2.0f / (std::max(exponent, 0.0f) + 2.0f)), std::tan(glm::radians(0.5f)),
+                      std::tan(glm::radians(40.0f)));
+}
+
+Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights, const GBuffer& g,
+                        const VctOptions& options, StageTimes* timesOut) {
+    StageTimes times;
+    auto t0 = Clock::now();
+    Result<VoxelGrid> grid = makeVoxelGrid(scene, options.voxelResolution);
+    if (!grid) return grid.error();
+    const Voxelization voxels = voxelize(scene, *grid);
+    times["voxelize"] = msSince(t0);
+    t0 = Clock::now();
+    OctreeOptions oo;
+    oo.anisotropic = options.anisotropic;
+    oo.maxBytes = options.maxMemoryBytes;
+    Result<Octree> built = buildOctreeStructure(voxels, oo);
+    if (!built) return built.error();
+    Octree& octree = *built;
+    writeLeafBricks(octree, voxels);
+    times["build"] = msSince(t0);
+
+    const float cellsPerMetre = float(grid->resolution) / grid->size;
+    ConeOptions co;
+    co.stepFactor = options.stepFactor;
+    co.maxDistance = options.maxDistance > 0.0f ? options.maxDistance * cellsPerMetre : 0.0f;
+    co.anisotropic = options.anisotropic;
+    co.aoFalloff = (options.aoFalloff > 0.0f ? options.aoFalloff : 8.0f / grid->size) / cellsPerMetre;
+    const ConeSet cones = coneSet(options.diffuseCones);
+    const float tanHalf = std::tan(glm::radians(std::clamp(options.coneApertureDeg, 1.0f, 179.0f) * 0.5f));
+
+    std::vector<CellLight> cellLight;
+    const bool needLight = !options.aoOnly && options.bounces >= 1;
+    if (needLight) {
+        t0 = Clock::now();
+        InjectionOptions io;
+        io.seed = options.seed;
+        cellLight = injectDeltaLights(rays, voxels, io);
+        times["inject"] = msSince(t0);
+        if (lights.hasEmitters() || lights.hasEnvironment()) {
+            t0 = Clock::now();
+            filterOctree(octree);  // emission on every level, for the emitter gather
+            times["filter"] += msSince(t0);
+            t0 = Clock::now();
+            voxelBounce(octree, voxels, cones, tanHalf, co, lights, true, cellLight);
+            times["inject_emitters_sky"] = msSince(t0);
+        }
+        t0 = Clock::now();
+        writeLeafRadiance(octree, voxels, cellLight);
+        filterOctree(octree);
+        times["filter"] += msSince(t0);
+        for (int b = 2; b <= options.bounces; ++b) {
+            t0 = Clock::now();
+            voxelBounce(octree, voxels, cones, tanHalf, co, lights, false, cellLight);
+            writeLeafRadiance(octree, voxels, cellLight);
+            filterOctree(octree);
+            times["bounce"] += msSince(t0);
+        }
+    } else {
+        t0 = Clock::now();
+        filterOctree(octree);
+        times["filter"] = msSince(t0);
+    }
+
+    Image image(g.width, g.height);
+    if (!options.aoOnly) {
+        t0 = Clock::now();
+        image = shadeDirect(rays, lights, g, options.lightSamples, options.seed);
+        times["direct"] = msSince(t0);
+    }
+    if (options.aoOnly || options.bounces >= 1) {
+        t0 = Clock::now();
+        std::atomic<int64_t> glossyNs{0};
+        tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 8, 0, g.width, 8), [&](const auto& r) {
+            int64_t localGlossy = 0;
+            for (int y = r.rows().begin(); y < r.rows().end(); ++y)
+                for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
+                    vec3 sum(0.0f);
+                    for (int s = 0; s < g.samplesPerPixel; ++s) {
+                        const GSample& gs = g.at(x, y, s);
+                        if (!gs.hit) {
+                            if (options.aoOnly) sum += vec3(1.0f);
+                            continue;
+                        }
+                        const SurfacePoint& sp = gs.surface;
+                        const vec3 p = grid->voxelFromWorld(sp.position);
+                        const bool diffuse = options.aoOnly || maxComponent(sp.albedo) > 0.0f || options.aoStrength > 0.0f;
+                        GatherResult gr;
+                        if (diffuse) gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
+                        const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
+                        if (options.aoOnly) {
+                            sum += vec3(ao);
+                            continue;
+                        }
+                        vec3 indirect = sp.albedo * gr.radiance * (1.0f + options.aoStrength * (ao - 1.0f));
+                        if (maxComponent(sp.specular) > 0.0f) {
+                            const auto gt = Clock::now();
+                            const vec3 wo = -gs.viewDir;
+                            const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
+                            const ConeResult cr = traceCone(octree, p + sp.n * kConeOriginOffset, refl,
+                                                            glossyConeTanHalf(sp.exponent), co);
+                            indirect += sp.specular * cr.radiance;
+                            localGlossy += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - gt).count();
+                        }
+                        sum += indirect;
+                    }
+                    image.at(x, y) += sum / float(g.samplesPerPixel);
+                }
+            glossyNs += localGlossy;
+        });
+        const double total = msSince(t0);
+        // Glossy time is summed over threads; report it as its share of the gather's wall time.
+        const double glossyMs = double(glossyNs.load()) * 1e-6 / double(std::max(1, tbb::this_task_arena::max_concurrency()));
+        times[options.aoOnly ? "ao" : "gather_diffuse"] = total - glossyMs;
+        if (!options.aoOnly) times["gather_glossy"] = glossyMs;
+    }
+    if (timesOut)
+        for (const auto& [stage, ms] : times) (*timesOut)[stage] = ms;
+    return image;
+}
+
+}  // namespace vct

@@ -1,0 +1,65 @@
+// `--mode vct` and `--mode ao`: the paper's pipeline (§5) on the CPU. Passes, in order:
+//   voxelize → octree build → leaf bricks → filter (colour, emission)
+//   → light injection (delta lights, photons from the light views)
+//   → [B ≥ 1 and emitters or sky: a voxel-space cone gather of emission and sky into the
+//      voxels' radiance]
+//   → leaf radiance → filter
+//   → [B ≥ 2: B − 1 voxel-space bounce gathers, each followed by leaf radiance + filter]
+//   → per pixel: direct light (exact: delta lights by shadow rays; emitters and sky sampled, as
+//      in --mode direct) + for B ≥ 1 indirect light from cones: diffuse (a few wide cones over the
+//      normal hemisphere, cosine-weighted) × albedo, glossy (one cone along the mirror direction,
+//      aperture from the Phong exponent) × specular.
+// Emitters and sky reach the image directly by exact sampling only; the cones gather the voxels'
+// radiance only (never their emission or the sky), so nothing is counted twice.
+//
+// Cost: the per-pixel gather is (cones per pixel × samples per cone) octree lookups, nearly
+// independent of the scene; each extra bounce adds one voxel-space gather over all voxel cells
+// (cells × cones × samples) plus a re-filter.
+#pragma once
+
+#include <map>
+#include <string>
+
+#include "vct/image/image.h"
+#include "vct/render/gbuffer.h"
+#include "vct/render/lights.h"
+
+namespace vct {
+
+struct VctOptions {
+    int voxelResolution = 256;
+    int bounces = 1;
+    int diffuseCones = 6;           // 1 along the normal + a ring at 60° (see coneSet)
+    float coneApertureDeg = 60.0f;  // full angle of the diffuse cones
+    float stepFactor = 0.5f;
+    float maxDistance = 0.0f;       // metres; 0 = the voxel region's diagonal
+    bool anisotropic = false;
+    float aoStrength = 0.0f;        // 0 = no AO term; 1 = the indirect diffuse light × AO
+    float aoFalloff = 0.0f;         // λ of 1/(1 + λr), 1/m; 0 = 8 / region size
+    bool aoOnly = false;            // --mode ao: the image is the ambient occlusion (1 = open)
+    int lightSamples = 16;
+    uint64_t seed = 1;
+    uint64_t maxMemoryBytes = 0;
+};
+
+/// Milliseconds per stage (voxelize, build, filter, inject, bounce, direct, gather_diffuse,
+/// gather_glossy, ao).
+using StageTimes = std::map<std::string, double>;
+
+/// Diffuse cone directions (in the frame t, b, n) and their cosine weights (sum 1), so that a
+/// constant radiance L gives exactly L: one cone along the normal, the others in a ring at 60°,
+/// each weighted by cos θ × its solid angle.
+struct ConeSet {
+    std::vector<vec3> dirs;  // local: z along the normal
+    std::vector<float> weights;
+};
+ConeSet coneSet(int count);
+
+/// Half-angle tangent of the glossy cone for Phong exponent n: tan θ = √(2/(n+2)), the lobe's
+/// angular standard deviation for large n, clamped to [tan 0.5°, tan 40°].
+float glossyConeTanHalf(float exponent);
+
+Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights, const GBuffer& g,
+                        const VctOptions& options, StageTimes* times = nullptr);
+
+}  // namespace vct
