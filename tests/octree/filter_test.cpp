@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "octree/reference.h"
+#include "vct/core/rng.h"
 #include "vct/filter/mipmap.h"
 
 namespace vct {
@@ -63,6 +64,42 @@ TEST(OctreeFilter, InnerBricksEqualTheDensePyramid) {
             });
             EXPECT_GT(nonzero, 0u);
         }
+    }
+}
+
+// Light injection: writeLeafRadiance fills the leaves' radiance and light direction with the
+// same box filter, and filtering again carries them (and the directional radiance) up the
+// levels. Same reference and tolerance as above (1e-6 on the leaves, 1e-5 above).
+TEST(OctreeFilter, InjectedRadianceFollowsTheSameFilters) {
+    const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 15, 0.05f));
+    Octree o = build(v);
+    Rng rng(15, 4);
+    std::vector<CellLight> light(v.cells.size());
+    for (size_t i = 0; i < light.size(); ++i) {
+        const float a = v.cells[i].opacity;
+        light[i].radiance = a * 3.0f * vec3(rng.next(), rng.next(), rng.next());
+        light[i].lightDir = a * glm::normalize(vec3(rng.next() - 0.5f, rng.next() - 0.5f, rng.next() + 0.1f));
+    }
+    writeLeafRadiance(o, v, light);
+    filterOctree(o);
+    const test::DensePyramid dense = test::buildDensePyramid(v, &light);
+    for (int level = 0; level <= o.leafLevel; ++level) {
+        SCOPED_TRACE("level " + std::to_string(level));
+        const float tol = level == o.leafLevel ? 1e-6f : 1e-5f;
+        size_t lit = 0;
+        test::forEachBrickSample(o, level, [&](uint32_t node, uint32_t brick, uint32_t offset, ivec3 g) {
+            const Attributes got = test::brickSample(o, brick, offset);
+            ASSERT_LE(test::maxRelativeDifference(got, dense.iso[size_t(level)].at(g)), tol)
+                    << "node " << node << " offset " << offset;
+            lit += got.radiance != vec3(0.0f);
+            if (level == o.leafLevel) return;
+            for (uint32_t f = 0; f < svo::kFaces; ++f)
+                ASSERT_LE(test::maxRelativeDifference(test::directionalSample(o, brick, f, offset),
+                                                      dense.dir[size_t(level)][f].at(g)),
+                          1e-5f)
+                        << "node " << node << " offset " << offset << " face " << f;
+        });
+        EXPECT_GT(lit, 0u);
     }
 }
 

@@ -44,13 +44,12 @@ std::string caseName(const Case& c) {
 const ivec3 kFaceOffset[svo::kFaces] = {ivec3(-1, 0, 0), ivec3(1, 0, 0),  ivec3(0, -1, 0),
                                         ivec3(0, 1, 0),  ivec3(0, 0, -1), ivec3(0, 0, 1)};
 
-TEST(Morton, InterleavesXYZBits) {
-    // Exact: bit 3i of the key is x's bit i, 3i+1 y's, 3i+2 z's (voxelize.h); childIndex agrees.
-    EXPECT_EQ(mortonEncode(1, 0, 0), 1u);
-    EXPECT_EQ(mortonEncode(0, 1, 0), 2u);
-    EXPECT_EQ(mortonEncode(0, 0, 1), 4u);
-    EXPECT_EQ(mortonEncode(2, 0, 0), 8u);
-    EXPECT_EQ(mortonEncode(1023, 1023, 1023), (1u << 30) - 1u);
+TEST(OctreeKeys, MortonLowBitsAreTheChildIndex) {
+    // Exact: node keys extend their parent's by the child index c = x + 2y + 4z (layout.h), which
+    // is the Morton code's low 3 bits (voxelize.h: bit 3i is x's bit i, 3i+1 y's, 3i+2 z's).
+    for (uint32_t c = 0; c < 8; ++c)
+        EXPECT_EQ(mortonEncode(c & 1, (c >> 1) & 1, c >> 2), svo::childIndex(c & 1, (c >> 1) & 1, c >> 2));
+    EXPECT_EQ(mortonEncode(5, 3, 6) >> 3, mortonEncode(2, 1, 3));
     EXPECT_EQ(mortonEncode(5, 3, 6) & 7u, svo::childIndex(1, 1, 0));
     EXPECT_EQ(mortonDecode(mortonEncode(517, 3, 1000)), ivec3(517, 3, 1000));
 }
@@ -165,9 +164,18 @@ TEST(OctreeStructure, FindNodeAndNeighbourLinks) {
                 }
             }
         }
-        EXPECT_EQ(o.findNode(-1, ivec3(0)), kNull);
         EXPECT_EQ(o.findNode(o.levels(), ivec3(0)), kNull);
     }
+}
+
+// findNode at a level outside [0, leafLevel] is kNull. Under the debug-asan preset (UBSan) this
+// currently fails: build.cpp computes 1 << level before checking the level ("shift exponent -1
+// is negative"), undefined behaviour that a Release build happens to survive.
+TEST(OctreeStructure, FindNodeOutsideTheLevelsIsNull) {
+    const Octree o = build(test::makeVoxelization(16, test::randomCells(16, 1, 0.03f)));
+    EXPECT_EQ(o.findNode(-1, ivec3(0)), kNull);
+    EXPECT_EQ(o.findNode(-40, ivec3(0)), kNull);
+    EXPECT_EQ(o.findNode(40, ivec3(0)), kNull);
 }
 
 TEST(OctreeLeaves, EqualTheDenseCornerLattice) {
@@ -269,6 +277,25 @@ TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
     options.anisotropic = false;
     options.maxBytes = need - uint64_t(full.directional.count) * 27 * 6 * 40;
     EXPECT_TRUE(buildOctree(v, options).ok());
+}
+
+// Two builds of the same cells are identical bit for bit (exact), whatever the thread schedule:
+// allocation is a prefix sum in key order, every sample a fixed-order sum.
+TEST(OctreeStructure, BuildIsDeterministic) {
+    const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 7, 0.05f));
+    const Octree a = build(v), b = build(v);
+    ASSERT_EQ(a.nodes.size(), b.nodes.size());
+    for (size_t i = 0; i < a.nodes.size(); ++i) {
+        ASSERT_EQ(a.nodes[i].children, b.nodes[i].children);
+        ASSERT_EQ(a.nodes[i].brick, b.nodes[i].brick);
+    }
+    EXPECT_EQ(a.nodeKey, b.nodeKey);
+    EXPECT_EQ(a.neighbors, b.neighbors);
+    EXPECT_EQ(a.bricks.opacity, b.bricks.opacity);
+    EXPECT_EQ(a.bricks.color, b.bricks.color);
+    EXPECT_EQ(a.bricks.normal, b.bricks.normal);
+    EXPECT_EQ(a.directional.opacity, b.directional.opacity);
+    EXPECT_EQ(a.directional.color, b.directional.color);
 }
 
 TEST(OctreeLimits, NoCellsIsAnError) {

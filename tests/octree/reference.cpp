@@ -126,7 +126,7 @@ float spacing(int resolution, int level) {
     return float(resolution >> (level + 1));
 }
 
-DensePyramid buildDensePyramid(const Voxelization& voxels) {
+DensePyramid buildDensePyramid(const Voxelization& voxels, const std::vector<CellLight>* light) {
     const int r = voxels.grid.resolution;
     DensePyramid p;
     p.leafLevel = std::countr_zero(unsigned(r)) - 1;
@@ -139,9 +139,11 @@ DensePyramid buildDensePyramid(const Voxelization& voxels) {
     const auto cellIndex = [r](ivec3 c) {
         return size_t(c.x) + size_t(r) * (size_t(c.y) + size_t(r) * size_t(c.z));
     };
-    for (const VoxelCell& c : voxels.cells) {
+    for (size_t k = 0; k < voxels.cells.size(); ++k) {
+        const VoxelCell& c = voxels.cells[k];
         const size_t i = cellIndex(mortonDecode(c.morton));
-        cells[i] = Attributes{c.opacity, c.color, c.normal, c.emission, vec3(0.0f), vec3(0.0f)};
+        const CellLight l = light ? (*light)[k] : CellLight{};
+        cells[i] = Attributes{c.opacity, c.color, c.normal, c.emission, l.radiance, l.lightDir};
         present[i] = 1;
     }
     Lattice<Attributes>& leaf = p.iso[size_t(p.leafLevel)];

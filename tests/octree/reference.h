@@ -76,7 +76,8 @@ struct DensePyramid {
     std::vector<std::array<Lattice<Directional>, svo::kFaces>> dir;  // [level], inner levels only
 };
 
-DensePyramid buildDensePyramid(const Voxelization& voxels);
+/// `light` (optional, indexed like voxels.cells) gives the cells' radiance and light direction.
+DensePyramid buildDensePyramid(const Voxelization& voxels, const std::vector<CellLight>* light = nullptr);
 
 /// Sample spacing of `level` in cells: R / 2^(level+1).
 float spacing(int resolution, int level);

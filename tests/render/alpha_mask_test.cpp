@@ -34,6 +34,7 @@ Scene maskedOccluderScene() {
 TEST(AlphaMask, HalfMaskedOccluderPassesHalfTheLight) {
     const Scene s = maskedOccluderScene();
     RenderOptions o;
+    o.mode = RenderMode::Direct;
     o.width = o.height = 32;
     o.aa = 16;
     Result<Image> img = renderImage(s, o);
@@ -61,6 +62,7 @@ TEST(AlphaMask, CameraRaysSeeThroughHoles) {
     s.materials[0].albedo = vec3(0.0f);
     s.materials[1].albedo = vec3(0.0f);
     RenderOptions o;
+    o.mode = RenderMode::Direct;
     o.width = o.height = 32;
     o.aa = 16;
     Result<Image> img = renderImage(s, o);

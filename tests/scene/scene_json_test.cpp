@@ -432,6 +432,42 @@ TEST(SceneJson, BoundsNameTheirPointer) {
     for (const auto& [text, expected] : cases) EXPECT_EQ(errorOf(text), expected) << text;
 }
 
+TEST(SceneJson, VoxelRegion) {
+    TempDir dir;
+    const Result<Scene> result =
+            dir.parse(withMesh(R"("render": {"voxel_region": {"min": [-1, 0, 2.5], "max": [3, 4.25, 3]}})"));
+    ASSERT_TRUE(result.ok()) << result.error().message;
+    ASSERT_TRUE(result->render.voxelRegion.has_value());
+    expectFloatEq(result->render.voxelRegion->min, vec3(-1, 0, 2.5f), "voxel_region.min");
+    expectFloatEq(result->render.voxelRegion->max, vec3(3, 4.25f, 3), "voxel_region.max");
+    // Absent: fitted to the scene.
+    const Result<Scene> fitted = dir.parse(withMesh(R"("render": {"width": 64})"));
+    ASSERT_TRUE(fitted.ok()) << fitted.error().message;
+    EXPECT_FALSE(fitted->render.voxelRegion.has_value());
+
+    const std::vector<std::pair<std::string, std::string>> cases = {
+            {withMesh(R"("render": {"voxel_region": {"min": [0, 0, 0], "max": [1, 1, 1], "size": 2}})"),
+             "scene.json: /render/voxel_region/size: unknown key"},
+            {withMesh(R"("render": {"voxel_region": {"min": [0, 0, 0], "max": [1, 0, 1]}})"),
+             "scene.json: /render/voxel_region/max/1: 0 is not greater than min 0"},
+            {withMesh(R"("render": {"voxel_region": {"min": [0, 0, 0], "max": [1, 1, -2.5]}})"),
+             "scene.json: /render/voxel_region/max/2: -2.5 is not greater than min 0"},
+            {withMesh(R"("render": {"voxel_region": {"max": [1, 1, 1]}})"),
+             "scene.json: /render/voxel_region: missing key \"min\""},
+            {withMesh(R"("render": {"voxel_region": {"min": [0, 0, 0]}})"),
+             "scene.json: /render/voxel_region: missing key \"max\""},
+            {withMesh(R"("render": {"voxel_region": [0, 0, 0, 1, 1, 1]})"),
+             "scene.json: /render/voxel_region: expected an object, got an array"},
+            {withMesh(R"("render": {"voxel_region": {"min": [0, 0], "max": [1, 1, 1]}})"),
+             "scene.json: /render/voxel_region/min: expected an array of 3 numbers, got 2 elements"},
+            {withMesh(R"("render": {"voxel_region": {"min": [0, 0, 0], "max": [1, "1", 1]}})"),
+             "scene.json: /render/voxel_region/max/1: expected a number, got a string"},
+            {withMesh(R"("render": {"voxel_region": {"min": [-3e38, 0, 0], "max": [3e38, 1, 1]}})"),
+             "scene.json: /render/voxel_region: its extent does not fit a 32-bit float"},
+    };
+    for (const auto& [text, expected] : cases) EXPECT_EQ(errorOf(text), expected) << text;
+}
+
 TEST(SceneJson, NumberOverflowNamesItsPointer) {
     // JSON has no NaN or infinity; a literal beyond the double range is the closest to them.
     const std::string text =

@@ -117,33 +117,24 @@ int runRender(const RenderArgs& args) {
                                                      {"reference", RenderMode::Reference},
                                                      {"voxels", RenderMode::Voxels}};
     options.mode = modes.at(args.mode);
-    if (args.diffuseCones != -1) {
-        if (args.diffuseCones < 1 || args.diffuseCones > 64)
-            return fail(fmt::format("--diffuse-cones {} is outside 1..64", args.diffuseCones));
-        options.diffuseCones = args.diffuseCones;
-    }
-    if (args.coneApertureDeg != -1.0f) {
-        if (!(args.coneApertureDeg > 0.0f && args.coneApertureDeg < 180.0f))
-            return fail(fmt::format("--cone-aperture-deg {} is outside (0, 180)", args.coneApertureDeg));
-        options.coneApertureDeg = args.coneApertureDeg;
-    }
-    if (args.stepFactor != -1.0f) {
-        if (!(args.stepFactor >= 0.05f && args.stepFactor <= 4.0f))
-            return fail(fmt::format("--step-factor {} is outside 0.05..4", args.stepFactor));
-        options.stepFactor = args.stepFactor;
-    }
-    if (args.maxDistance != -1.0f) {
-        if (!(args.maxDistance >= 0.0f) || !std::isfinite(args.maxDistance))
-            return fail(fmt::format("--max-distance {} is negative or not finite", args.maxDistance));
-        options.maxDistance = args.maxDistance;
-    }
-    if (args.aoStrength != -1.0f) {
-        if (!(args.aoStrength >= 0.0f && args.aoStrength <= 1.0f))
-            return fail(fmt::format("--ao-strength {} is outside 0..1", args.aoStrength));
-        options.aoStrength = args.aoStrength;
-    }
+    // Cone options: the scene's render block (validated when read), then the flags, validated alike.
+    if (args.diffuseCones != -1 && (args.diffuseCones < 1 || args.diffuseCones > 64))
+        return fail(fmt::format("--diffuse-cones {} is outside 1..64", args.diffuseCones));
+    if (args.coneApertureDeg != -1.0f && !(args.coneApertureDeg > 0.0f && args.coneApertureDeg < 180.0f))
+        return fail(fmt::format("--cone-aperture-deg {} is outside (0, 180)", args.coneApertureDeg));
+    if (args.stepFactor != -1.0f && !(args.stepFactor >= 0.05f && args.stepFactor <= 4.0f))
+        return fail(fmt::format("--step-factor {} is outside 0.05..4", args.stepFactor));
+    if (args.maxDistance != -1.0f && (!(args.maxDistance >= 0.0f) || !std::isfinite(args.maxDistance)))
+        return fail(fmt::format("--max-distance {} is negative or not finite", args.maxDistance));
+    if (args.aoStrength != -1.0f && !(args.aoStrength >= 0.0f && args.aoStrength <= 1.0f))
+        return fail(fmt::format("--ao-strength {} is outside 0..1", args.aoStrength));
+    options.diffuseCones = args.diffuseCones != -1 ? args.diffuseCones : rs.diffuseCones;
+    options.coneApertureDeg = args.coneApertureDeg != -1.0f ? args.coneApertureDeg : rs.coneApertureDeg;
+    options.stepFactor = args.stepFactor != -1.0f ? args.stepFactor : rs.stepFactor;
+    options.maxDistance = args.maxDistance != -1.0f ? args.maxDistance : rs.maxDistance;
+    options.aoStrength = args.aoStrength != -1.0f ? args.aoStrength : rs.aoStrength;
+    options.anisotropic = args.anisotropic != -1 ? args.anisotropic == 1 : rs.anisotropic;
     options.voxelResolution = rs.voxelResolution;
-    options.anisotropic = args.anisotropic;
     options.level = args.level;
     options.maxMemoryBytes = memoryLimitBytes(args.maxMemoryMiB);
     options.width = rs.width;

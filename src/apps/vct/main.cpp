@@ -24,7 +24,8 @@ int main(int argc, char** argv) {
     render->add_option("--exposure", r.exposure, "PNG exposure in EV (pixel × 2^EV)");
     render->add_option("--time-limit", r.timeLimit, "reference: stop after this many seconds with what it has");
     render->add_option("--level", r.level, "voxels: the octree level shown (0 = root; default the leaf level)");
-    render->add_option("--anisotropic", r.anisotropic, "true | false: 6 directional values on inner levels");
+    render->add_option("--anisotropic", r.anisotropic, "true | false: 6 directional values on inner levels")
+            ->transform(CLI::CheckedTransformer(std::map<std::string, int>{{"true", 1}, {"false", 0}}));
     render->add_option("--max-memory", r.maxMemoryMiB, "Octree pool limit in MiB (default: 3/4 of the RAM)");
     render->add_option("--diffuse-cones", r.diffuseCones, "vct: diffuse cones per pixel (default 6)");
     render->add_option("--cone-aperture-deg", r.coneApertureDeg, "vct: full angle of the diffuse cones (default 60)");

@@ -5,6 +5,15 @@
 #include "vct/octree/sample.h"
 
 namespace vct {
+namespace {
+// How far a sample's centre is kept above the tangent plane of the surface the cone leaves, in
+// sample diameters. A level's samples reach about one spacing (≈ the diameter) around them, so 1
+// would keep the footprint off the plane entirely but bends wide cones towards the normal;
+// measured on the Cornell box against the path tracer (indirect mae_rel 0.62 at 0.5, 0.55 at
+// 0.75, 0.46 at 1 with the energy falling to 0.87) and on a plane under a sky (self-lighting
+// +43 %, +34 %, +22 %), 0.75 is the compromise.
+constexpr float kLift = 0.75f;
+}  // namespace
 
 float litSideVisibility(vec3 normal, vec3 lightDir, float opacity, vec3 dir) {
     if (opacity <= 0.0f) return 1.0f;
@@ -19,7 +28,8 @@ float litSideVisibility(vec3 normal, vec3 lightDir, float opacity, vec3 dir) {
     return 1.0f + (v - 1.0f) * std::min(len, 1.0f);
 }
 
-ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle, const ConeOptions& options) {
+ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle, const ConeOptions& options,
+                     const ConeSurface* surface) {
     ConeResult res;
     const float r = float(o.grid.resolution);
     const float maxDistance = options.maxDistance > 0.0f ? options.maxDistance : r * std::sqrt(3.0f);
@@ -27,7 +37,12 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
     float transmittance = 1.0f;
     for (float t = 0.0f; t < maxDistance && transmittance > 0.01f;) {
         const float diameter = std::max(1.0f, 2.0f * t * tanHalfAngle);
-        const vec3 p = origin + t * dir;
+        vec3 p = origin + t * dir;
+        if (surface) {
+            const float height = glm::dot(p - surface->point, surface->normal);
+            const float need = kLift * (diameter + 1.0f) + 0.5f;
+            if (height < need) p += (need - height) * surface->normal;
+        }
         if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) break;
         const float level = std::max(0.0f, leaf - std::log2(diameter));
         const float step = options.stepFactor * diameter;

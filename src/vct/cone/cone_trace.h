@@ -32,9 +32,19 @@ struct ConeResult {
     uint32_t samples = 0;       // octree lookups
 };
 
+/// The surface a cone leaves: a point on it and its unit normal (voxel coordinates). A sample's
+/// centre is kept above the surface's tangent plane by ¾ of its diameter (+ 1¼ cells), so that
+/// wide cones leaving a plane see less of the plane's own voxels (a plane cannot light itself;
+/// the remaining self-lighting is measured in tests/vct/furnace_test.cpp).
+struct ConeSurface {
+    vec3 point{0.0f};
+    vec3 normal{0.0f};
+};
+
 /// `origin` must already be offset from the surface it leaves; `dir` is unit; the cone's diameter
 /// at distance t is max(1, 2·t·tanHalfAngle) cells.
-ConeResult traceCone(const Octree& octree, vec3 origin, vec3 dir, float tanHalfAngle, const ConeOptions& options);
+ConeResult traceCone(const Octree& octree, vec3 origin, vec3 dir, float tanHalfAngle, const ConeOptions& options,
+                     const ConeSurface* surface = nullptr);
 
 /// Fraction (0..1) of a voxel's radiance that a cone travelling along `dir` sees (see the top
 /// comment); normal and lightDir are the premultiplied sums, opacity their weight.

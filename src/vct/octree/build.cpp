@@ -39,9 +39,9 @@ size_t Octree::nodeBytes() const {
 }
 
 uint32_t Octree::findNode(int level, ivec3 c) const {
+    if (level < 0 || level > leafLevel) return kNull;
     const int n = 1 << level;
-    if (level < 0 || level > leafLevel || c.x < 0 || c.y < 0 || c.z < 0 || c.x >= n || c.y >= n || c.z >= n)
-        return kNull;
+    if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= n || c.y >= n || c.z >= n) return kNull;
     const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
     const auto begin = nodeKey.begin() + levelStart[size_t(level)];
     const auto end = nodeKey.begin() + levelStart[size_t(level) + 1];

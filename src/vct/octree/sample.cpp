@@ -99,7 +99,7 @@ VoxelSample lerp(const VoxelSample& a, const VoxelSample& b, float t) {
 }
 
 VoxelSample sampleAt(const Octree& o, vec3 p, float level, const vec3* dir) {
-    const float l = std::clamp(level, 0.0f, float(o.leafLevel));
+    const float l = std::isfinite(level) ? std::clamp(level, 0.0f, float(o.leafLevel)) : 0.0f;
     const int l0 = int(std::floor(l));
     const float t = l - float(l0);
     const VoxelSample a = sampleLevel(o, p, l0, dir);

@@ -29,7 +29,7 @@ struct RenderOptions {
     double timeLimitS = 0;  // reference: stop after the pass that crosses it (0 = none)
     bool progress = false;  // progress on stderr
     int voxelResolution = 256;  // R for the modes that build an octree
-    bool anisotropic = false;
+    bool anisotropic = true;
     int level = -1;             // voxels: the level shown (-1 = the leaf level)
     uint64_t maxMemoryBytes = 0;  // octree pools limit (0 = none)
     // Cone tracing (vct, ao); see render/vct.h.

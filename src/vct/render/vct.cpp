@@ -19,9 +19,12 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
-// Offset of a cone origin from the surface, in cells: the surface's own voxels spread one cell
-// on each side of it (corner samples box-filter the cells), so cones start clear of them.
-constexpr float kConeOriginOffset = 1.0f;
+// Offset of a cone origin from the surface along its normal, in cells. A surface's own voxels
+// spread a cell on each side of it (corner samples box-filter the cells), more where a slanted
+// surface is voxelized as a staircase; measured on the Cornell box against the path tracer, the
+// indirect error falls from 1 to 2 cells (mae_rel 0.70 → 0.63) and little after, while a larger
+// offset lets cones start beyond thin walls.
+constexpr float kConeOriginOffset = 2.0f;
 
 struct GatherResult {
     vec3 radiance{0.0f};
@@ -36,9 +39,10 @@ GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n
     makeBasis(n, t, b);
     GatherResult g;
     const vec3 origin = p + n * kConeOriginOffset;
+    const ConeSurface surface{p, n};
     for (size_t k = 0; k < cones.dirs.size(); ++k) {
         const vec3 d = glm::normalize(cones.dirs[k].x * t + cones.dirs[k].y * b + cones.dirs[k].z * n);
-        const ConeResult r = traceCone(o, origin, d, tanHalf, co);
+        const ConeResult r = traceCone(o, origin, d, tanHalf, co, &surface);
         g.radiance += cones.weights[k] * r.radiance;
         g.occlusion += cones.weights[k] * r.occlusion;
         if (sky) g.emissionAndSky += cones.weights[k] * (r.emission + (1.0f - r.opacity) * sky->environment(d));
@@ -48,9 +52,13 @@ GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n
 
 // A voxel-space gather at every cell: adds albedo × gathered light to the cells' radiance.
 // `emitters` gathers emission and sky (the first bounce of those lights), else voxel radiance.
+// Surfaces are two-sided and a cell's averaged normal may face either way, so both hemispheres
+// are gathered and the brighter one is the cell's lit side (one radiance per cell: the side that
+// receives more light is the one that shows it).
 void voxelBounce(const Octree& o, const Voxelization& voxels, const ConeSet& cones, float tanHalf,
                  const ConeOptions& co, const LightSampler& lights, bool emitters, std::vector<CellLight>& light) {
     std::vector<vec3> added(voxels.cells.size(), vec3(0.0f));
+    std::vector<vec3> side(voxels.cells.size(), vec3(0.0f));
     tbb::parallel_for(tbb::blocked_range<size_t>(0, voxels.cells.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t c = r.begin(); c < r.end(); ++c) {
             const VoxelCell& cell = voxels.cells[c];
@@ -59,20 +67,25 @@ void voxelBounce(const Octree& o, const Voxelization& voxels, const ConeSet& con
             if (len < 1e-6f) continue;
             const vec3 n = cell.normal / len;
             const vec3 p = vec3(mortonDecode(cell.morton)) + 0.5f;
-            const GatherResult g = gatherDiffuse(o, cones, p, n, tanHalf, co, emitters ? &lights : nullptr);
+            vec3 best(0.0f), bestSide = n;
+            for (const vec3 sideNormal : {n, -n}) {
+                const GatherResult g = gatherDiffuse(o, cones, p, sideNormal, tanHalf, co, emitters ? &lights : nullptr);
+                const vec3 e = emitters ? g.emissionAndSky : g.radiance;
+                if (luminance(e) > luminance(best)) best = e, bestSide = sideNormal;
+            }
             // cell.color is opacity × albedo: the result is premultiplied like the radiance.
-            added[c] = cell.color * (emitters ? g.emissionAndSky : g.radiance);
+            added[c] = cell.color * best;
+            side[c] = bestSide;
         }
     });
     for (size_t c = 0; c < light.size(); ++c) {
         if (maxComponent(added[c]) <= 0.0f) continue;
-        // The gathered light came over the normal's hemisphere: that side is lit too.
+        // The gathered light's side joins the lit side, weighted by the radiance each brings.
         const float wOld = luminance(light[c].radiance), wNew = luminance(added[c]);
-        const VoxelCell& cell = voxels.cells[c];
-        const vec3 n = glm::normalize(cell.normal);
-        const vec3 dir = wOld * (glm::length(light[c].lightDir) > 0.0f ? glm::normalize(light[c].lightDir) : n) + wNew * n;
+        const vec3 old = glm::length(light[c].lightDir) > 0.0f ? glm::normalize(light[c].lightDir) : side[c];
+        const vec3 dir = wOld * old + wNew * side[c];
         light[c].radiance += added[c];
-        if (glm::length(dir) > 0.0f) light[c].lightDir = cell.opacity * glm::normalize(dir);
+        if (glm::length(dir) > 0.0f) light[c].lightDir = voxels.cells[c].opacity * glm::normalize(dir);
     }
 }
 
@@ -195,8 +208,9 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
                             const auto gt = Clock::now();
                             const vec3 wo = -gs.viewDir;
                             const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
+                            const ConeSurface surface{p, sp.n};
                             const ConeResult cr = traceCone(octree, p + sp.n * kConeOriginOffset, refl,
-                                                            glossyConeTanHalf(sp.exponent), co);
+                                                            glossyConeTanHalf(sp.exponent), co, &surface);
                             indirect += sp.specular * cr.radiance;
                             localGlossy += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - gt).count();
                         }

@@ -33,7 +33,7 @@ struct VctOptions {
     float coneApertureDeg = 60.0f;  // full angle of the diffuse cones
     float stepFactor = 0.5f;
     float maxDistance = 0.0f;       // metres; 0 = the voxel region's diagonal
-    bool anisotropic = false;
+    bool anisotropic = true;  // isotropic inner levels are too transparent for thin walls (docs/vct.md)
     float aoStrength = 0.0f;        // 0 = no AO term; 1 = the indirect diffuse light × AO
     float aoFalloff = 0.0f;         // λ of 1/(1 + λr), 1/m; 0 = 8 / region size
     bool aoOnly = false;            // --mode ao: the image is the ambient occlusion (1 = open)

@@ -115,6 +115,13 @@ struct RenderSettings {
     int voxelResolution = 256;  // R, a power of two in 16..1024
     int bounces = 1;
     std::optional<Bounds> voxelRegion;  // render.voxel_region; absent = fitted to the scene
+    // Cone tracing (docs/vct.md).
+    int diffuseCones = 6;
+    float coneApertureDeg = 60.0f;  // full angle of the diffuse cones
+    float stepFactor = 0.5f;        // cone step / cone diameter
+    float maxDistance = 0.0f;       // metres; 0 = the voxel region's diagonal
+    bool anisotropic = true;
+    float aoStrength = 0.0f;  // 0..1
 };
 
 struct Scene {

@@ -645,8 +645,35 @@ MeshSpec parseMesh(const Json& j, const std::string& pointer, const std::string&
     return spec;
 }
 
+/// render.voxel_region: a box given by its min and max corners, both required, with max > min on
+/// every axis. A box that is flat on some axis is rejected rather than made cubic: the voxelizer
+/// would still get a cube (of the largest extent), but a zero thickness in a hand-written region
+/// is far more likely a typo than an intent, and the fitted region already covers flat scenes.
+Bounds parseVoxelRegion(const Json& j, const std::string& pointer) {
+    checkKeys(j, pointer, {"min", "max"});
+    const Json* lo = find(j, "min");
+    if (!lo) fail(pointer, "missing key \"min\"");
+    const Json* hi = find(j, "max");
+    if (!hi) fail(pointer, "missing key \"max\"");
+    Bounds region;
+    region.min = floatVector(*lo, child(pointer, "min"));
+    region.max = floatVector(*hi, child(pointer, "max"));
+    const std::string maxPointer = child(pointer, "max");
+    for (size_t i = 0; i < 3; ++i) {
+        if (!(region.max[int(i)] > region.min[int(i)])) {
+            fail(child(maxPointer, i),
+                 fmt::format("{} is not greater than min {}", show((*hi)[i]), show((*lo)[i])));
+        }
+    }
+    // Both corners fit a float, but their difference (the cube's edge) must as well.
+    if (!isFinite(region.max - region.min)) fail(pointer, "its extent does not fit a 32-bit float");
+    return region;
+}
+
 RenderSettings parseRender(const Json& j, const std::string& pointer) {
-    checkKeys(j, pointer, {"width", "height", "voxel_resolution", "bounces"});
+    checkKeys(j, pointer,
+              {"width", "height", "voxel_resolution", "voxel_region", "bounces", "diffuse_cones", "cone_aperture_deg",
+               "step_factor", "max_distance", "anisotropic", "ao_strength"});
     RenderSettings render;
     if (const Json* v = find(j, "width"))
         render.width = integerIn(*v, child(pointer, "width"), 1, kMaxImageSide);
@@ -669,8 +696,21 @@ RenderSettings parseRender(const Json& j, const std::string& pointer) {
         }
         render.voxelResolution = int(value);
     }
+    if (const Json* v = find(j, "voxel_region"))
+        render.voxelRegion = parseVoxelRegion(*v, child(pointer, "voxel_region"));
     if (const Json* v = find(j, "bounces"))
         render.bounces = integerIn(*v, child(pointer, "bounces"), 0, kMaxBounces);
+    if (const Json* v = find(j, "diffuse_cones")) render.diffuseCones = integerIn(*v, child(pointer, "diffuse_cones"), 1, 64);
+    if (const Json* v = find(j, "cone_aperture_deg")) {
+        const std::string p = child(pointer, "cone_aperture_deg");
+        render.coneApertureDeg = floatIn(*v, p, 0.0, 180.0);
+        if (!(render.coneApertureDeg > 0.0f && render.coneApertureDeg < 180.0f))
+            fail(p, fmt::format("{} is outside (0, 180)", show(*v)));
+    }
+    if (const Json* v = find(j, "step_factor")) render.stepFactor = floatIn(*v, child(pointer, "step_factor"), 0.05, 4.0);
+    if (const Json* v = find(j, "max_distance")) render.maxDistance = nonNegative(*v, child(pointer, "max_distance"));
+    if (const Json* v = find(j, "anisotropic")) render.anisotropic = boolean(*v, child(pointer, "anisotropic"));
+    if (const Json* v = find(j, "ao_strength")) render.aoStrength = floatIn(*v, child(pointer, "ao_strength"), 0.0, 1.0);
     return render;
 }
 

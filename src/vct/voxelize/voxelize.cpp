@@ -20,12 +20,20 @@
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <atomic>
 #include <bit>
 #include <cmath>
 #include <limits>
+#include <new>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -50,6 +58,7 @@ constexpr double kBrickSlack = 1e-3;
 // to a convex polygon). Rounding can make a nearly degenerate polygon very slightly non-convex, so
 // there is room for more, and clipHalfSpace never writes past the end.
 constexpr int kMaxPolygonVertices = 16;
+constexpr size_t kHugePageBytes = size_t(2) << 20;
 
 std::string show(vec3 v) {
     return fmt::format("({}, {}, {})", v.x, v.y, v.z);
@@ -206,31 +215,51 @@ void clipSlab(const Polygon& in, int axis, double lo, Polygon& out) {
     clipHalfSpace(below, axis, lo + 1.0, true, out);
 }
 
-/// Area of a convex planar polygon (a fan from vertex 0), 0 below kMinFragmentArea, and, when it
-/// is not 0 and `centroid` is given, its area centroid.
-double polygonArea(const Polygon& p, dvec3* centroid = nullptr) {
+/// Area of a convex planar polygon (a fan from vertex 0); 0 below kMinFragmentArea.
+double polygonArea(const Polygon& p) {
     if (p.n < 3) return 0.0;
     dvec3 total(0.0);
     for (int i = 1; i + 1 < p.n; ++i) {
         total += glm::cross(p.v[size_t(i)] - p.v[0], p.v[size_t(i + 1)] - p.v[0]);
     }
-    const double twice = glm::length(total);
-    const double area = 0.5 * twice;
-    if (!(area >= kMinFragmentArea)) return 0.0;
-    if (centroid) {
-        const dvec3 unit = total / twice;
-        dvec3 sum(0.0);
-        double weight = 0.0;
-        for (int i = 1; i + 1 < p.n; ++i) {
-            const dvec3& a = p.v[0];
-            const dvec3& b = p.v[size_t(i)];
-            const dvec3& c = p.v[size_t(i + 1)];
-            const double w = glm::dot(glm::cross(b - a, c - a), unit);
-            sum += w * (a + b + c);
-            weight += w;
-        }
-        *centroid = sum / (3.0 * weight);
+    const double area = 0.5 * glm::length(total);
+    return area >= kMinFragmentArea ? area : 0.0;
+}
+
+/// The projection of a triangle's plane onto the coordinate plane most nearly parallel to it:
+/// areas of polygons in the plane are `scale` × their projected areas (scale = |n| / |n_d| ≤ √3),
+/// which costs a 2D cross product per fan triangle instead of a 3D one.
+struct PlaneProjection {
+    int u = 0, v = 1;  // the two axes kept
+    double scale = 1.0;
+
+    explicit PlaneProjection(const dvec3& normal) {
+        const dvec3 a = glm::abs(normal);
+        const int d = a.x >= a.y && a.x >= a.z ? 0 : (a.y >= a.z ? 1 : 2);
+        u = (d + 1) % 3;
+        v = (d + 2) % 3;
+        scale = glm::length(normal) / a[d];
     }
+};
+
+/// polygonArea for a polygon in the plane of `projection`, and, when the area is not 0, the
+/// polygon's area centroid.
+double planarPolygonArea(const Polygon& p, const PlaneProjection& projection, dvec3& centroid) {
+    if (p.n < 3) return 0.0;
+    const int u = projection.u, v = projection.v;
+    const dvec3& a = p.v[0];
+    dvec3 sum(0.0);
+    double twice = 0.0;  // signed, twice the projected area
+    for (int i = 1; i + 1 < p.n; ++i) {
+        const dvec3& b = p.v[size_t(i)];
+        const dvec3& c = p.v[size_t(i + 1)];
+        const double w = (b[u] - a[u]) * (c[v] - a[v]) - (b[v] - a[v]) * (c[u] - a[u]);
+        sum += w * (a + b + c);
+        twice += w;
+    }
+    const double area = 0.5 * std::abs(twice) * projection.scale;
+    if (!(area >= kMinFragmentArea)) return 0.0;
+    centroid = sum / (3.0 * twice);
     return area;
 }
 
@@ -272,9 +301,11 @@ bool isConstantHole(const Material& mat, const Mesh& mesh) {
 /// (render/surface.cpp): albedo factor × albedo texture × vertex colour, the metallic workflow's
 /// albedo = base·(1 − metallic), emission factor × emission texture (only when the factor is not
 /// zero), and for alpha masks the rule of RayScene::isHole (alpha = factor × texture channel, a
-/// hole below the cutoff). Textures are sampled with a mip level whose footprint is one cell,
-/// computed as in surface.cpp from the triangle's texels per unit area (a cell's footprint on the
-/// surface is its edge h, without the viewing-angle term of a camera ray).
+/// hole below the cutoff). Textures are sampled at the mip level whose texel footprint is nearest
+/// to one cell: the level of detail is computed as in surface.cpp from the triangle's texels per
+/// unit area (a cell's footprint on the surface is its edge h, without the viewing-angle term of a
+/// camera ray) and rounded, so that one bilinear lookup is made instead of two (trilinear): the
+/// texture lookups were half of the voxelizer's time.
 class TriangleShader {
   public:
     /// `q`: the triangle's vertices in voxel coordinates relative to some origin, the one of the
@@ -369,7 +400,7 @@ class TriangleShader {
     vec4 sample(int texture, vec2 at, float lodOffset) const {
         const Texture& t = scene_.textures[size_t(texture)];
         const float lod = lodBias_ + 0.5f * std::log2(float(std::max(1, t.width() * t.height())));
-        return t.sample(at, lod + lodOffset);
+        return t.sample(at, std::round(lod) + lodOffset);
     }
 
     bool isHole(const dvec3& p) const {
@@ -399,18 +430,65 @@ struct SceneTriangle {
     vec3 v[3];
 };
 
+/// Sums of one cell's fragments, each quantity × area; one cache line or two per fragment.
+struct CellSums {
+    float area = 0.0f;
+    vec3 albedo{0.0f}, normal{0.0f}, emission{0.0f};
+};
+
 /// Sums of one brick's fragments, indexed by the cell's brick-local Morton code.
 struct BrickAccumulator {
-    std::vector<float> area;
-    std::vector<vec3> albedo, normal, emission;  // each × area
-    std::vector<uint64_t> occupied;              // one bit per cell
+    std::vector<CellSums> sums;
+    std::vector<uint64_t> occupied;  // one bit per cell
 
-    explicit BrickAccumulator(size_t cells)
-        : area(cells, 0.0f),
-          albedo(cells, vec3(0.0f)),
-          normal(cells, vec3(0.0f)),
-          emission(cells, vec3(0.0f)),
-          occupied((cells + 63) / 64, 0) {}
+    explicit BrickAccumulator(size_t cells) : sums(cells), occupied((cells + 63) / 64, 0) {}
+};
+
+/// Asks Linux to back the 2 MB pages inside [p, p + bytes) with huge pages (a hint, where
+/// transparent huge pages are enabled for madvise). The output is about 100 MB for Sponza at
+/// R = 512, and on virtual machines first touching that in 4 KB pages took 0.3 s, longer than
+/// writing it.
+void adviseHugePages(void* p, size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    const uintptr_t begin = (uintptr_t(p) + kHugePageBytes - 1) & ~uintptr_t(kHugePageBytes - 1);
+    const uintptr_t end = (uintptr_t(p) + bytes) & ~uintptr_t(kHugePageBytes - 1);
+    if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)bytes;
+#endif
+}
+
+/// Where one thread's brick tasks put their merged cells until the total is known: chunks of
+/// uninitialised, huge-page-aligned memory, so that nothing is reallocated or written twice.
+class CellArena {
+  public:
+    CellArena() = default;
+    CellArena(const CellArena&) = delete;
+    CellArena& operator=(const CellArena&) = delete;
+    ~CellArena() {
+        for (VoxelCell* chunk : chunks_) ::operator delete(chunk, std::align_val_t(kHugePageBytes));
+    }
+
+    /// Room for `count` cells (at most a brick's worth), contiguous.
+    VoxelCell* allocate(size_t count) {
+        VCT_CHECK_LE(count, kChunkCells);
+        if (chunks_.empty() || used_ + count > kChunkCells) {
+            void* memory = ::operator new(kChunkCells * sizeof(VoxelCell), std::align_val_t(kHugePageBytes));
+            adviseHugePages(memory, kChunkCells * sizeof(VoxelCell));
+            chunks_.push_back(static_cast<VoxelCell*>(memory));
+            used_ = 0;
+        }
+        VoxelCell* out = chunks_.back() + used_;
+        used_ += count;
+        return out;
+    }
+
+  private:
+    // 4 MB: more than a full brick (32³ cells of 44 bytes, 1.4 MB).
+    static constexpr size_t kChunkCells = (size_t(4) << 20) / sizeof(VoxelCell);
+    std::vector<VoxelCell*> chunks_;
+    size_t used_ = 0;
 };
 
 class Voxelizer {
@@ -458,28 +536,38 @@ class Voxelizer {
         const size_t brickCells = size_t(1) << (3 * brickLog2_);
         tbb::enumerable_thread_specific<BrickAccumulator> accumulators(
                 [&] { return BrickAccumulator(brickCells); });
-        std::vector<std::vector<VoxelCell>> cells(bricks.size());
+        tbb::enumerable_thread_specific<CellArena> arenas;
+        struct Output {
+            VoxelCell* cells = nullptr;
+            size_t count = 0;
+        };
+        std::vector<Output> outputs(bricks.size());
         std::atomic<uint64_t> fragments{0};
         tbb::parallel_for(tbb::blocked_range<size_t>(0, bricks.size(), 1), [&](const auto& r) {
             BrickAccumulator& acc = accumulators.local();
+            CellArena& arena = arenas.local();
             for (size_t b = r.begin(); b < r.end(); ++b) {
                 const Brick& brick = bricks[b];
                 uint64_t count = 0;
                 for (size_t k = brick.begin; k < brick.end; ++k) {
                     count += voxelizeInBrick(triangle(uint32_t(keys[k])), brick.morton, acc);
                 }
-                cells[b] = emit(brick.morton, acc);
+                outputs[b].count = occupiedCount(acc);
+                outputs[b].cells = arena.allocate(outputs[b].count);
+                emit(brick.morton, acc, outputs[b].cells);
                 fragments += count;
             }
         });
         result.fragments = fragments;
 
         std::vector<size_t> offsets(bricks.size() + 1, 0);
-        for (size_t b = 0; b < bricks.size(); ++b) offsets[b + 1] = offsets[b] + cells[b].size();
+        for (size_t b = 0; b < bricks.size(); ++b) offsets[b + 1] = offsets[b] + outputs[b].count;
+        result.cells.reserve(offsets.back());
+        adviseHugePages(result.cells.data(), offsets.back() * sizeof(VoxelCell));
         result.cells.resize(offsets.back());
         tbb::parallel_for(size_t(0), bricks.size(), [&](size_t b) {
-            std::copy(cells[b].begin(), cells[b].end(), result.cells.begin() + std::ptrdiff_t(offsets[b]));
-            std::vector<VoxelCell>().swap(cells[b]);
+            std::copy_n(outputs[b].cells, outputs[b].count,
+                        result.cells.begin() + std::ptrdiff_t(offsets[b]));
         });
         return result;
     }
@@ -531,44 +619,42 @@ class Voxelizer {
     /// cell box reaches and that the triangle touches, sorted. The keys are unique, so the order
     /// in which the threads found them does not matter.
     std::vector<uint64_t> binTriangles() const {
-        const int r = grid_.resolution;
         tbb::enumerable_thread_specific<std::vector<uint64_t>> found;
         tbb::parallel_for(size_t(0), scene_.meshes.size(), [&](size_t m) {
-            tbb::parallel_for(
-                    tbb::blocked_range<size_t>(0, scene_.meshes[m].triangleCount(), 1024),
-                    [&](const auto& range) {
-                        std::vector<uint64_t>& keys = found.local();
-                        for (size_t local = range.begin(); local < range.end(); ++local) {
-                            const SceneTriangle t = triangle(uint32_t(m), uint32_t(local));
-                            if (!producesFragments(t)) continue;
-                            const auto box = cellBox(t, ivec3(0), ivec3(r - 1));
-                            if (isEmpty(box)) continue;
-                            const ivec3 lo(box[0].lo >> brickLog2_, box[1].lo >> brickLog2_,
-                                           box[2].lo >> brickLog2_);
-                            const ivec3 hi(box[0].hi >> brickLog2_, box[1].hi >> brickLog2_,
-                                           box[2].hi >> brickLog2_);
-                            const uint64_t global = firstTriangle_[m] + local;
-                            const TriangleBoxTest test(t.v);
-                            for (int z = lo.z; z <= hi.z; ++z) {
-                                for (int y = lo.y; y <= hi.y; ++y) {
-                                    for (int x = lo.x; x <= hi.x; ++x) {
-                                        const dvec3 min = dvec3(ivec3(x, y, z) * brickSide_) - kBrickSlack;
-                                        const dvec3 max = min + double(brickSide_) + 2.0 * kBrickSlack;
-                                        if (lo != hi && !test.overlapsBox(min, max)) continue;
-                                        keys.push_back(
-                                                uint64_t(mortonEncode(uint32_t(x), uint32_t(y), uint32_t(z)))
-                                                        << 32 |
-                                                global);
-                                    }
-                                }
-                            }
-                        }
-                    });
+            const tbb::blocked_range<size_t> all(0, scene_.meshes[m].triangleCount(), 1024);
+            tbb::parallel_for(all, [&](const tbb::blocked_range<size_t>& range) {
+                std::vector<uint64_t>& keys = found.local();
+                for (size_t local = range.begin(); local < range.end(); ++local) {
+                    binTriangle(uint32_t(m), uint32_t(local), keys);
+                }
+            });
         });
         std::vector<uint64_t> keys;
         for (const std::vector<uint64_t>& part : found) keys.insert(keys.end(), part.begin(), part.end());
         tbb::parallel_sort(keys.begin(), keys.end());
         return keys;
+    }
+
+    void binTriangle(uint32_t mesh, uint32_t local, std::vector<uint64_t>& keys) const {
+        const SceneTriangle t = triangle(mesh, local);
+        if (!producesFragments(t)) return;
+        const auto box = cellBox(t, ivec3(0), ivec3(grid_.resolution - 1));
+        if (isEmpty(box)) return;
+        const ivec3 lo = ivec3(box[0].lo, box[1].lo, box[2].lo) >> brickLog2_;
+        const ivec3 hi = ivec3(box[0].hi, box[1].hi, box[2].hi) >> brickLog2_;
+        const uint64_t global = firstTriangle_[mesh] + local;
+        const TriangleBoxTest test(t.v);
+        for (int z = lo.z; z <= hi.z; ++z) {
+            for (int y = lo.y; y <= hi.y; ++y) {
+                for (int x = lo.x; x <= hi.x; ++x) {
+                    const dvec3 min = dvec3(ivec3(x, y, z) * brickSide_) - kBrickSlack;
+                    const dvec3 max = min + (double(brickSide_) + 2.0 * kBrickSlack);
+                    if (lo != hi && !test.overlapsBox(min, max)) continue;
+                    const uint64_t brick = mortonEncode(uint32_t(x), uint32_t(y), uint32_t(z));
+                    keys.push_back(brick << 32 | global);
+                }
+            }
+        }
     }
 
     /// Adds the fragments of one triangle in one brick to the accumulator; returns their number.
@@ -590,7 +676,9 @@ class Voxelizer {
         const TriangleBoxTest test(t.v);
         // The geometric normal from the winding, as in surface.cpp (the voxel transform is a
         // uniform positive scale, so the direction is the world one).
-        const vec3 normal = vec3(glm::normalize(glm::cross(q[1] - q[0], q[2] - q[0])));
+        const dvec3 cross = glm::cross(q[1] - q[0], q[2] - q[0]);
+        const vec3 normal = vec3(glm::normalize(cross));
+        const PlaneProjection projection(cross);
 
         Polygon tri;
         tri.n = 3;
@@ -614,17 +702,18 @@ class Voxelizer {
                 for (int z = zs.lo; z <= zs.hi; ++z) {
                     clipSlab(row, 2, double(z - first.z), cell);
                     dvec3 centroid;
-                    const double area = polygonArea(cell, &centroid);
+                    const double area = planarPolygonArea(cell, projection, centroid);
                     if (area == 0.0 || !test.overlapsCell(ivec3(x, y, z))) continue;
                     const float a = float(area) * shader.coverage(cell, centroid);
                     if (a == 0.0f) continue;
                     const vec2 b = shader.barycentrics(centroid);
                     const auto i = size_t(mortonEncode(uint32_t(x - first.x), uint32_t(y - first.y),
                                                        uint32_t(z - first.z)));
-                    acc.area[i] += a;
-                    acc.albedo[i] += a * shader.albedo(b);
-                    acc.normal[i] += a * normal;
-                    acc.emission[i] += a * shader.emission(b);
+                    CellSums& sums = acc.sums[i];
+                    sums.area += a;
+                    sums.albedo += a * shader.albedo(b);
+                    sums.normal += a * normal;
+                    sums.emission += a * shader.emission(b);
                     acc.occupied[i / 64] |= uint64_t(1) << (i % 64);
                     ++count;
                 }
@@ -633,31 +722,34 @@ class Voxelizer {
         return count;
     }
 
-    /// The brick's merged cells in Morton order (brick-local codes are the low bits of the global
-    /// ones); clears the accumulator for the next brick.
-    std::vector<VoxelCell> emit(uint32_t brickMorton, BrickAccumulator& acc) const {
-        std::vector<VoxelCell> out;
+    static size_t occupiedCount(const BrickAccumulator& acc) {
+        size_t n = 0;
+        for (const uint64_t word : acc.occupied) n += size_t(std::popcount(word));
+        return n;
+    }
+
+    /// Writes the brick's merged cells to `out` in Morton order (brick-local codes are the low bits
+    /// of the global ones) and clears the accumulator for the next brick.
+    void emit(uint32_t brickMorton, BrickAccumulator& acc, VoxelCell* out) const {
         const uint32_t base = brickMorton << (3 * brickLog2_);
         for (size_t w = 0; w < acc.occupied.size(); ++w) {
             for (uint64_t bits = acc.occupied[w]; bits != 0; bits &= bits - 1) {
                 const size_t i = w * 64 + size_t(std::countr_zero(bits));
-                const float sum = acc.area[i];
+                CellSums& sums = acc.sums[i];
                 VoxelCell c;
                 c.morton = base | uint32_t(i);
-                c.opacity = std::min(1.0f, sum);
-                c.area = sum;
+                c.opacity = std::min(1.0f, sums.area);
+                c.area = sums.area;
                 // opacity × (Σ a·x / Σ a): area-weighted means, premultiplied.
-                const float scale = c.opacity / sum;
-                c.color = acc.albedo[i] * scale;
-                c.normal = acc.normal[i] * scale;
-                c.emission = acc.emission[i] * scale;
-                out.push_back(c);
-                acc.area[i] = 0.0f;
-                acc.albedo[i] = acc.normal[i] = acc.emission[i] = vec3(0.0f);
+                const float scale = c.opacity / sums.area;
+                c.color = sums.albedo * scale;
+                c.normal = sums.normal * scale;
+                c.emission = sums.emission * scale;
+                *out++ = c;
+                sums = CellSums{};
             }
             acc.occupied[w] = 0;
         }
-        return out;
     }
 
     const Scene& scene_;

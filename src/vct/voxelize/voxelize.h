@@ -58,7 +58,9 @@ struct Voxelization {
     uint64_t fragments = 0;        // (triangle, cell) pairs with positive coverage
 };
 
-/// Multi-threaded over triangles; the result does not depend on the thread schedule.
+/// Multi-threaded (triangles are binned to bricks of 32³ cells, which are voxelized in parallel,
+/// each summing its fragments in triangle order); the result does not depend on the thread
+/// schedule.
 Voxelization voxelize(const Scene& scene, const VoxelGrid& grid);
 
 /// The exact overlap test, exposed for tests: triangle (voxel coordinates) against the half-open

@@ -1,0 +1,1 @@
+vct_test(vct_tests render injection_test.cpp furnace_test.cpp gather_test.cpp)

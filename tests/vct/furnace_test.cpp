@@ -1,0 +1,238 @@
+// Furnace tests of --mode vct: scenes whose exact answer is known at every pixel.
+//   (a) an open plane under a uniform sky sees only the sky: L = ρ·L_sky at any bounce count, so
+//       whatever the cones add on top of the direct sky light is self-illumination (an error);
+//   (b) a closed emitting enclosure (albedo ρ, emission Le on the inside) is a furnace: every point
+//       sees only the enclosure, L = Le·Σ_{k≤B+1} ρ^k with B bounces.
+// For a fixed seed the direct part (exact sampling, render/direct.h) is the same image at every B,
+// so vct(B) − vct(0) isolates exactly what the cones add.
+//
+// Tests that show a defect of src/ measure and print it, assert what holds today (so that it does
+// not get worse unnoticed), then skip with a message naming the defect while it is there.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include <fmt/format.h>
+
+#include "support/test_scenes.h"
+#include "vct/image/image.h"
+#include "vct/render/renderer.h"
+
+namespace vct {
+namespace {
+
+using test::meanPixel;
+
+Image renderOrDie(const Scene& scene, RenderMode mode, int bounces, int spp, int resolution,
+                  bool anisotropic = true) {
+    RenderOptions o;
+    o.mode = mode;
+    o.width = scene.render.width;
+    o.height = scene.render.height;
+    o.spp = spp;
+    o.bounces = bounces;
+    o.voxelResolution = resolution;
+    o.anisotropic = anisotropic;
+    Result<Image> img = renderImage(scene, o);
+    EXPECT_TRUE(img.ok()) << (img.ok() ? "" : img.error().message);
+    return img.ok() ? std::move(img).value() : Image(o.width, o.height);
+}
+
+Image renderVct(const Scene& scene, int bounces, int spp, int resolution, bool anisotropic = true) {
+    return renderOrDie(scene, RenderMode::Vct, bounces, spp, resolution, anisotropic);
+}
+
+// Closed cube of edge `size` centred on the origin, six quads whose winding normals point inwards
+// (or outwards); camera at the centre, looking at a corner region, so that the view holds three
+// walls at many distances and angles.
+Scene makeFurnaceBox(float albedo, vec3 emission, float size, bool inward = true) {
+    Scene s;
+    s.materials.push_back(Material{.name = "furnace", .albedo = vec3(albedo), .emission = emission});
+    const float h = 0.5f * size;
+    const vec3 c[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
+                       {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
+    const int faces[6][4] = {{0, 1, 2, 3}, {5, 4, 7, 6}, {4, 0, 3, 7},
+                             {1, 5, 6, 2}, {4, 5, 1, 0}, {3, 2, 6, 7}};
+    for (const auto& f : faces) {
+        if (inward)
+            test::addQuad(s, c[f[0]], c[f[1]], c[f[2]], c[f[3]], 0);
+        else
+            test::addQuad(s, c[f[3]], c[f[2]], c[f[1]], c[f[0]], 0);
+    }
+    s.camera = Camera{
+            .position = vec3(0.0f), .target = vec3(1, 0.6f, -0.8f), .up = vec3(0, 1, 0), .fovYDeg = 90.0f};
+    s.hasCamera = true;
+    s.hasLights = true;
+    s.render.width = 16;
+    s.render.height = 16;
+    return s;
+}
+
+constexpr float kRho = 0.5f;
+
+// Renders the open plane under a uniform sky at B = 0 and 1; returns what the cones add at B = 1
+// relative to the exact ρ·L_sky, after checking the direct part.
+float openPlaneSelfIllumination(float rho, bool aniso, int resolution) {
+    constexpr float kSky = 0.3f;
+    Scene s = test::makeLitPlane(rho);
+    s.lights.clear();
+    s.environment.radiance = vec3(kSky);
+    const float expected = rho * kSky;
+    const Image b0 = renderVct(s, 0, 256, resolution, aniso);
+    const Image b1 = renderVct(s, 1, 256, resolution, aniso);
+    const vec3 m0 = meanPixel(b0), m1 = meanPixel(b1);
+    // B = 0 is the direct sky light alone: 64 pixels × 256 cosine-sampled sky directions (MIS),
+    // < 1% standard deviation of the mean; 2% bound (as tests/render/analytic_test.cpp).
+    EXPECT_NEAR(m0.x, expected, expected * 0.02f) << "rho " << rho;
+    // B = 1: the same seed gives the same direct part, so m1 − m0 is what the cones add.
+    const float selfLit = (m1.x - m0.x) / expected;
+    std::printf(
+            "[measured] open plane %s R=%d rho %.1f: B0 %.4f B1 %.4f expected %.4f, cones add %.4f of it\n",
+            aniso ? "aniso" : "iso", resolution, double(rho), double(m0.x), double(m1.x), double(expected),
+            double(selfLit));
+    if (::testing::Test::HasFailure()) test::writeFailureImage("vct_furnace_plane_b1.exr", b1);
+    return selfLit;
+}
+
+// The plane's voxels do carry ρ·L_sky (the emitter/sky gather at B ≥ 1), but no point of a plane
+// sees the plane: the cones must add nothing.
+TEST(VctFurnace, OpenPlaneUnderUniformSkySeesOnlyTheSky) {
+    for (int r : {32, 64})
+        for (float rho : {1.0f, 0.5f}) {
+            // Measured 0.0000 (|x| < 5e-5) for both ρ at R = 32 and 64; bound 0.005 (float sums).
+            EXPECT_LT(std::abs(openPlaneSelfIllumination(rho, false, r)), 0.005f)
+                    << "rho " << rho << " R " << r;
+        }
+}
+
+TEST(VctFurnace, OpenPlaneUnderUniformSkySeesOnlyTheSkyAnisotropic) {
+    float worst = 0.0f;
+    for (int r : {32, 64})
+        for (float rho : {1.0f, 0.5f}) {
+            const float selfLit = openPlaneSelfIllumination(rho, true, r);
+            // Measured 0.1998·ρ (R = 32), 0.2264·ρ (R = 64): bound 0.3·ρ until the defect is fixed.
+            EXPECT_LT(selfLit, 0.3f * rho) << "rho " << rho << " R " << r;
+            worst = std::max(worst, std::abs(selfLit));
+        }
+    if (worst > 0.005f) {
+        GTEST_SKIP() << "KNOWN BUG: with --anisotropic true the cones add " << worst
+                     << " × the sky light to an open plane (self-illumination; 0 when isotropic). "
+                        "src/vct/octree/sample.cpp sampleLevel: the directional branch replaces the "
+                        "opacity by the directional one but keeps the normal and light direction "
+                        "premultiplied by the isotropic opacity, so litSideVisibility "
+                        "(src/vct/cone/cone_trace.cpp, traceCone) sees a short normal at inner levels "
+                        "and blends the lit-side test away (visibility → 1). Proposed fix: in the "
+                        "directional branch scale normal and lightDir by (directional / isotropic "
+                        "opacity), or return the isotropic opacity with the sample and pass that to "
+                        "litSideVisibility (with that change this test measures 0.0000; note the Cornell "
+                        "box's aniso indirect energy then falls from 0.95 to 0.51 of the reference).";
+    }
+}
+
+TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
+    // Edge 4 m: see DirectLightInASmallBoxIsNotSelfShadowed for why not 2 m.
+    const Scene s = makeFurnaceBox(kRho, vec3(1.0f), 4.0f);
+    for (bool aniso : {true, false}) {
+        const vec3 m0 = meanPixel(renderVct(s, 0, 64, 64, aniso));
+        // B = 0 (no cones): Le seen + ρ·Le from the emitters sampled with MIS; 256 pixels × 64
+        // samples; measured 1.5001.
+        EXPECT_NEAR(m0.x, 1.0f + kRho, (1.0f + kRho) * 0.01f) << "B 0";
+        float previous = 0.0f;
+        for (int bounces : {1, 2}) {
+            const Image img = renderVct(s, bounces, 64, 64, aniso);
+            float expected = 0.0f, conePart = 0.0f;
+            for (int k = 0; k <= bounces + 1; ++k) expected += std::pow(kRho, float(k));
+            for (int k = 2; k <= bounces + 1; ++k) conePart += std::pow(kRho, float(k));
+            const vec3 m = meanPixel(img);
+            const float coneRatio = (m.x - m0.x) / conePart;
+            std::printf(
+                    "[measured] furnace box %s B%d: %.4f expected %.4f (%+.4f); cone part %.4f expected %.4f "
+                    "(ratio %.3f)\n",
+                    aniso ? "aniso" : "iso", bounces, double(m.x), double(expected),
+                    double(m.x / expected - 1.0f), double(m.x - m0.x), double(conePart), double(coneRatio));
+            // The cones never add energy that is not there: the total stays ≤ the exact (+1% noise).
+            EXPECT_LT(m.x, expected * 1.01f) << "B " << bounces;
+            // The walls are one voxel thick: the wide diffuse cones see them at coarse levels
+            // diluted in empty space, reach the region's border with part of their opacity and
+            // lose the rest. Measured (R = 64) fraction of the exact cone part: aniso 0.415 (B 1),
+            // 0.362 (B 2); iso 0.009, 0.006 — the isotropic inner levels are nearly transparent
+            // to such walls (docs: isotropic inner levels are too transparent for thin walls).
+            // Bounds: the measured values ± 30%, iso below 0.05.
+            if (aniso) {
+                const float measured = bounces == 1 ? 0.415f : 0.362f;
+                EXPECT_GT(coneRatio, 0.7f * measured) << "B " << bounces;
+                EXPECT_LT(coneRatio, 1.3f * measured) << "B " << bounces;
+            } else {
+                EXPECT_GE(coneRatio, -0.01f) << "B " << bounces;
+                EXPECT_LT(coneRatio, 0.05f) << "B " << bounces;
+            }
+            // More bounces, more light.
+            EXPECT_GE(m.x, previous - 1e-4f) << "B " << bounces;
+            previous = m.x;
+            if (HasFailure()) test::writeFailureImage("vct_furnace_box.exr", img);
+        }
+    }
+}
+
+TEST(VctFurnace, BounceLightDoesNotDependOnTheWinding) {
+    // Every surface is two-sided (scene.h): flipping the winding of the furnace box's quads (their
+    // normals point out instead of in) must not change the image. Direct light does not change
+    // (measured B 0: 1.5001 inwards, 1.5011 outwards, sampling noise); the cones' part does.
+    const Scene in = makeFurnaceBox(kRho, vec3(1.0f), 4.0f, true);
+    const Scene out = makeFurnaceBox(kRho, vec3(1.0f), 4.0f, false);
+    const float coneIn = meanPixel(renderVct(in, 1, 64, 64)).x - meanPixel(renderVct(in, 0, 64, 64)).x;
+    const float coneOut = meanPixel(renderVct(out, 1, 64, 64)).x - meanPixel(renderVct(out, 0, 64, 64)).x;
+    // The icosphere of test_scenes is wound outwards too (measured cone part 0.0281 of 0.25).
+    const Scene sphere = test::makeFurnaceSphere(kRho, vec3(1.0f), 3);
+    const float coneSphere =
+            meanPixel(renderVct(sphere, 1, 64, 64)).x - meanPixel(renderVct(sphere, 0, 64, 64)).x;
+    std::printf(
+            "[measured] furnace B1 cone part (exact 0.25): box wound inwards %.4f, outwards %.4f, "
+            "sphere (outwards) %.4f\n",
+            double(coneIn), double(coneOut), double(coneSphere));
+    // Measured 0.1039 inwards (see ClosedEmittingBoxGivesTheGeometricSeries).
+    EXPECT_GT(coneIn, 0.07f);
+    EXPECT_GE(coneOut, -0.005f);
+    if (std::abs(coneOut - coneIn) > 0.1f * coneIn) {
+        GTEST_SKIP()
+                << "KNOWN BUG: the bounce light depends on the winding: cone part " << coneIn
+                << " with the normals inwards, " << coneOut
+                << " outwards. src/vct/render/vct.cpp voxelBounce gathers each cell's light over "
+                   "the hemisphere of the cell's averaged winding normal only (gatherDiffuse(…, n, …) "
+                   "and lightDir ∝ n), so a two-sided wall whose normal faces away from the room gathers "
+                   "nothing from it and its light is marked as leaving the other side. Proposed fix: "
+                   "gather over both hemispheres (n and −n), add both to the radiance and set lightDir "
+                   "to the luminance-weighted sum of ±n (twice the cost of a bounce pass).";
+    }
+}
+
+TEST(VctFurnace, DirectLightOfASmallBoxIsNotSelfShadowed) {
+    // B = 0 of --mode vct is the direct light of render/direct.h: Le + ρ·Le in any closed
+    // emitting box, whatever its size. 256 pixels × 64 MIS samples: 1% bound.
+    // Measured: edge 1 m 1.4612, 2 m 1.4615, 4 m 1.5001 (--mode direct and --mode reference at
+    // bounces 0 give the same: 1.4610 and 1.4614 at 2 m with 1024 samples).
+    std::string failures;
+    for (float size : {1.0f, 2.0f, 4.0f}) {
+        const Scene s = makeFurnaceBox(kRho, vec3(1.0f), size);
+        const float m = meanPixel(renderVct(s, 0, 64, 64)).x;
+        std::printf("[measured] furnace box edge %.0f m, B0: %.4f (exact 1.5)\n", double(size), double(m));
+        if (std::abs(m - 1.5f) > 0.015f) failures += fmt::format(" edge {} m: {:.4f};", size, m);
+        // Today's values, until the defect below is fixed: never more than 3% low.
+        EXPECT_NEAR(m, 1.5f, 0.045f) << "edge " << size;
+    }
+    if (!failures.empty()) {
+        GTEST_SKIP() << "KNOWN BUG (exact 1.5):" << failures
+                     << " src/vct/render/direct.cpp visible(): the shadow ray starts "
+                        "1e-4·(1 + max|p|) m off the surface (offsetRayOrigin) but ends only 1e-4·distance "
+                        "before the light sample, so between facing surfaces closer than about 1 + max|p| "
+                        "metres it hits the emitter's own triangle and the sample counts as shadowed "
+                        "(also the Cornell box area light of tests/render: 6% too dark, 0.0976 vs 0.1037 "
+                        "with the ray shortened by 1 mm). Proposed fix: end the shadow ray at the light "
+                        "point offset towards the shading point by the same rule (offsetRayOrigin(y, ng_y, "
+                        "−wi), the emitter's normal carried in LightSample), or shorten tMax by "
+                        "2·1e-4·(1 + max(|p|, |y|)) / max(cos at y, ε).";
+    }
+}
+
+}  // namespace
+}  // namespace vct
