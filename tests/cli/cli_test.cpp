@@ -46,10 +46,16 @@ TEST(Cli, ExrOutputIsLinearRadiance) {
 
 TEST(Cli, CompareWithDirectPartsReportsIndirect) {
     TempDir dir;
-    ASSERT_EQ(runVct("render --width 16 --height 16 --mode reference --spp 4 --bounces 1 -o " + dir.file("r1.exr")).exitCode, 0);
-    ASSERT_EQ(runVct("render --width 16 --height 16 --mode reference --spp 4 --bounces 0 -o " + dir.file("r0.exr")).exitCode, 0);
-    const auto c = runVct("compare " + dir.file("r1.exr") + " " + dir.file("r1.exr") + " --direct " + dir.file("r0.exr") +
-                          " " + dir.file("r0.exr"));
+    ASSERT_EQ(runVct("render --width 16 --height 16 --mode reference --spp 4 --bounces 1 -o " +
+                     dir.file("r1.exr"))
+                      .exitCode,
+              0);
+    ASSERT_EQ(runVct("render --width 16 --height 16 --mode reference --spp 4 --bounces 0 -o " +
+                     dir.file("r0.exr"))
+                      .exitCode,
+              0);
+    const auto c = runVct("compare " + dir.file("r1.exr") + " " + dir.file("r1.exr") + " --direct " +
+                          dir.file("r0.exr") + " " + dir.file("r0.exr"));
     ASSERT_EQ(c.exitCode, 0) << c.err;
     const auto j = nlohmann::json::parse(c.out);
     EXPECT_DOUBLE_EQ(j["indirect"]["energy_ratio"].get<double>(), 1.0);
@@ -138,7 +144,8 @@ TEST(Cli, ObjAndGltfOfTheSameGeometryAgree) {
     }
     writeText(dir.file("q.gltf"), R"({"asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0]}],
       "nodes": [{"mesh": 0}], "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
-      "buffers": [{"byteLength": 60, "uri": "data:application/octet-stream;base64,)" + b64 + R"("}],
+      "buffers": [{"byteLength": 60, "uri": "data:application/octet-stream;base64,)" +
+                                          b64 + R"("}],
       "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 12}],
       "accessors": [{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0,0,0], "max": [1,2,0]},
                     {"bufferView": 1, "componentType": 5123, "count": 6, "type": "SCALAR"}]})");

@@ -35,7 +35,8 @@ INSTANTIATE_TEST_SUITE_P(Readme, SharedScenes,
                                            SharedScene{"conference/conference.obj", 331179},
                                            SharedScene{"damaged-helmet/DamagedHelmet.gltf", 15452}),
                          [](const auto& param) {
-                             std::string name = std::filesystem::path(param.param.path).parent_path().string();
+                             std::string name =
+                                     std::filesystem::path(param.param.path).parent_path().string();
                              for (char& c : name)
                                  if (!std::isalnum(static_cast<unsigned char>(c))) c = '_';
                              return name + "_" + std::to_string(param.index);

@@ -51,8 +51,11 @@ std::vector<PlaneCase> planeCases() {
         cases.push_back({"point", l, vec3(0), 3.0f / 4.0f * kRho / kPi, 1e-3f});
     }
     {
-        Light l{.type = LightType::Spot, .position = vec3(0, 2, 0), .direction = vec3(0, -1, 0),
-                .intensity = vec3(10.0f), .cosInner = std::cos(glm::radians(20.0f)),
+        Light l{.type = LightType::Spot,
+                .position = vec3(0, 2, 0),
+                .direction = vec3(0, -1, 0),
+                .intensity = vec3(10.0f),
+                .cosInner = std::cos(glm::radians(20.0f)),
                 .cosOuter = std::cos(glm::radians(30.0f))};
         cases.push_back({"spot", l, vec3(0), 10.0f / 4.0f * kRho / kPi, 1e-3f});
     }
@@ -73,8 +76,12 @@ TEST(LitPlane, DeltaLightsGiveEtimesRhoOverPiInDirectAndReference) {
 
 TEST(LitPlane, SpotFalloffBetweenInnerAndOuterCone) {
     Scene s = makeLitPlane(kRho);
-    Light l{.type = LightType::Spot, .position = vec3(0, 2, 0), .direction = vec3(0, -1, 0), .intensity = vec3(10.0f),
-            .cosInner = std::cos(glm::radians(20.0f)), .cosOuter = std::cos(glm::radians(30.0f))};
+    Light l{.type = LightType::Spot,
+            .position = vec3(0, 2, 0),
+            .direction = vec3(0, -1, 0),
+            .intensity = vec3(10.0f),
+            .cosInner = std::cos(glm::radians(20.0f)),
+            .cosOuter = std::cos(glm::radians(30.0f))};
     s.lights = {l};
     const float theta = glm::radians(25.0f);
     const float x = 2.0f * std::tan(theta);
@@ -109,13 +116,15 @@ TEST(LitPlane, EnvironmentMapIsImportanceSampledWithoutBias) {
     for (int y = 0; y < 32; ++y)
         for (int x = 0; x < 64; ++x) {
             const bool upper = y < 16;
-            map->at(x, y) = upper ? vec3(0.2f + 0.6f * float(x) / 63.0f) : (y == 24 ? vec3(50.0f) : vec3(0.0f));
+            map->at(x, y) =
+                    upper ? vec3(0.2f + 0.6f * float(x) / 63.0f) : (y == 24 ? vec3(50.0f) : vec3(0.0f));
         }
     // E = ∫ L cosθ dω over the upper hemisphere; per texel row, cosθ·sinθ dθ dφ.
     double e = 0.0;
     for (int y = 0; y < 16; ++y) {
         const double t0 = y * kPi / 32.0, t1 = (y + 1) * kPi / 32.0;
-        const double rowWeight = 0.5 * (std::sin(t1) * std::sin(t1) - std::sin(t0) * std::sin(t0));  // ∫cos sin dθ
+        const double rowWeight =
+                0.5 * (std::sin(t1) * std::sin(t1) - std::sin(t0) * std::sin(t0));  // ∫cos sin dθ
         for (int x = 0; x < 64; ++x) e += double(map->at(x, y).x) * rowWeight * (2.0 * kPi / 64.0);
     }
     Scene s = makeLitPlane(kRho);

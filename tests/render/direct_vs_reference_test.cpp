@@ -46,8 +46,9 @@ TEST(DirectVsReference, CornellBoxAreaLightAndSky) {
     // The published light quad, 1 cm under the ceiling, emitting 12 W/(m²·sr); a dim sky enters
     // through the open front.
     s.materials.push_back(Material{.name = "light", .albedo = vec3(0.0f), .emission = vec3(12.0f)});
-    test::addQuad(s, vec3(0.343f, 0.5388f, 0.227f), vec3(0.343f, 0.5388f, 0.332f), vec3(0.213f, 0.5388f, 0.332f),
-                  vec3(0.213f, 0.5388f, 0.227f), uint32_t(s.materials.size() - 1));
+    test::addQuad(s, vec3(0.343f, 0.5388f, 0.227f), vec3(0.343f, 0.5388f, 0.332f),
+                  vec3(0.213f, 0.5388f, 0.332f), vec3(0.213f, 0.5388f, 0.227f),
+                  uint32_t(s.materials.size() - 1));
     s.environment.radiance = vec3(0.2f, 0.25f, 0.3f);
     // 64 jittered primary samples (4 light samples each), like the reference's 256 jittered paths:
     // the bright quad's edge pixels then alias alike in both.

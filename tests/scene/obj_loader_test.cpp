@@ -77,8 +77,11 @@ TEST(ObjLoader, MtlValuesAndTextures) {
     const uint8_t grey[2 * 2] = {0, 255, 255, 0};
     ASSERT_TRUE(stbi_write_png(dir.file("mask.png").c_str(), 2, 2, 1, grey, 2));
     writeText(dir.file("m.mtl"),
-              "newmtl shiny\nKd 0.5 0.25 0.125\nKs 0.1 0.2 0.3\nNs 50\nKe 1 2 3\nmap_Kd albedo.png\nmap_d mask.png\n");
-    writeText(dir.file("t.obj"), "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl shiny\nf 1/1 2/2 3/3\n");
+              "newmtl shiny\nKd 0.5 0.25 0.125\nKs 0.1 0.2 0.3\nNs 50\nKe 1 2 3\nmap_Kd albedo.png\nmap_d "
+              "mask.png\n");
+    writeText(
+            dir.file("t.obj"),
+            "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl shiny\nf 1/1 2/2 3/3\n");
     Result<Scene> s = loadObjFile(dir.file("t.obj"));
     ASSERT_TRUE(s.ok()) << s.error().message;
     ASSERT_EQ(s->materials.size(), 1u);
@@ -108,7 +111,8 @@ TEST(ObjLoader, MissingMtlAndTextureWarnOnceAndFallBack) {
     EXPECT_EQ(takeWarnings().size(), 1u);
 
     writeText(dir.file("b.mtl"), "newmtl a\nKd 0.3 0.3 0.3\nmap_Kd gone.png\nnewmtl b\nmap_Kd gone.png\n");
-    writeText(dir.file("b.obj"), "mtllib b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 1 3 2\n");
+    writeText(dir.file("b.obj"),
+              "mtllib b.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 1 3 2\n");
     s = loadObjFile(dir.file("b.obj"));
     ASSERT_TRUE(s.ok()) << s.error().message;
     EXPECT_EQ(s->materials[0].albedoTexture, -1);
@@ -144,7 +148,8 @@ TEST(ObjLoader, MalformedFilesAreErrorsWithTheLine) {
         Result<Scene> s = loadObjFile(path);
         ASSERT_FALSE(s.ok()) << c.name;
         EXPECT_NE(s.error().message.find(path), std::string::npos) << s.error().message;
-        EXPECT_NE(s.error().message.find(c.expected), std::string::npos) << c.name << ": " << s.error().message;
+        EXPECT_NE(s.error().message.find(c.expected), std::string::npos)
+                << c.name << ": " << s.error().message;
     }
     Result<Scene> missing = loadObjFile(dir.file("absent.obj"));
     ASSERT_FALSE(missing.ok());

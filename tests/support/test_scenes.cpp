@@ -24,7 +24,8 @@ Scene makeLitPlane(float rho, float half, float height) {
     Scene s;
     s.materials.push_back(Material{.name = "plane", .albedo = vec3(rho)});
     addQuad(s, vec3(-half, 0, -half), vec3(-half, 0, half), vec3(half, 0, half), vec3(half, 0, -half), 0);
-    s.camera = Camera{.position = vec3(0, height, 0), .target = vec3(0, 0, 0), .up = vec3(0, 0, -1), .fovYDeg = 1.0f};
+    s.camera = Camera{
+            .position = vec3(0, height, 0), .target = vec3(0, 0, 0), .up = vec3(0, 0, -1), .fovYDeg = 1.0f};
     s.hasCamera = true;
     s.hasLights = true;
     s.render.width = 8;
@@ -35,11 +36,11 @@ Scene makeLitPlane(float rho, float half, float height) {
 Scene makeFurnaceSphere(float albedo, vec3 emission, int level, float r) {
     // Icosahedron, subdivided; vertices pushed onto the sphere.
     const float t = (1.0f + std::sqrt(5.0f)) * 0.5f;
-    std::vector<vec3> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                           {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-    std::vector<uint32_t> f = {0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4,
-                               11, 10, 2, 10, 7, 6, 7, 1, 8, 3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8,
-                               3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1};
+    std::vector<vec3> v = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
+                           {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+    std::vector<uint32_t> f = {0, 11, 5,  0, 5,  1, 0, 1, 7, 0, 7,  10, 0, 10, 11, 1, 5, 9, 5, 11,
+                               4, 11, 10, 2, 10, 7, 6, 7, 1, 8, 3,  9,  4, 3,  4,  2, 3, 2, 6, 3,
+                               6, 8,  3,  8, 9,  4, 9, 5, 2, 4, 11, 6,  2, 10, 8,  6, 7, 9, 8, 1};
     for (vec3& p : v) p = glm::normalize(p);
     for (int l = 0; l < level; ++l) {
         std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
@@ -65,7 +66,8 @@ Scene makeFurnaceSphere(float albedo, vec3 emission, int level, float r) {
     m.indices = f;
     m.materialIds.assign(f.size() / 3, 0);
     s.meshes.push_back(std::move(m));
-    s.camera = Camera{.position = vec3(0.0f), .target = vec3(0, 0, -1), .up = vec3(0, 1, 0), .fovYDeg = 90.0f};
+    s.camera =
+            Camera{.position = vec3(0.0f), .target = vec3(0, 0, -1), .up = vec3(0, 1, 0), .fovYDeg = 90.0f};
     s.hasCamera = true;
     s.hasLights = true;
     s.render.width = 16;
@@ -75,7 +77,8 @@ Scene makeFurnaceSphere(float albedo, vec3 emission, int level, float r) {
 
 TempDir::TempDir() {
     std::random_device rd;
-    path = std::filesystem::temp_directory_path() / ("vct-test-" + std::to_string(rd()) + std::to_string(rd()));
+    path = std::filesystem::temp_directory_path() /
+           ("vct-test-" + std::to_string(rd()) + std::to_string(rd()));
     std::filesystem::create_directories(path);
 }
 

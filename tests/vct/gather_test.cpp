@@ -63,7 +63,8 @@ void addBox(Scene& s, vec3 lo, vec3 hi, uint32_t material) {
 TEST(VctAo, OpenPlaneIsUnoccluded) {
     // makeLitPlane: ±50 m, the 1° camera sees the centre; nothing but the plane itself is there,
     // so AO must be 1 up to the cones' self-occlusion (their footprint reaching the plane's voxels).
-    // Measured: aniso 0.8184 (R = 32), 0.7321 (R = 64); iso 0.9429, 0.9253.
+    // Measured: aniso 0.8467 (R = 32), 0.7823 (R = 64); iso 0.9502, 0.9369 (before the cones' lift off
+    // the surface in cone_trace.cpp: aniso 0.8184, 0.7321; iso 0.9429, 0.9253).
     const Scene s = test::makeLitPlane(0.5f);
     float worst = 1.0f;
     for (bool aniso : {true, false}) {
@@ -74,7 +75,7 @@ TEST(VctAo, OpenPlaneIsUnoccluded) {
             const float m = meanPixel(ao).x;
             std::printf("[measured] AO open plane %s R=%d: %.4f\n", aniso ? "aniso" : "iso", r, double(m));
             // Today's values less 0.05, until the weakness below is addressed.
-            EXPECT_GE(m, (aniso ? (r == 32 ? 0.818f : 0.731f) : (r == 32 ? 0.943f : 0.925f)) - 0.05f)
+            EXPECT_GE(m, (aniso ? (r == 32 ? 0.847f : 0.782f) : (r == 32 ? 0.950f : 0.937f)) - 0.05f)
                     << "R " << r;
             worst = std::min(worst, m);
             if (HasFailure()) test::writeFailureImage("vct_ao_open_plane.exr", ao);
@@ -85,13 +86,13 @@ TEST(VctAo, OpenPlaneIsUnoccluded) {
                 << "KNOWN WEAKNESS: AO of an open plane is " << worst
                 << " (must be >= 0.95): the cones occlude themselves. src/vct/render/vct.cpp coneSet puts "
                    "the ring at 60° from the normal and the cones are 60° wide, so the ring cones' lower "
-                   "edge is tangent to the surface and every coarse sample's footprint (the level's "
-                   "spacing ≈ the cone diameter, plus the tent filter) reaches the surface's own voxels; "
+                   "edge is tangent to the surface; src/vct/cone/cone_trace.cpp lifts each sample's "
+                   "centre kLift·(d + 1) + 0.5 cells off the surface, but the level's tent filter spans "
+                   "±1 sample spacing (≈ ±d), so coarse samples still take in the surface's own voxels; "
                    "occlusion has no lit-side test, and the anisotropic levels make the plane opaque "
-                   "along its normal (worse: 0.73 vs 0.93 at R = 64). Proposed fix: lift each sample "
-                   "along the surface normal by its cone radius (origin + t·dir + n·max(offset, "
-                   "t·tanHalf)) or start the march where the footprint clears the tangent plane; "
-                   "alternatively ring cones at ≤ 50° or narrower.";
+                   "along its normal (worse: 0.78 vs 0.94 at R = 64). Proposed fix: a lift that clears "
+                   "the filter's support (≈ 1.5·d) for the occlusion term, or ring cones at ≤ 50° or "
+                   "narrower.";
     }
 }
 
@@ -245,16 +246,16 @@ TEST(VctGlossy, MirrorFloorReflectsTheRedBoxAndARoughFloorBlursIt) {
     std::printf("[measured] contrast reflection vs ring: mirror ref %.3f vct %.3f; rough ref %.3f vct %.3f\n",
                 double(cRefMirror), double(cVctMirror), double(cRefRough), double(cVctRough));
     // Red dominant in both: the box is red (0.8 vs 0.05), the floor is black (albedo 0); measured
-    // reference (0.341, 0.021, 0.021), vct (0.442, 0.028, 0.028).
+    // reference (0.341, 0.021, 0.021), vct (0.210, 0.013, 0.013).
     EXPECT_GT(ref.x, 4.0f * std::max(ref.y, ref.z));
     EXPECT_GT(got.x, 4.0f * std::max(got.y, got.z));
-    // Luminance vct / reference measured 1.295 (R = 64; the missing cosine of
-    // GlossyReflectionFollowsTheViewAngle makes it ≈ 0.65 / cos θ_view, cos θ_view ≈ 0.5 here):
-    // bounds 0.9..1.7.
-    EXPECT_GT(ratio, 0.9f);
-    EXPECT_LT(ratio, 1.7f);
+    // Luminance vct / reference measured 0.615 (R = 64): the narrow cone crosses the box's
+    // one-cell walls, whose leaf samples hold half their opacity (box filter), and keeps part of
+    // the transmittance. Bounds: measured ± 30%.
+    EXPECT_GT(ratio, 0.7f * 0.615f);
+    EXPECT_LT(ratio, 1.3f * 0.615f);
     // Blur: the rough lobe spreads the box over its neighbours, in the reference and in vct.
-    // Measured contrast mirror: reference 0.955, vct 0.734; rough (exponent 10): 0.360, 0.203.
+    // Measured contrast mirror: reference 0.955, vct 0.760; rough (exponent 10): 0.360, 0.242.
     EXPECT_LT(cRefRough, cRefMirror);
     EXPECT_LT(cVctRough, cVctMirror);
     EXPECT_GT(cVctMirror, 0.5f);  // the mirror image is sharp in vct too
@@ -285,9 +286,10 @@ TEST(VctGlossy, GlossyReflectionFollowsTheViewAngle) {
     }
     std::printf("[measured] glossy reflection vct/reference: camera 0.6 m %.3f, 2 m %.3f\n",
                 double(ratios[0]), double(ratios[1]));
-    // Today's values (1.628, 0.928) ± 20%: the reflection is there at both angles.
-    EXPECT_NEAR(ratios[0], 1.628f, 0.33f);
-    EXPECT_NEAR(ratios[1], 0.928f, 0.19f);
+    // Measured 0.609 (camera 0.6 m) and 0.627 (2 m): the same fraction at both view angles now that
+    // the glossy term carries the cosine (it was 1.628 and 0.928 without it). Bounds ± 20%.
+    EXPECT_NEAR(ratios[0], 0.609f, 0.12f);
+    EXPECT_NEAR(ratios[1], 0.627f, 0.13f);
     if (std::abs(ratios[0] / ratios[1] - 1.0f) > 0.2f) {
         GTEST_SKIP()
                 << "KNOWN BUG: the glossy reflection's vct/reference ratio depends on the view angle ("
@@ -312,20 +314,18 @@ TEST(VctCones, DiffuseConeSetIsCosineWeightedAndNormalized) {
             sum += double(s.weights[size_t(k)]);
             EXPECT_NEAR(glm::length(s.dirs[size_t(k)]), 1.0f, 1e-6f) << n << " cones, #" << k;
             EXPECT_GT(s.dirs[size_t(k)].z, 0.0f) << n << " cones, #" << k;
-            // Equal solid angles: each weight ∝ cos θ of its cone (the first is the normal's).
-            EXPECT_NEAR(s.weights[size_t(k)] / s.weights[0], s.dirs[size_t(k)].z, 1e-6f)
+            // Equal solid angles: each weight ∝ cos θ of its cone (the first is the normal's, except
+            // for two cones, which are a symmetric pair at 30°).
+            EXPECT_NEAR(s.weights[size_t(k)] / s.weights[0], s.dirs[size_t(k)].z / s.dirs[0].z, 1e-6f)
                     << n << " cones, #" << k;
         }
         // Float sum of ≤ 16 weights: 1e-6.
         EXPECT_NEAR(sum, 1.0, 1e-6) << n << " cones";
-        // The ring is balanced: the weighted mean direction is the normal (no tangential bias).
-        // Not for n = 2, whose "ring" is one cone at φ = 0: its gather leans 0.29 (Σ w·sin θ) towards
-        // the basis' tangent, an arbitrary direction per normal (a weakness of diffuseCones 2).
+        // The ring is balanced: the weighted mean direction is the normal (no tangential bias), for
+        // every count (two cones are an opposite pair). Float sums: 1e-6.
         vec3 mean(0.0f);
         for (int k = 0; k < n; ++k) mean += s.weights[size_t(k)] * s.dirs[size_t(k)];
-        if (n != 2) {
-            EXPECT_LT(glm::length(vec2(mean.x, mean.y)), 1e-6f) << n << " cones";
-        }
+        EXPECT_LT(glm::length(vec2(mean.x, mean.y)), 1e-6f) << n << " cones";
     }
 }
 
@@ -385,10 +385,11 @@ TEST(VctCornell, EnergyOfImageAndIndirectLightAgainstTheReference) {
                 "[measured] Cornell vct %s vs reference: energy %.4f, indirect %.4f, mae_rel %.4f, ssim "
                 "%.4f\n",
                 aniso ? "aniso" : "iso", whole, indirect, m->maeRel, m->ssim);
-        // Measured (64×64, R = 64): aniso energy 0.9847, indirect 0.9495; iso energy 0.7266,
-        // indirect 0.0758 (isotropic inner levels are nearly transparent to the box's one-voxel
-        // walls, the cones see little). Bounds: measured ± 30%.
-        const double wholeMeasured = aniso ? 0.9847 : 0.7266, indirectMeasured = aniso ? 0.9495 : 0.0758;
+        // Measured (64×64, R = 64): aniso energy 0.8651, indirect 0.5448 (mae_rel 0.150, SSIM 0.801) —
+        // 0.9654 / 0.8843 while anisotropic lookups let cones see the unlit side of walls (a bug, fixed);
+        // iso energy 0.7267, indirect 0.0762 (mae_rel 0.279, SSIM 0.664) (isotropic inner levels are nearly
+        // transparent to the box's one-voxel walls, the cones see little). Bounds: measured ± 30%.
+        const double wholeMeasured = aniso ? 0.8651 : 0.7267, indirectMeasured = aniso ? 0.5448 : 0.0762;
         EXPECT_GT(whole, 0.7 * wholeMeasured);
         EXPECT_LT(whole, 1.3 * wholeMeasured);
         EXPECT_GT(indirect, 0.7 * indirectMeasured);
@@ -446,12 +447,12 @@ TEST(VctLeaking, SealedRoomStaysDark) {
             for (const vec3& p : img.pixels) peak = std::max(peak, luminance(p) / outside);
             std::printf("[measured] leak %s %s: mean %.4f, max %.4f of the outside radiance %.3f\n", c.name,
                         aniso ? "aniso" : "iso", double(leak), double(peak), double(outside));
-            // Measured mean (max) leak, relative to the outside: thick walls aniso 0.1377 (0.2260),
-            // iso 0.0158 (0.0333); thin roof aniso 0.1877 (0.3472), iso 0.0215 (0.1067). The wide
+            // Measured mean (max) leak, relative to the outside: thick walls aniso 0.1221 (0.2122),
+            // iso 0.0121 (0.0311); thin roof aniso 0.1734 (0.3023), iso 0.0174 (0.1065). The wide
             // cones' coarse samples average the lit outer faces with the dark inner ones, where the
             // normals of opposite walls cancel and the lit-side test fades out. Bound: measured + 30%.
             const float measured =
-                    c.roof < c.thick ? (aniso ? 0.1877f : 0.0215f) : (aniso ? 0.1377f : 0.0158f);
+                    c.roof < c.thick ? (aniso ? 0.1734f : 0.0174f) : (aniso ? 0.1221f : 0.0121f);
             EXPECT_LT(leak, 1.3f * measured) << c.name << (aniso ? " aniso" : " iso");
             EXPECT_GT(leak, 0.0f);  // the exact answer is 0; vct leaks, by design of the prefiltering
             (aniso ? leaks[0] : leaks[1]).push_back(leak);

@@ -30,9 +30,13 @@ std::string lowerExtension(const std::string& path) {
     return ext;
 }
 
-json vec3Json(vec3 v) { return json::array({v.x, v.y, v.z}); }
+json vec3Json(vec3 v) {
+    return json::array({v.x, v.y, v.z});
+}
 
-bool isPowerOfTwoInRange(int r) { return r >= 16 && r <= 1024 && (r & (r - 1)) == 0; }
+bool isPowerOfTwoInRange(int r) {
+    return r >= 16 && r <= 1024 && (r & (r - 1)) == 0;
+}
 
 // --max-memory in MiB; 0 means 3/4 of the machine's physical memory.
 uint64_t memoryLimitBytes(double mib) {
@@ -51,9 +55,9 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
     }
     const BrickPool& b = o.bricks;
     const size_t samples = b.opacity.size();
-    json attributes = {{"opacity", samples * sizeof(float)},      {"color", samples * sizeof(vec3)},
-                       {"normal", samples * sizeof(vec3)},        {"emission", samples * sizeof(vec3)},
-                       {"radiance", samples * sizeof(vec3)},      {"light_dir", samples * sizeof(vec3)},
+    json attributes = {{"opacity", samples * sizeof(float)},  {"color", samples * sizeof(vec3)},
+                       {"normal", samples * sizeof(vec3)},    {"emission", samples * sizeof(vec3)},
+                       {"radiance", samples * sizeof(vec3)},  {"light_dir", samples * sizeof(vec3)},
                        {"directional", o.directional.bytes()}};
     // A dense R³ grid of the same attributes (one 64-byte sample per cell) with its mip pyramid
     // (×8/7), plus for anisotropic octrees 6 directional 40-byte values per inner-level sample.
@@ -69,10 +73,11 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
             {"nodes", o.nodes.size()},
             {"bricks", bricks},
             {"per_level", perLevel},
-            {"bytes", {{"node_pool", o.nodeBytes()},
-                       {"brick_pool", brickBytes},
-                       {"total", o.nodeBytes() + brickBytes},
-                       {"per_attribute", attributes}}},
+            {"bytes",
+             {{"node_pool", o.nodeBytes()},
+              {"brick_pool", brickBytes},
+              {"total", o.nodeBytes() + brickBytes},
+              {"per_attribute", attributes}}},
             {"dense_bytes", dense},
             {"ms", {{"voxelize", t.voxelizeMs}, {"build", t.buildMs}, {"filter", t.filterMs}}}};
 }
@@ -82,7 +87,8 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
 int runRender(const RenderArgs& args) {
     std::string output = args.output;
     if (output.empty())
-        output = "out/" + (args.scene.empty() ? std::string("demo") : fs::path(args.scene).stem().string()) + ".png";
+        output = "out/" + (args.scene.empty() ? std::string("demo") : fs::path(args.scene).stem().string()) +
+                 ".png";
     const std::string ext = lowerExtension(output);
     if (ext != ".png" && ext != ".exr")
         return fail(fmt::format("{}: unsupported output format '{}' (use .png or .exr)", output, ext));
@@ -103,7 +109,8 @@ int runRender(const RenderArgs& args) {
     const RenderSettings& rs = scene.render;
     if (rs.width < 1 || rs.width > 16384 || rs.height < 1 || rs.height > 16384)
         return fail(fmt::format("--width/--height {}x{}: each must be in 1..16384", rs.width, rs.height));
-    if (rs.bounces < 0 || rs.bounces > 64) return fail(fmt::format("--bounces {} is outside 0..64", rs.bounces));
+    if (rs.bounces < 0 || rs.bounces > 64)
+        return fail(fmt::format("--bounces {} is outside 0..64", rs.bounces));
     if (!isPowerOfTwoInRange(rs.voxelResolution))
         return fail(fmt::format("--voxel-res {} is not a power of two in 16..1024", rs.voxelResolution));
     if (args.spp < 0) return fail(fmt::format("--spp {} is negative", args.spp));
@@ -147,8 +154,9 @@ int runRender(const RenderArgs& args) {
     options.progress = true;
     RenderStats stats;
     Result<Image> image = renderImage(scene, options, &stats);
-    if (!image) return fail((args.scene.empty() ? std::string("built-in scene") : args.scene) + ": " +
-                            image.error().message);
+    if (!image)
+        return fail((args.scene.empty() ? std::string("built-in scene") : args.scene) + ": " +
+                    image.error().message);
 
     const fs::path parent = fs::path(output).parent_path();
     std::error_code ec;
@@ -158,9 +166,10 @@ int runRender(const RenderArgs& args) {
     if (args.stats)
         for (const auto& [stage, ms] : stats.stageMs) std::printf("vct: %-20s %9.1f ms\n", stage.c_str(), ms);
     std::string rate;
-    if (stats.rays > 0 && stats.seconds > 0.0) rate = fmt::format(", {:.2f} Mrays/s", double(stats.rays) / stats.seconds * 1e-6);
-    std::printf("vct: wrote %s (%dx%d, %s, %d spp, %.2f s%s)\n", output.c_str(), rs.width, rs.height, args.mode.c_str(),
-                stats.samplesPerPixel, stats.seconds, rate.c_str());
+    if (stats.rays > 0 && stats.seconds > 0.0)
+        rate = fmt::format(", {:.2f} Mrays/s", double(stats.rays) / stats.seconds * 1e-6);
+    std::printf("vct: wrote %s (%dx%d, %s, %d spp, %.2f s%s)\n", output.c_str(), rs.width, rs.height,
+                args.mode.c_str(), stats.samplesPerPixel, stats.seconds, rate.c_str());
     return 0;
 }
 
@@ -184,10 +193,14 @@ int runInfo(const InfoArgs& args) {
         json lj;
         switch (l.type) {
             case LightType::Directional:
-                lj = {{"type", "directional"}, {"direction", vec3Json(l.direction)}, {"irradiance", vec3Json(l.irradiance)}};
+                lj = {{"type", "directional"},
+                      {"direction", vec3Json(l.direction)},
+                      {"irradiance", vec3Json(l.irradiance)}};
                 break;
             case LightType::Point:
-                lj = {{"type", "point"}, {"position", vec3Json(l.position)}, {"intensity", vec3Json(l.intensity)}};
+                lj = {{"type", "point"},
+                      {"position", vec3Json(l.position)},
+                      {"intensity", vec3Json(l.intensity)}};
                 break;
             case LightType::Spot:
                 lj = {{"type", "spot"},
@@ -209,15 +222,17 @@ int runInfo(const InfoArgs& args) {
                    {"target", vec3Json(scene.camera.target)},
                    {"up", vec3Json(scene.camera.up)},
                    {"fov_y_deg", scene.camera.fovYDeg}};
-    j["environment"] = scene.environment.map ? json{{"map", scene.environment.mapPath}, {"scale", scene.environment.scale}}
-                                             : json{{"radiance", vec3Json(scene.environment.radiance)}};
+    j["environment"] = scene.environment.map
+                               ? json{{"map", scene.environment.mapPath}, {"scale", scene.environment.scale}}
+                               : json{{"radiance", vec3Json(scene.environment.radiance)}};
     j["render"] = {{"width", scene.render.width},
                    {"height", scene.render.height},
                    {"voxel_resolution", scene.render.voxelResolution},
                    {"bounces", scene.render.bounces}};
     if (args.octree) {
         const int r = args.voxelRes != -1 ? args.voxelRes : scene.render.voxelResolution;
-        if (!isPowerOfTwoInRange(r)) return fail(fmt::format("--voxel-res {} is not a power of two in 16..1024", r));
+        if (!isPowerOfTwoInRange(r))
+            return fail(fmt::format("--voxel-res {} is not a power of two in 16..1024", r));
         OctreeOptions oo;
         oo.anisotropic = args.anisotropic;
         oo.maxBytes = memoryLimitBytes(args.maxMemoryMiB);
@@ -236,8 +251,11 @@ int runCompare(const std::string& a, const std::string& b, const std::vector<std
     if (!ia) return fail(ia.error().message);
     if (!ib) return fail(ib.error().message);
     auto toJson = [](const ImageMetrics& m) {
-        return json{{"energy_ratio", m.energyRatio}, {"mae_rel", m.maeRel}, {"relmse", m.relMse},
-                    {"rmse", m.rmse},         {"ssim", m.ssim}};
+        return json{{"energy_ratio", m.energyRatio},
+                    {"mae_rel", m.maeRel},
+                    {"relmse", m.relMse},
+                    {"rmse", m.rmse},
+                    {"ssim", m.ssim}};
     };
     Result<ImageMetrics> m = compareImages(*ia, *ib);
     if (!m) return fail(fmt::format("{} vs {}: {}", a, b, m.error().message));
@@ -246,7 +264,8 @@ int runCompare(const std::string& a, const std::string& b, const std::vector<std
         Result<Image> da = load(direct[0]), db = load(direct[1]);
         if (!da) return fail(da.error().message);
         if (!db) return fail(db.error().message);
-        if (da->width != ia->width || da->height != ia->height || db->width != ib->width || db->height != ib->height)
+        if (da->width != ia->width || da->height != ia->height || db->width != ib->width ||
+            db->height != ib->height)
             return fail("--direct images must have the sizes of A and B");
         Result<ImageMetrics> mi = compareImages(subtract(*ia, *da), subtract(*ib, *db));
         if (!mi) return fail(mi.error().message);

@@ -20,7 +20,7 @@ struct RenderArgs {
     float exposure = 0.0f;
     double timeLimit = 0.0;
     int level = -1;
-    int anisotropic = -1;  // -1 = the scene's (default true); 0 / 1 from --anisotropic false / true
+    int anisotropic = -1;       // -1 = the scene's (default true); 0 / 1 from --anisotropic false / true
     double maxMemoryMiB = 0.0;  // 0 = the default: 3/4 of the machine's RAM
     int diffuseCones = -1;      // -1 = the default of RenderOptions
     float coneApertureDeg = -1.0f, stepFactor = -1.0f, maxDistance = -1.0f, aoStrength = -1.0f;

@@ -16,22 +16,28 @@ int main(int argc, char** argv) {
             ->check(CLI::IsMember({"vct", "ao", "direct", "reference", "voxels"}));
     render->add_option("--width", r.width, "Image width in pixels (default: the scene's, else 640)");
     render->add_option("--height", r.height, "Image height in pixels (default: the scene's, else 360)");
-    render->add_option("--spp", r.spp, "reference: paths per pixel (64); direct: light samples per pixel (16)");
+    render->add_option("--spp", r.spp,
+                       "reference: paths per pixel (64); direct: light samples per pixel (16)");
     render->add_option("--aa", r.aa, "direct: jittered primary samples per pixel (1 = the pixel centre)");
     render->add_option("--bounces", r.bounces, "Reflections after light leaves its source (default 1)");
     render->add_option("--voxel-res", r.voxelRes, "Finest voxel resolution R, a power of two in 16..1024");
     render->add_option("--seed", r.seed, "Random seed (renders are deterministic for a seed)");
     render->add_option("--exposure", r.exposure, "PNG exposure in EV (pixel × 2^EV)");
-    render->add_option("--time-limit", r.timeLimit, "reference: stop after this many seconds with what it has");
-    render->add_option("--level", r.level, "voxels: the octree level shown (0 = root; default the leaf level)");
+    render->add_option("--time-limit", r.timeLimit,
+                       "reference: stop after this many seconds with what it has");
+    render->add_option("--level", r.level,
+                       "voxels: the octree level shown (0 = root; default the leaf level)");
     render->add_option("--anisotropic", r.anisotropic, "true | false: 6 directional values on inner levels")
             ->transform(CLI::CheckedTransformer(std::map<std::string, int>{{"true", 1}, {"false", 0}}));
     render->add_option("--max-memory", r.maxMemoryMiB, "Octree pool limit in MiB (default: 3/4 of the RAM)");
     render->add_option("--diffuse-cones", r.diffuseCones, "vct: diffuse cones per pixel (default 6)");
-    render->add_option("--cone-aperture-deg", r.coneApertureDeg, "vct: full angle of the diffuse cones (default 60)");
+    render->add_option("--cone-aperture-deg", r.coneApertureDeg,
+                       "vct: full angle of the diffuse cones (default 60)");
     render->add_option("--step-factor", r.stepFactor, "vct: cone step / cone diameter (default 0.5)");
-    render->add_option("--max-distance", r.maxDistance, "vct: cone length in metres (default: the region diagonal)");
-    render->add_option("--ao-strength", r.aoStrength, "vct: 0..1, darken indirect diffuse light by AO (default 0)");
+    render->add_option("--max-distance", r.maxDistance,
+                       "vct: cone length in metres (default: the region diagonal)");
+    render->add_option("--ao-strength", r.aoStrength,
+                       "vct: 0..1, darken indirect diffuse light by AO (default 0)");
     render->add_flag("--stats", r.stats, "Print milliseconds per stage");
 
     vct::cli::InfoArgs ia;

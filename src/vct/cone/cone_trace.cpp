@@ -46,14 +46,15 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
         if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) break;
         const float level = std::max(0.0f, leaf - std::log2(diameter));
         const float step = options.stepFactor * diameter;
-        const VoxelSample s = options.anisotropic ? sampleOctree(o, p, level, dir) : sampleOctree(o, p, level);
+        const VoxelSample s =
+                options.anisotropic ? sampleOctree(o, p, level, dir) : sampleOctree(o, p, level);
         ++res.samples;
         if (s.opacity > 1e-6f) {
             // Opacity is per sample spacing of its level (≈ the diameter, the level being chosen so).
             const float a = std::min(s.opacity, 1.0f);
             const float corrected = 1.0f - std::pow(1.0f - a, step / diameter);
             const float weight = transmittance * corrected / s.opacity;  // un-premultiplies
-            const float visible = litSideVisibility(s.normal, s.lightDir, s.opacity, dir);
+            const float visible = litSideVisibility(s.normal, s.lightDir, s.isoOpacity, dir);
             res.radiance += weight * visible * s.radiance;
             res.emission += weight * s.emission;
             res.occlusion += transmittance * corrected / (1.0f + options.aoFalloff * t);

@@ -25,11 +25,11 @@ struct ConeOptions {
 };
 
 struct ConeResult {
-    vec3 radiance{0.0f};        // radiance gathered along the cone (mean over its cross-section)
-    vec3 emission{0.0f};        // emission gathered along the cone (same compositing)
-    float opacity = 0.0f;       // accumulated opacity
-    float occlusion = 0.0f;     // opacity accumulated with the 1/(1 + λr) falloff (ambient occlusion)
-    uint32_t samples = 0;       // octree lookups
+    vec3 radiance{0.0f};     // radiance gathered along the cone (mean over its cross-section)
+    vec3 emission{0.0f};     // emission gathered along the cone (same compositing)
+    float opacity = 0.0f;    // accumulated opacity
+    float occlusion = 0.0f;  // opacity accumulated with the 1/(1 + λr) falloff (ambient occlusion)
+    uint32_t samples = 0;    // octree lookups
 };
 
 /// The surface a cone leaves: a point on it and its unit normal (voxel coordinates). A sample's
@@ -43,8 +43,8 @@ struct ConeSurface {
 
 /// `origin` must already be offset from the surface it leaves; `dir` is unit; the cone's diameter
 /// at distance t is max(1, 2·t·tanHalfAngle) cells.
-ConeResult traceCone(const Octree& octree, vec3 origin, vec3 dir, float tanHalfAngle, const ConeOptions& options,
-                     const ConeSurface* surface = nullptr);
+ConeResult traceCone(const Octree& octree, vec3 origin, vec3 dir, float tanHalfAngle,
+                     const ConeOptions& options, const ConeSurface* surface = nullptr);
 
 /// Fraction (0..1) of a voxel's radiance that a cone travelling along `dir` sees (see the top
 /// comment); normal and lightDir are the premultiplied sums, opacity their weight.

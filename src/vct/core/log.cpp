@@ -26,6 +26,8 @@ std::vector<std::string> takeWarnings() {
     return out;
 }
 
-void info(const std::string& message) { std::fprintf(stderr, "%s\n", message.c_str()); }
+void info(const std::string& message) {
+    std::fprintf(stderr, "%s\n", message.c_str());
+}
 
 }  // namespace vct

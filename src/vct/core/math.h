@@ -24,11 +24,17 @@ inline constexpr float kTwoPi = 2.0f * kPi;
 inline constexpr float kLumensPerWatt = 683.0f;
 
 /// Rec.709 / sRGB relative luminance of linear RGB.
-inline float luminance(vec3 c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }
+inline float luminance(vec3 c) {
+    return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z;
+}
 
-inline float maxComponent(vec3 v) { return glm::max(v.x, glm::max(v.y, v.z)); }
+inline float maxComponent(vec3 v) {
+    return glm::max(v.x, glm::max(v.y, v.z));
+}
 
-inline bool isFinite(vec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
+inline bool isFinite(vec3 v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
 
 /// Orthonormal basis around unit n (Duff et al. 2017, branchless).
 inline void makeBasis(vec3 n, vec3& t, vec3& b) {

@@ -7,7 +7,7 @@
 namespace vct {
 
 class Rng {
-public:
+  public:
     Rng(uint64_t seed, uint64_t stream) {
         inc_ = (stream << 1u) | 1u;
         state_ = 0;
@@ -25,7 +25,7 @@ public:
     /// Uniform in [0, 1).
     float next() { return static_cast<float>(nextU32() >> 8) * 0x1p-24f; }
 
-private:
+  private:
     uint64_t state_ = 0;
     uint64_t inc_ = 0;
 };

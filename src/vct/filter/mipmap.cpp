@@ -26,7 +26,8 @@ struct Block {
     DirectionalValue dir[svo::kFaces][343];
 };
 
-void gatherBlock(const Octree& o, int level, const std::array<uint32_t, 27>& hood, bool childDirectional, Block& block) {
+void gatherBlock(const Octree& o, int level, const std::array<uint32_t, 27>& hood, bool childDirectional,
+                 Block& block) {
     // Child nodes 2c−1 … 2c+2 per axis (t = 0..3): children of the parent's neighbourhood.
     uint32_t childBricks[64];
     for (int tz = 0; tz < 4; ++tz)
@@ -68,7 +69,8 @@ void gatherBlock(const Octree& o, int level, const std::array<uint32_t, 27>& hoo
                     const uint32_t cb = childBricks[node[0] + 4 * node[1] + 16 * node[2]];
                     if (cb == kNull) continue;
                     brick = cb;
-                    offset = svo::brickSampleOffset(uint32_t(local[0]), uint32_t(local[1]), uint32_t(local[2]));
+                    offset = svo::brickSampleOffset(uint32_t(local[0]), uint32_t(local[1]),
+                                                    uint32_t(local[2]));
                 }
                 const int i = bx + 7 * by + 49 * bz;
                 LatticeValue& v = block.iso[i];
@@ -118,7 +120,8 @@ void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27
                                 for (int dx = 0; dx < 3; ++dx) {
                                     const float w = kTent[dx] * kTent[dy] * kTent[dz];
                                     const LatticeValue& v =
-                                            block->iso[(2 * int(kx) + dx) + 7 * (2 * int(ky) + dy) + 49 * (2 * int(kz) + dz)];
+                                            block->iso[(2 * int(kx) + dx) + 7 * (2 * int(ky) + dy) +
+                                                       49 * (2 * int(kz) + dz)];
                                     acc.opacity += w * v.opacity;
                                     acc.color += w * v.color;
                                     acc.normal += w * v.normal;
@@ -151,7 +154,8 @@ void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27
                                         bi[axis] = 2 * k[axis] + along;
                                         bi[ua] = 2 * k[ua] + du;
                                         bi[va] = 2 * k[va] + dv;
-                                        const DirectionalValue& v = block->dir[f][bi[0] + 7 * bi[1] + 49 * bi[2]];
+                                        const DirectionalValue& v =
+                                                block->dir[f][bi[0] + 7 * bi[1] + 49 * bi[2]];
                                         const float w = kTent[du] * kTent[dv];
                                         lv.opacity += w * v.opacity;
                                         lv.color += w * v.color;

@@ -67,8 +67,10 @@ uint32_t findCell(const Voxelization& voxels, vec3 p, float slack) {
     const vec3 f = p - vec3(c);
     for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
         ivec3 d(0);
-        if (f[a] < slack) d[a] = -1;
-        else if (f[a] > 1.0f - slack) d[a] = 1;
+        if (f[a] < slack)
+            d[a] = -1;
+        else if (f[a] > 1.0f - slack)
+            d[a] = 1;
         if (d[a] != 0) found = lookupCell(voxels, c + d);
     }
     return found;
@@ -96,15 +98,16 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             const int n = std::max(1, int(std::ceil(2.0f * radius / s)));
             const float step = 2.0f * radius / float(n);
             const vec3 flux = light.irradiance * step * step;
-            traceView(rays, voxels, n, step, seed,
-                      [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
-                          const float u = -radius + (float(i) + rng.next()) * step;
-                          const float v = -radius + (float(j) + rng.next()) * step;
-                          ray = Ray{centre - d * (2.0f * radius) + u * t + v * b, d, 0.0f, 4.0f * radius};
-                          f = flux;
-                          return true;
-                      },
-                      splats, stats);
+            traceView(
+                    rays, voxels, n, step, seed,
+                    [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
+                        const float u = -radius + (float(i) + rng.next()) * step;
+                        const float v = -radius + (float(j) + rng.next()) * step;
+                        ray = Ray{centre - d * (2.0f * radius) + u * t + v * b, d, 0.0f, 4.0f * radius};
+                        f = flux;
+                        return true;
+                    },
+                    splats, stats);
             continue;
         }
         if (maxComponent(light.intensity) <= 0.0f) continue;
@@ -138,25 +141,26 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             const Face& face = faces[fi];
             const int n = std::clamp(int(std::ceil(2.0f * face.extent / angular)), 1, 4096);
             const float step = 2.0f * face.extent / float(n);
-            traceView(rays, voxels, n, s, hashSeed(seed, fi),
-                      [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
-                          const float u = -face.extent + (float(i) + rng.next()) * step;
-                          const float v = -face.extent + (float(j) + rng.next()) * step;
-                          const vec3 dir = face.forward + u * face.right + v * face.up;
-                          const float len2 = glm::dot(dir, dir);
-                          const vec3 unit = dir / std::sqrt(len2);
-                          float falloff = 1.0f;
-                          if (light.type == LightType::Spot) {
-                              falloff = spotFalloff(light, glm::dot(unit, light.direction));
-                              if (falloff <= 0.0f) return false;
-                          }
-                          // Solid angle of the texel: step² · cos³ / 1 at unit distance.
-                          const float dOmega = step * step / (len2 * std::sqrt(len2));
-                          f = light.intensity * (falloff * dOmega);
-                          ray = Ray{light.position, unit};
-                          return true;
-                      },
-                      splats, stats);
+            traceView(
+                    rays, voxels, n, s, hashSeed(seed, fi),
+                    [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
+                        const float u = -face.extent + (float(i) + rng.next()) * step;
+                        const float v = -face.extent + (float(j) + rng.next()) * step;
+                        const vec3 dir = face.forward + u * face.right + v * face.up;
+                        const float len2 = glm::dot(dir, dir);
+                        const vec3 unit = dir / std::sqrt(len2);
+                        float falloff = 1.0f;
+                        if (light.type == LightType::Spot) {
+                            falloff = spotFalloff(light, glm::dot(unit, light.direction));
+                            if (falloff <= 0.0f) return false;
+                        }
+                        // Solid angle of the texel: step² · cos³ / 1 at unit distance.
+                        const float dOmega = step * step / (len2 * std::sqrt(len2));
+                        f = light.intensity * (falloff * dOmega);
+                        ray = Ray{light.position, unit};
+                        return true;
+                    },
+                    splats, stats);
         }
     }
 

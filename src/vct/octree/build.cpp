@@ -22,7 +22,9 @@ void BrickPool::resize(uint32_t bricks) {
     for (auto* a : {&color, &normal, &emission, &radiance, &lightDir}) a->assign(n, vec3(0.0f));
 }
 
-size_t BrickPool::bytes() const { return opacity.size() * sizeof(float) + 5 * color.size() * sizeof(vec3); }
+size_t BrickPool::bytes() const {
+    return opacity.size() * sizeof(float) + 5 * color.size() * sizeof(vec3);
+}
 
 void DirectionalPool::resize(uint32_t bricks) {
     count = bricks;
@@ -31,7 +33,9 @@ void DirectionalPool::resize(uint32_t bricks) {
     for (auto* a : {&color, &emission, &radiance}) a->assign(n, vec3(0.0f));
 }
 
-size_t DirectionalPool::bytes() const { return opacity.size() * sizeof(float) + 3 * color.size() * sizeof(vec3); }
+size_t DirectionalPool::bytes() const {
+    return opacity.size() * sizeof(float) + 3 * color.size() * sizeof(vec3);
+}
 
 size_t Octree::nodeBytes() const {
     return nodes.size() * sizeof(svo::Node) + nodeKey.size() * sizeof(uint32_t) +
@@ -53,7 +57,8 @@ namespace {
 
 constexpr size_t kNodeRecordBytes = sizeof(svo::Node) + sizeof(uint32_t) + svo::kFaces * sizeof(uint32_t);
 constexpr size_t kBrickBytes = svo::kBrickSamples * sizeof(svo::SampleAttributes);
-constexpr size_t kDirectionalBrickBytes = svo::kBrickSamples * svo::kFaces * sizeof(svo::DirectionalAttributes);
+constexpr size_t kDirectionalBrickBytes =
+        svo::kBrickSamples * svo::kFaces * sizeof(svo::DirectionalAttributes);
 
 // First index of the cells inside the node with `key` at `level` (cells are Morton-sorted).
 size_t firstCell(const std::vector<VoxelCell>& cells, uint32_t key, int shift) {
@@ -64,15 +69,16 @@ size_t firstCell(const std::vector<VoxelCell>& cells, uint32_t key, int shift) {
 }
 
 Error limitError(const char* what, uint64_t need, uint64_t limit) {
-    return Error{fmt::format("octree: the {} would need {:.1f} MiB, over the limit of {:.1f} MiB (--max-memory); "
-                             "lower the voxel resolution",
-                             what, double(need) / 1048576.0, double(limit) / 1048576.0)};
+    return Error{
+            fmt::format("octree: the {} would need {:.1f} MiB, over the limit of {:.1f} MiB (--max-memory); "
+                        "lower the voxel resolution",
+                        what, double(need) / 1048576.0, double(limit) / 1048576.0)};
 }
 
 }  // namespace
 
-std::vector<std::array<uint32_t, 27>> levelNeighborhood(const Octree& octree, int level,
-                                                        const std::vector<std::array<uint32_t, 27>>& parentLevel) {
+std::vector<std::array<uint32_t, 27>> levelNeighborhood(
+        const Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& parentLevel) {
     const uint32_t start = octree.levelStart[size_t(level)];
     std::vector<std::array<uint32_t, 27>> out(octree.levelNodeCount(level));
     if (level == 0) {
@@ -82,29 +88,33 @@ std::vector<std::array<uint32_t, 27>> levelNeighborhood(const Octree& octree, in
     }
     const uint32_t parentStart = octree.levelStart[size_t(level) - 1];
     const uint32_t parents = octree.levelNodeCount(level - 1);
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, parents, 256), [&](const tbb::blocked_range<uint32_t>& r) {
-        for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
-            const svo::Node& parent = octree.nodes[parentStart + pi];
-            if (parent.children == kNull) continue;
-            const auto& pn = parentLevel[pi];
-            for (uint32_t ci = 0; ci < 8; ++ci) {
-                const ivec3 bits(int(ci & 1), int((ci >> 1) & 1), int((ci >> 2) & 1));
-                auto& entry = out[parent.children + ci - start];
-                for (int dz = -1; dz <= 1; ++dz)
-                    for (int dy = -1; dy <= 1; ++dy)
-                        for (int dx = -1; dx <= 1; ++dx) {
-                            const ivec3 q = bits + ivec3(dx, dy, dz);  // in [−1, 2]: the parent's tile ± 1
-                            const ivec3 po((q.x + 2) / 2 - 1, (q.y + 2) / 2 - 1, (q.z + 2) / 2 - 1);
-                            const uint32_t np = pn[size_t((po.x + 1) + 3 * (po.y + 1) + 9 * (po.z + 1))];
-                            uint32_t n = kNull;
-                            if (np != kNull && octree.nodes[np].children != kNull)
-                                n = octree.nodes[np].children + svo::childIndex(uint32_t(q.x & 1), uint32_t(q.y & 1),
-                                                                                uint32_t(q.z & 1));
-                            entry[size_t((dx + 1) + 3 * (dy + 1) + 9 * (dz + 1))] = n;
-                        }
-            }
-        }
-    });
+    tbb::parallel_for(
+            tbb::blocked_range<uint32_t>(0, parents, 256), [&](const tbb::blocked_range<uint32_t>& r) {
+                for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
+                    const svo::Node& parent = octree.nodes[parentStart + pi];
+                    if (parent.children == kNull) continue;
+                    const auto& pn = parentLevel[pi];
+                    for (uint32_t ci = 0; ci < 8; ++ci) {
+                        const ivec3 bits(int(ci & 1), int((ci >> 1) & 1), int((ci >> 2) & 1));
+                        auto& entry = out[parent.children + ci - start];
+                        for (int dz = -1; dz <= 1; ++dz)
+                            for (int dy = -1; dy <= 1; ++dy)
+                                for (int dx = -1; dx <= 1; ++dx) {
+                                    const ivec3 q =
+                                            bits + ivec3(dx, dy, dz);  // in [−1, 2]: the parent's tile ± 1
+                                    const ivec3 po((q.x + 2) / 2 - 1, (q.y + 2) / 2 - 1, (q.z + 2) / 2 - 1);
+                                    const uint32_t np =
+                                            pn[size_t((po.x + 1) + 3 * (po.y + 1) + 9 * (po.z + 1))];
+                                    uint32_t n = kNull;
+                                    if (np != kNull && octree.nodes[np].children != kNull)
+                                        n = octree.nodes[np].children + svo::childIndex(uint32_t(q.x & 1),
+                                                                                        uint32_t(q.y & 1),
+                                                                                        uint32_t(q.z & 1));
+                                    entry[size_t((dx + 1) + 3 * (dy + 1) + 9 * (dz + 1))] = n;
+                                }
+                    }
+                }
+            });
     return out;
 }
 
@@ -127,13 +137,14 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
         const uint32_t begin = o.levelStart[size_t(level)], end = o.levelStart[size_t(level) + 1];
         const int shift = 3 * (cellLevel - level);
         // Flag: a node holds data if some cell's key has its key as prefix.
-        tbb::parallel_for(tbb::blocked_range<uint32_t>(begin, end, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
-            for (uint32_t n = r.begin(); n < r.end(); ++n) {
-                const size_t first = firstCell(voxels.cells, o.nodeKey[n], shift);
-                holdsData[n] = first < voxels.cells.size() &&
-                               (uint64_t(voxels.cells[first].morton) >> shift) == uint64_t(o.nodeKey[n]);
-            }
-        });
+        tbb::parallel_for(
+                tbb::blocked_range<uint32_t>(begin, end, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+                    for (uint32_t n = r.begin(); n < r.end(); ++n) {
+                        const size_t first = firstCell(voxels.cells, o.nodeKey[n], shift);
+                        holdsData[n] = first < voxels.cells.size() && (uint64_t(voxels.cells[first].morton) >>
+                                                                       shift) == uint64_t(o.nodeKey[n]);
+                    }
+                });
         if (level == o.leafLevel) break;
         // Allocate: an exclusive prefix sum over the flags numbers the child tiles.
         uint32_t tiles = 0;
@@ -142,20 +153,22 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
             o.nodes[n].children = end + svo::kTileNodes * tiles++;
         }
         const uint64_t nodeCount = uint64_t(end) + uint64_t(svo::kTileNodes) * tiles;
-        if (nodeCount >= kNull) return Error{fmt::format("octree: {} nodes exceed the node pool's 32-bit index", nodeCount)};
+        if (nodeCount >= kNull)
+            return Error{fmt::format("octree: {} nodes exceed the node pool's 32-bit index", nodeCount)};
         if (options.maxBytes && nodeCount * kNodeRecordBytes > options.maxBytes)
             return limitError("node pool", nodeCount * kNodeRecordBytes, options.maxBytes);
         // Initialise the new tiles: empty nodes whose keys extend their parent's.
         o.nodes.resize(nodeCount);
         o.nodeKey.resize(nodeCount);
         holdsData.resize(nodeCount, 0);
-        tbb::parallel_for(tbb::blocked_range<uint32_t>(begin, end, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
-            for (uint32_t n = r.begin(); n < r.end(); ++n) {
-                const uint32_t t = o.nodes[n].children;
-                if (t == kNull) continue;
-                for (uint32_t c = 0; c < 8; ++c) o.nodeKey[t + c] = (o.nodeKey[n] << 3) | c;
-            }
-        });
+        tbb::parallel_for(tbb::blocked_range<uint32_t>(begin, end, 1024),
+                          [&](const tbb::blocked_range<uint32_t>& r) {
+                              for (uint32_t n = r.begin(); n < r.end(); ++n) {
+                                  const uint32_t t = o.nodes[n].children;
+                                  if (t == kNull) continue;
+                                  for (uint32_t c = 0; c < 8; ++c) o.nodeKey[t + c] = (o.nodeKey[n] << 3) | c;
+                              }
+                          });
         o.levelStart.push_back(uint32_t(nodeCount));
     }
 
@@ -171,7 +184,8 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
     const uint32_t innerBricks = o.levelBrickStart[size_t(o.leafLevel)];
     const uint64_t total = uint64_t(o.nodes.size()) * kNodeRecordBytes + uint64_t(bricks) * kBrickBytes +
                            (options.anisotropic ? uint64_t(innerBricks) * kDirectionalBrickBytes : 0);
-    if (options.maxBytes && total > options.maxBytes) return limitError("node and brick pools", total, options.maxBytes);
+    if (options.maxBytes && total > options.maxBytes)
+        return limitError("node and brick pools", total, options.maxBytes);
     o.bricks.resize(bricks);
     if (options.anisotropic) o.directional.resize(innerBricks);
 
@@ -203,38 +217,44 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
     const uint32_t count = o.levelNodeCount(leaf);
     // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
     std::vector<uint32_t> cellBegin(count), cellCount(count);
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
-        for (uint32_t i = r.begin(); i < r.end(); ++i) {
-            const uint32_t key = o.nodeKey[start + i];
-            const size_t first = firstCell(voxels.cells, key, 3);
-            size_t last = first;
-            while (last < voxels.cells.size() && (voxels.cells[last].morton >> 3) == key) ++last;
-            cellBegin[i] = uint32_t(first);
-            cellCount[i] = uint32_t(last - first);
-        }
-    });
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 256), [&](const tbb::blocked_range<uint32_t>& r) {
-        std::array<uint32_t, 64> block;
-        for (uint32_t i = r.begin(); i < r.end(); ++i) {
-            const svo::Node& node = o.nodes[start + i];
-            if (node.brick == kNull) continue;
-            block.fill(kNull);
-            for (int k = 0; k < 27; ++k) {
-                const uint32_t nb = hood[i][size_t(k)];
-                if (nb == kNull) continue;
-                const ivec3 off(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
-                const uint32_t j = nb - start;
-                for (uint32_t c = cellBegin[j]; c < cellBegin[j] + cellCount[j]; ++c) {
-                    const uint32_t local = voxels.cells[c].morton & 7u;
-                    // Block coordinate: 2·offset + local bit + 1, keep those in [0, 4).
-                    const ivec3 bc = 2 * off + ivec3(int(local & 1), int((local >> 1) & 1), int(local >> 2)) + 1;
-                    if (bc.x < 0 || bc.y < 0 || bc.z < 0 || bc.x > 3 || bc.y > 3 || bc.z > 3) continue;
-                    block[size_t(bc.x + 4 * bc.y + 16 * bc.z)] = c;
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
+                      [&](const tbb::blocked_range<uint32_t>& r) {
+                          for (uint32_t i = r.begin(); i < r.end(); ++i) {
+                              const uint32_t key = o.nodeKey[start + i];
+                              const size_t first = firstCell(voxels.cells, key, 3);
+                              size_t last = first;
+                              while (last < voxels.cells.size() && (voxels.cells[last].morton >> 3) == key)
+                                  ++last;
+                              cellBegin[i] = uint32_t(first);
+                              cellCount[i] = uint32_t(last - first);
+                          }
+                      });
+    tbb::parallel_for(
+            tbb::blocked_range<uint32_t>(0, count, 256), [&](const tbb::blocked_range<uint32_t>& r) {
+                std::array<uint32_t, 64> block;
+                for (uint32_t i = r.begin(); i < r.end(); ++i) {
+                    const svo::Node& node = o.nodes[start + i];
+                    if (node.brick == kNull) continue;
+                    block.fill(kNull);
+                    for (int k = 0; k < 27; ++k) {
+                        const uint32_t nb = hood[i][size_t(k)];
+                        if (nb == kNull) continue;
+                        const ivec3 off(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
+                        const uint32_t j = nb - start;
+                        for (uint32_t c = cellBegin[j]; c < cellBegin[j] + cellCount[j]; ++c) {
+                            const uint32_t local = voxels.cells[c].morton & 7u;
+                            // Block coordinate: 2·offset + local bit + 1, keep those in [0, 4).
+                            const ivec3 bc = 2 * off +
+                                             ivec3(int(local & 1), int((local >> 1) & 1), int(local >> 2)) +
+                                             1;
+                            if (bc.x < 0 || bc.y < 0 || bc.z < 0 || bc.x > 3 || bc.y > 3 || bc.z > 3)
+                                continue;
+                            block[size_t(bc.x + 4 * bc.y + 16 * bc.z)] = c;
+                        }
+                    }
+                    fn(node.brick, block);
                 }
-            }
-            fn(node.brick, block);
-        }
-    });
+            });
 }
 
 // The 8 cells around corner (sx, sy, sz) of the leaf are block cells (s + {0,1})³, summed in this

@@ -29,11 +29,15 @@ inline constexpr int kBrickSamples = kBrickWidth * kBrickWidth * kBrickWidth;
 static_assert(kBrickSamples == 27);
 
 /// Child c of a tile: bit 0 = +x half, bit 1 = +y, bit 2 = +z.
-inline constexpr uint32_t childIndex(uint32_t x, uint32_t y, uint32_t z) { return x | (y << 1) | (z << 2); }
+inline constexpr uint32_t childIndex(uint32_t x, uint32_t y, uint32_t z) {
+    return x | (y << 1) | (z << 2);
+}
 
 /// Sample (x, y, z) ∈ {0,1,2}³ of a brick: x fastest. Sample (0,0,0) is the node's min corner,
 /// (2,2,2) its max corner, (1,1,1) its centre; neighbouring nodes share their face samples.
-inline constexpr uint32_t brickSampleOffset(uint32_t x, uint32_t y, uint32_t z) { return x + 3 * y + 9 * z; }
+inline constexpr uint32_t brickSampleOffset(uint32_t x, uint32_t y, uint32_t z) {
+    return x + 3 * y + 9 * z;
+}
 inline constexpr size_t brickSampleIndex(uint32_t brick, uint32_t offset) {
     return size_t(brick) * kBrickSamples + offset;
 }

@@ -25,8 +25,8 @@
 namespace vct {
 
 struct OctreeOptions {
-    bool anisotropic = true;    // 6 directional values per sample on inner levels
-    uint64_t maxBytes = 0;      // 0 = no limit; else the build fails before allocating more
+    bool anisotropic = true;  // 6 directional values per sample on inner levels
+    uint64_t maxBytes = 0;    // 0 = no limit; else the build fails before allocating more
 };
 
 /// Flat arrays, one per attribute, indexed by brickSampleIndex (layout.h).
@@ -62,7 +62,9 @@ struct Octree {
     uint64_t fragments = 0;
 
     int levels() const { return leafLevel + 1; }
-    uint32_t levelNodeCount(int level) const { return levelStart[size_t(level) + 1] - levelStart[size_t(level)]; }
+    uint32_t levelNodeCount(int level) const {
+        return levelStart[size_t(level) + 1] - levelStart[size_t(level)];
+    }
     /// Node at `level` with integer coordinates c, or kNull if the octree has none there.
     uint32_t findNode(int level, ivec3 c) const;
     size_t nodeBytes() const;
@@ -106,7 +108,7 @@ Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const Octree
 /// (offset (dx,dy,dz) ∈ {−1,0,1}³ at (dx+1) + 3(dy+1) + 9(dz+1); entry 13 is the node itself),
 /// derived top-down from the parent level's — O(1) per node. Used by the passes that gather
 /// across node borders.
-std::vector<std::array<uint32_t, 27>> levelNeighborhood(const Octree& octree, int level,
-                                                        const std::vector<std::array<uint32_t, 27>>& parentLevel);
+std::vector<std::array<uint32_t, 27>> levelNeighborhood(
+        const Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& parentLevel);
 
 }  // namespace vct

@@ -64,10 +64,12 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
         out.radiance += w * b.radiance[s];
         out.lightDir += w * b.lightDir[s];
     }
+    out.isoOpacity = out.opacity;
     if (dir && o.anisotropic && level < o.leafLevel) {
         // Replace the composited attributes with the directional blend.
         const vec3 d2 = *dir * *dir;
-        const uint32_t faces[3] = {dir->x >= 0.0f ? svo::kPosX : svo::kNegX, dir->y >= 0.0f ? svo::kPosY : svo::kNegY,
+        const uint32_t faces[3] = {dir->x >= 0.0f ? svo::kPosX : svo::kNegX,
+                                   dir->y >= 0.0f ? svo::kPosY : svo::kNegY,
                                    dir->z >= 0.0f ? svo::kPosZ : svo::kNegZ};
         const DirectionalPool& d = o.directional;
         out.opacity = 0.0f;
@@ -90,6 +92,7 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
 VoxelSample lerp(const VoxelSample& a, const VoxelSample& b, float t) {
     VoxelSample r;
     r.opacity = a.opacity + (b.opacity - a.opacity) * t;
+    r.isoOpacity = a.isoOpacity + (b.isoOpacity - a.isoOpacity) * t;
     r.color = glm::mix(a.color, b.color, t);
     r.normal = glm::mix(a.normal, b.normal, t);
     r.emission = glm::mix(a.emission, b.emission, t);

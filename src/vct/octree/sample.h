@@ -11,7 +11,8 @@
 namespace vct {
 
 struct VoxelSample {
-    float opacity = 0.0f;
+    float opacity = 0.0f;     // directional for anisotropic lookups on inner levels
+    float isoOpacity = 0.0f;  // the isotropic opacity, the weight of normal and lightDir
     vec3 color{0.0f}, normal{0.0f}, emission{0.0f}, radiance{0.0f}, lightDir{0.0f};
 };
 

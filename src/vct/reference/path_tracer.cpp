@@ -19,8 +19,8 @@ constexpr float kSecondarySpread = 0.02f;
 constexpr int kRouletteStart = 3;
 }  // namespace
 
-vec3 tracePath(const RayScene& rays, const LightSampler& lights, const Ray& primary, float pixelSpread, int bounces,
-               Rng& rng, uint64_t& rayCount) {
+vec3 tracePath(const RayScene& rays, const LightSampler& lights, const Ray& primary, float pixelSpread,
+               int bounces, Rng& rng, uint64_t& rayCount) {
     Ray ray = primary;
     Hit hit = rays.intersect(ray);
     ++rayCount;
@@ -59,7 +59,9 @@ PathTracerResult renderReference(const RayScene& rays, const LightSampler& light
     std::vector<glm::dvec3> sum(size_t(w) * size_t(h), glm::dvec3(0.0));
     std::atomic<uint64_t> totalRays{0};
     const auto start = std::chrono::steady_clock::now();
-    auto elapsed = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); };
+    auto elapsed = [&] {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    };
     int done = 0;
     double lastReport = 0.0;
     for (int pass = 0; pass < options.spp; ++pass) {
@@ -70,7 +72,8 @@ PathTracerResult renderReference(const RayScene& rays, const LightSampler& light
                     Rng rng(hashSeed(options.seed, uint64_t(y) << 32 | uint32_t(x), uint64_t(pass)), 0xa11ce);
                     const float jx = rng.next(), jy = rng.next();
                     const Ray ray = camera.ray(float(x) + jx, float(y) + jy);
-                    const vec3 l = tracePath(rays, lights, ray, camera.pixelSpread, options.bounces, rng, local);
+                    const vec3 l =
+                            tracePath(rays, lights, ray, camera.pixelSpread, options.bounces, rng, local);
                     sum[size_t(y) * size_t(w) + size_t(x)] += glm::dvec3(l);
                 }
             }

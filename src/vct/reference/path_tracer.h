@@ -36,7 +36,7 @@ PathTracerResult renderReference(const RayScene& rays, const LightSampler& light
 
 /// One path through image position (px, py); exposed for tests. `rayCount` is incremented by
 /// the rays traced.
-vec3 tracePath(const RayScene& rays, const LightSampler& lights, const Ray& primary, float pixelSpread, int bounces,
-               Rng& rng, uint64_t& rayCount);
+vec3 tracePath(const RayScene& rays, const LightSampler& lights, const Ray& primary, float pixelSpread,
+               int bounces, Rng& rng, uint64_t& rayCount);
 
 }  // namespace vct

@@ -17,9 +17,20 @@ bool visible(const RayScene& rays, const SurfacePoint& sp, vec3 wi, float distan
     return !rays.occluded(shadow);
 }
 
+// To a point on an emitter: both ends are offset off their surfaces, so the ray neither starts in
+// the shading point's triangle nor ends in the emitter's (a fraction of the distance is not enough
+// between nearby surfaces at grazing angles).
+bool visible(const RayScene& rays, const SurfacePoint& sp, const LightSample& ls) {
+    const vec3 from = offsetRayOrigin(sp.position, sp.ng, ls.wi);
+    const vec3 to = offsetRayOrigin(ls.point, ls.normal, -ls.wi);
+    Ray shadow{from, to - from, 0.0f, 1.0f};
+    return !rays.occluded(shadow);
+}
+
 }  // namespace
 
-vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo) {
+vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp,
+                           vec3 wo) {
     vec3 sum(0.0f);
     for (size_t i = 0; i < lights.deltaCount(); ++i) {
         const LightSample ls = lights.sampleDelta(i, sp.position);
@@ -32,7 +43,8 @@ vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, con
     return sum;
 }
 
-vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo, Rng& rng) {
+vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo,
+                    Rng& rng) {
     vec3 sum = directFromDeltaLights(rays, lights, sp, wo);
     if (!lights.hasEmitters() && !lights.hasEnvironment()) return sum;
 
@@ -40,7 +52,8 @@ vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const Surf
         const float cosN = glm::dot(ls.wi, sp.n);
         if (ls.pdf <= 0.0f || cosN <= 0.0f || maxComponent(ls.radiance) <= 0.0f) return;
         const vec3 f = evalBsdf(sp, wo, ls.wi);
-        if (maxComponent(f) <= 0.0f || !visible(rays, sp, ls.wi, ls.distance)) return;
+        if (maxComponent(f) <= 0.0f) return;
+        if (ls.onSurface ? !visible(rays, sp, ls) : !visible(rays, sp, ls.wi, ls.distance)) return;
         (void)isEnvironment;
         const float w = powerHeuristic(ls.pdf, pdfBsdf(sp, wo, ls.wi));
         sum += f * ls.radiance * (cosN * w / ls.pdf);
@@ -95,7 +108,8 @@ Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffe
                     } else {
                         Rng rng(hashSeed(seed, uint64_t(y) << 32 | uint32_t(x), uint64_t(s)), 0x5eed);
                         vec3 acc(0.0f);
-                        for (int k = 0; k < perSample; ++k) acc += estimateDirect(rays, lights, gs.surface, wo, rng);
+                        for (int k = 0; k < perSample; ++k)
+                            acc += estimateDirect(rays, lights, gs.surface, wo, rng);
                         l += acc / float(perSample);
                     }
                     sum += l;
@@ -106,6 +120,5 @@ Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffe
     });
     return img;
 }
-
 
 }  // namespace vct

@@ -13,13 +13,15 @@
 namespace vct {
 
 /// Radiance (W/(m²·sr)) reflected at sp towards wo from direct light; emission of sp excluded.
-vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo, Rng& rng);
+vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo,
+                    Rng& rng);
 
 /// Delta lights only (exact, no randomness).
 vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo);
 
 /// The direct-light pass over a G-buffer: emission seen + direct light, averaged over each pixel's
 /// samples; `lightSamples` per pixel for emitters and sky (delta lights are exact).
-Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffer& g, int lightSamples, uint64_t seed);
+Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffer& g, int lightSamples,
+                  uint64_t seed);
 
 }  // namespace vct

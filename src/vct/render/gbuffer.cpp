@@ -8,18 +8,21 @@
 namespace vct {
 
 Result<CameraFrame> makeCameraFrame(const Camera& camera, int width, int height) {
-    if (width <= 0 || height <= 0) return Error{fmt::format("image size {}x{} is not positive", width, height)};
+    if (width <= 0 || height <= 0)
+        return Error{fmt::format("image size {}x{} is not positive", width, height)};
     const vec3 view = camera.target - camera.position;
     const float len = glm::length(view);
     if (!(len > 1e-9f) || !isFinite(view))
-        return Error{"camera: position and target coincide (or are not finite); the view direction is undefined"};
+        return Error{
+                "camera: position and target coincide (or are not finite); the view direction is undefined"};
     CameraFrame f;
     f.origin = camera.position;
     f.forward = view / len;
     const vec3 right = glm::cross(f.forward, camera.up);
     const float rl = glm::length(right);
     if (!(rl > 1e-6f * std::max(1.0f, glm::length(camera.up))))
-        return Error{"camera: up is parallel to the view direction (or zero); the image orientation is undefined"};
+        return Error{
+                "camera: up is parallel to the view direction (or zero); the image orientation is undefined"};
     f.right = right / rl;
     f.up = glm::cross(f.right, f.forward);
     if (!(camera.fovYDeg > 0.0f && camera.fovYDeg < 180.0f))

@@ -48,7 +48,8 @@ LightSampler::LightSampler(const RayScene& rays) : rays_(rays) {
             // Power estimate from the centroid's emission (textures included).
             const float power = luminance(emissionAt(scene, mi, t, 1.0f / 3.0f, 1.0f / 3.0f)) * area;
             if (!(power > 0.0f)) continue;
-            if (emitterOfTriangle_[mi].empty()) emitterOfTriangle_[mi].assign(mesh.triangleCount(), UINT32_MAX);
+            if (emitterOfTriangle_[mi].empty())
+                emitterOfTriangle_[mi].assign(mesh.triangleCount(), UINT32_MAX);
             emitterOfTriangle_[mi][t] = uint32_t(emitters_.size());
             emitters_.push_back({mi, t, area});
             weights.push_back(power);
@@ -110,7 +111,9 @@ vec3 LightSampler::environment(vec3 d) const {
     return img.at(x, y) * env.scale;
 }
 
-size_t LightSampler::deltaCount() const { return rays_.scene().lights.size(); }
+size_t LightSampler::deltaCount() const {
+    return rays_.scene().lights.size();
+}
 
 LightSample LightSampler::sampleDelta(size_t i, vec3 p) const {
     const Light& light = rays_.scene().lights[i];
@@ -155,6 +158,9 @@ LightSample LightSampler::sampleEmitter(vec3 p, Rng& rng) const {
     if (cosL <= 1e-6f) return s;
     s.pdf = emitterProb_[k] / e.area * dist2 / cosL;
     s.radiance = emissionAt(rays_.scene(), e.mesh, e.triangle, b1, b2);
+    s.point = y;
+    s.normal = ng;
+    s.onSurface = true;
     return s;
 }
 
@@ -180,7 +186,8 @@ LightSample LightSampler::sampleEnvironment(vec3 n, Rng& rng) const {
         const size_t y = sampleCdf(rowCdf_.data(), rowCdf_.size(), u1);
         const size_t x = sampleCdf(&colCdf_[y * size_t(img.width)], size_t(img.width), u2);
         // Uniform within the texel (in uv): jitter with fresh numbers.
-        const vec2 uv((float(x) + rng.next()) / float(img.width), (float(y) + rng.next()) / float(img.height));
+        const vec2 uv((float(x) + rng.next()) / float(img.width),
+                      (float(y) + rng.next()) / float(img.height));
         s.wi = equirectToDirection(uv);
     }
     s.pdf = pdfEnvironment(n, s.wi);

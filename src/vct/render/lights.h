@@ -19,14 +19,19 @@ vec3 equirectToDirection(vec2 uv);
 
 struct LightSample {
     vec3 wi{0.0f};
-    vec3 radiance{0.0f};  // for delta lights: the incident irradiance-like term (W/m² per unit cos)
+    vec3 radiance{0.0f};    // for delta lights: the incident irradiance-like term (W/m² per unit cos)
     float distance = 0.0f;  // to the light point; infinity for directional and sky
     float pdf = 0.0f;       // solid angle; 0 for delta lights
     bool delta = false;
+    // Emitter samples: the sampled point and its geometric normal, so that shadow rays can stop
+    // just in front of the emitter's surface instead of a fraction of the distance before it.
+    vec3 point{0.0f};
+    vec3 normal{0.0f};
+    bool onSurface = false;
 };
 
 class LightSampler {
-public:
+  public:
     explicit LightSampler(const RayScene& rays);
 
     /// Environment radiance arriving along -d (d points away from the scene).
@@ -50,7 +55,7 @@ public:
     LightSample sampleEnvironment(vec3 n, Rng& rng) const;
     float pdfEnvironment(vec3 n, vec3 wi) const;
 
-private:
+  private:
     struct Emitter {
         uint32_t mesh, triangle;
         float area;

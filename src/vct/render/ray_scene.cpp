@@ -64,15 +64,16 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
         if (mesh.triangleCount() == 0) continue;
 
         RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-        auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                               3 * sizeof(float), wm.positions.size()));
+        auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
+                geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), wm.positions.size()));
         for (size_t i = 0; i < wm.positions.size(); ++i) {
             vb[3 * i] = wm.positions[i].x;
             vb[3 * i + 1] = wm.positions[i].y;
             vb[3 * i + 2] = wm.positions[i].z;
         }
-        auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                  3 * sizeof(uint32_t), mesh.triangleCount()));
+        auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
+                                                                  RTC_FORMAT_UINT3, 3 * sizeof(uint32_t),
+                                                                  mesh.triangleCount()));
         std::copy(mesh.indices.begin(), mesh.indices.end(), ib);
         if (meshHasAlphaMask(scene, mesh)) {
             impl_->filterData.push_back(std::make_unique<Impl::FilterData>(Impl::FilterData{this, mi}));

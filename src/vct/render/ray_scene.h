@@ -35,7 +35,7 @@ struct WorldMesh {
 };
 
 class RayScene {
-public:
+  public:
     explicit RayScene(const Scene& scene);
     ~RayScene();
     RayScene(const RayScene&) = delete;
@@ -52,7 +52,7 @@ public:
 
     struct Impl;  // Embree handles; public so that the filter callback can name its data
 
-private:
+  private:
     const Scene& scene_;
     std::vector<WorldMesh> world_;
     std::unique_ptr<Impl> impl_;

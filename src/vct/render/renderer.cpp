@@ -15,14 +15,17 @@
 
 namespace vct {
 
-int defaultSpp(RenderMode mode) { return mode == RenderMode::Reference ? 64 : 16; }
+int defaultSpp(RenderMode mode) {
+    return mode == RenderMode::Reference ? 64 : 16;
+}
 
 Result<Image> renderImage(const Scene& scene, const RenderOptions& options, RenderStats* stats) {
     if (scene.triangleCount() == 0) return Error{"the scene has no triangles"};
     Result<CameraFrame> camera = makeCameraFrame(scene.camera, options.width, options.height);
     if (!camera) return camera.error();
     if (options.spp < 0) return Error{fmt::format("--spp {} is negative", options.spp)};
-    if (options.aa < 1 || options.aa > 4096) return Error{fmt::format("--aa {} is outside 1..4096", options.aa)};
+    if (options.aa < 1 || options.aa > 4096)
+        return Error{fmt::format("--aa {} is outside 1..4096", options.aa)};
     if (options.bounces < 0 || options.bounces > 64)
         return Error{fmt::format("--bounces {} is outside 0..64", options.bounces)};
 
@@ -49,7 +52,8 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
         vo.seed = options.seed;
         vo.maxMemoryBytes = options.maxMemoryBytes;
         StageTimes times;
-        times["gbuffer"] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
+        times["gbuffer"] =
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
         Result<Image> img = renderVct(scene, rays, lights, g, vo, &times);
         if (!img) return img.error();
         image = std::move(img).value();
@@ -67,8 +71,8 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
         if (!octree) return octree.error();
         const int level = options.level < 0 ? octree->leafLevel : options.level;
         if (level > octree->leafLevel)
-            return Error{fmt::format("--level {} is deeper than the leaf level {} (R = {})", level, octree->leafLevel,
-                                     options.voxelResolution)};
+            return Error{fmt::format("--level {} is deeper than the leaf level {} (R = {})", level,
+                                     octree->leafLevel, options.voxelResolution)};
         image = renderVoxelView(*octree, *camera, level, options.anisotropic);
         local.samplesPerPixel = 1;
     } else {

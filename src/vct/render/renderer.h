@@ -22,15 +22,15 @@ struct RenderOptions {
     RenderMode mode = RenderMode::Vct;
     int width = 640;
     int height = 360;
-    int bounces = 1;        // reflections after light leaves its source (reference mode)
-    int spp = 0;            // 0 = the mode's default (direct: 16 light samples, reference: 64 paths)
-    int aa = 1;             // primary samples per pixel in direct mode (1 = the pixel centre)
+    int bounces = 1;  // reflections after light leaves its source (reference mode)
+    int spp = 0;      // 0 = the mode's default (direct: 16 light samples, reference: 64 paths)
+    int aa = 1;       // primary samples per pixel in direct mode (1 = the pixel centre)
     uint64_t seed = 1;
-    double timeLimitS = 0;  // reference: stop after the pass that crosses it (0 = none)
-    bool progress = false;  // progress on stderr
+    double timeLimitS = 0;      // reference: stop after the pass that crosses it (0 = none)
+    bool progress = false;      // progress on stderr
     int voxelResolution = 256;  // R for the modes that build an octree
     bool anisotropic = true;
-    int level = -1;             // voxels: the level shown (-1 = the leaf level)
+    int level = -1;               // voxels: the level shown (-1 = the leaf level)
     uint64_t maxMemoryBytes = 0;  // octree pools limit (0 = none)
     // Cone tracing (vct, ao); see render/vct.h.
     int diffuseCones = 6;

@@ -7,7 +7,9 @@
 namespace vct {
 namespace {
 
-vec3 reflect(vec3 wo, vec3 n) { return 2.0f * glm::dot(wo, n) * n - wo; }
+vec3 reflect(vec3 wo, vec3 n) {
+    return 2.0f * glm::dot(wo, n) * n - wo;
+}
 
 float specularProbability(const SurfacePoint& sp) {
     const float s = luminance(sp.specular);
@@ -22,7 +24,8 @@ vec3 sampleCosineHemisphere(vec3 n, float u1, float u2) {
     const float phi = kTwoPi * u2;
     vec3 t, b;
     makeBasis(n, t, b);
-    return glm::normalize(r * std::cos(phi) * t + r * std::sin(phi) * b + std::sqrt(std::max(0.0f, 1.0f - u1)) * n);
+    return glm::normalize(r * std::cos(phi) * t + r * std::sin(phi) * b +
+                          std::sqrt(std::max(0.0f, 1.0f - u1)) * n);
 }
 
 vec3 emissionAt(const Scene& scene, uint32_t mesh, uint32_t triangle, float u, float v) {
@@ -75,7 +78,8 @@ SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, fl
         // Texels per metre on this triangle: sqrt(uv area / world area); the mip level is log2 of
         // the footprint in texels, foreshortened by the viewing angle.
         const float uvArea2 = std::abs(duv1.x * duv2.y - duv2.x * duv1.y);
-        const float cosView = std::max(std::abs(glm::dot(dir, ng)) / std::max(glm::length(dir), 1e-20f), 0.05f);
+        const float cosView =
+                std::max(std::abs(glm::dot(dir, ng)) / std::max(glm::length(dir), 1e-20f), 0.05f);
         if (area2 > 0.0f && uvArea2 > 0.0f && footprint > 0.0f)
             lodBias = std::log2(footprint * std::sqrt(uvArea2 / area2) / std::sqrt(cosView));
         else
@@ -89,7 +93,8 @@ SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, fl
 
     if (mat.albedoTexture >= 0 && !mesh.uvs.empty()) base *= sampleTex(mat.albedoTexture);
     if (!mesh.colors.empty())
-        base *= vec4(w0 * mesh.colors[idx[0]] + hit.u * mesh.colors[idx[1]] + hit.v * mesh.colors[idx[2]], 1.0f);
+        base *= vec4(w0 * mesh.colors[idx[0]] + hit.u * mesh.colors[idx[1]] + hit.v * mesh.colors[idx[2]],
+                     1.0f);
     if (mat.metallicWorkflow) {
         float metallic = mat.metallic, roughness = mat.roughness;
         if (mat.metallicRoughnessTexture >= 0 && !mesh.uvs.empty()) {
@@ -126,7 +131,8 @@ SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, fl
                 const float ml = glm::length(mapped);
                 if (ml > 1e-8f) n = mapped / ml;
                 // A normal map must not turn the surface away from the viewer.
-                if (glm::dot(n, -dir) <= 0.0f) n = glm::normalize(n + ng * (1e-3f - glm::dot(n, -glm::normalize(dir))));
+                if (glm::dot(n, -dir) <= 0.0f)
+                    n = glm::normalize(n + ng * (1e-3f - glm::dot(n, -glm::normalize(dir))));
             }
         }
     }

@@ -17,7 +17,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+double msSince(Clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
 
 // Offset of a cone origin from the surface along its normal, in cells. A surface's own voxels
 // spread a cell on each side of it (corner samples box-filter the cells), more where a slanted
@@ -45,7 +47,8 @@ GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n
         const ConeResult r = traceCone(o, origin, d, tanHalf, co, &surface);
         g.radiance += cones.weights[k] * r.radiance;
         g.occlusion += cones.weights[k] * r.occlusion;
-        if (sky) g.emissionAndSky += cones.weights[k] * (r.emission + (1.0f - r.opacity) * sky->environment(d));
+        if (sky)
+            g.emissionAndSky += cones.weights[k] * (r.emission + (1.0f - r.opacity) * sky->environment(d));
     }
     return g;
 }
@@ -56,28 +59,32 @@ GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n
 // are gathered and the brighter one is the cell's lit side (one radiance per cell: the side that
 // receives more light is the one that shows it).
 void voxelBounce(const Octree& o, const Voxelization& voxels, const ConeSet& cones, float tanHalf,
-                 const ConeOptions& co, const LightSampler& lights, bool emitters, std::vector<CellLight>& light) {
+                 const ConeOptions& co, const LightSampler& lights, bool emitters,
+                 std::vector<CellLight>& light) {
     std::vector<vec3> added(voxels.cells.size(), vec3(0.0f));
     std::vector<vec3> side(voxels.cells.size(), vec3(0.0f));
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, voxels.cells.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t c = r.begin(); c < r.end(); ++c) {
-            const VoxelCell& cell = voxels.cells[c];
-            if (cell.opacity <= 0.0f || maxComponent(cell.color) <= 0.0f) continue;
-            const float len = glm::length(cell.normal);
-            if (len < 1e-6f) continue;
-            const vec3 n = cell.normal / len;
-            const vec3 p = vec3(mortonDecode(cell.morton)) + 0.5f;
-            vec3 best(0.0f), bestSide = n;
-            for (const vec3 sideNormal : {n, -n}) {
-                const GatherResult g = gatherDiffuse(o, cones, p, sideNormal, tanHalf, co, emitters ? &lights : nullptr);
-                const vec3 e = emitters ? g.emissionAndSky : g.radiance;
-                if (luminance(e) > luminance(best)) best = e, bestSide = sideNormal;
-            }
-            // cell.color is opacity × albedo: the result is premultiplied like the radiance.
-            added[c] = cell.color * best;
-            side[c] = bestSide;
-        }
-    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, voxels.cells.size(), 64),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t c = r.begin(); c < r.end(); ++c) {
+                              const VoxelCell& cell = voxels.cells[c];
+                              if (cell.opacity <= 0.0f || maxComponent(cell.color) <= 0.0f) continue;
+                              const float len = glm::length(cell.normal);
+                              if (len < 1e-6f) continue;
+                              const vec3 n = cell.normal / len;
+                              const vec3 p = vec3(mortonDecode(cell.morton)) + 0.5f;
+                              vec3 best(0.0f), bestSide = n;
+                              for (const vec3 sideNormal : {n, -n}) {
+                                  const GatherResult g = gatherDiffuse(o, cones, p, sideNormal, tanHalf, co,
+                                                                       emitters ? &lights : nullptr);
+                                  const vec3 e = emitters ? g.emissionAndSky : g.radiance;
+                                  if (luminance(e) > luminance(best)) best = e, bestSide = sideNormal;
+                              }
+                              // cell.color is opacity × albedo: the result is premultiplied like the
+                              // radiance.
+                              added[c] = cell.color * best;
+                              side[c] = bestSide;
+                          }
+                      });
     for (size_t c = 0; c < light.size(); ++c) {
         if (maxComponent(added[c]) <= 0.0f) continue;
         // The gathered light's side joins the lit side, weighted by the radiance each brings.
@@ -94,12 +101,19 @@ void voxelBounce(const Octree& o, const Voxelization& voxels, const ConeSet& con
 ConeSet coneSet(int count) {
     ConeSet s;
     count = std::max(1, count);
-    s.dirs.push_back(vec3(0, 0, 1));
-    s.weights.push_back(1.0f);
-    const float theta = glm::radians(60.0f);
-    for (int k = 0; k < count - 1; ++k) {
-        const float phi = kTwoPi * float(k) / float(count - 1);
-        s.dirs.push_back(vec3(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)));
+    // Two cones cannot be a centre and a ring (one ring cone would lean to one side): two
+    // opposite cones at 30° instead.
+    const bool centre = count != 2;
+    if (centre) {
+        s.dirs.push_back(vec3(0, 0, 1));
+        s.weights.push_back(1.0f);
+    }
+    const int ring = centre ? count - 1 : 2;
+    const float theta = glm::radians(centre ? 60.0f : 30.0f);
+    for (int k = 0; k < ring; ++k) {
+        const float phi = kTwoPi * float(k) / float(ring);
+        s.dirs.push_back(
+                vec3(std::sin(theta) * std::cos(phi), std::sin(theta) * std::sin(phi), std::cos(theta)));
         s.weights.push_back(std::cos(theta));  // equal solid angles: weight ∝ cos θ
     }
     float sum = 0.0f;
@@ -113,8 +127,8 @@ float glossyConeTanHalf(float exponent) {
                       std::tan(glm::radians(40.0f)));
 }
 
-Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights, const GBuffer& g,
-                        const VctOptions& options, StageTimes* timesOut) {
+Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights,
+                        const GBuffer& g, const VctOptions& options, StageTimes* timesOut) {
     StageTimes times;
     auto t0 = Clock::now();
     Result<VoxelGrid> grid = makeVoxelGrid(scene, options.voxelResolution);
@@ -195,7 +209,8 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
                         }
                         const SurfacePoint& sp = gs.surface;
                         const vec3 p = grid->voxelFromWorld(sp.position);
-                        const bool diffuse = options.aoOnly || maxComponent(sp.albedo) > 0.0f || options.aoStrength > 0.0f;
+                        const bool diffuse =
+                                options.aoOnly || maxComponent(sp.albedo) > 0.0f || options.aoStrength > 0.0f;
                         GatherResult gr;
                         if (diffuse) gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
                         const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
@@ -211,8 +226,13 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
                             const ConeSurface surface{p, sp.n};
                             const ConeResult cr = traceCone(octree, p + sp.n * kConeOriginOffset, refl,
                                                             glossyConeTanHalf(sp.exponent), co, &surface);
-                            indirect += sp.specular * cr.radiance;
-                            localGlossy += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - gt).count();
+                            // Normalized Phong: ∫ f cos dω over the lobe ≈ cos θ_r·(n+2)/(n+1).
+                            indirect += sp.specular * cr.radiance *
+                                        (std::max(0.0f, glm::dot(sp.n, refl)) * (sp.exponent + 2.0f) /
+                                         (sp.exponent + 1.0f));
+                            localGlossy +=
+                                    std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - gt)
+                                            .count();
                         }
                         sum += indirect;
                     }
@@ -222,7 +242,8 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
         });
         const double total = msSince(t0);
         // Glossy time is summed over threads; report it as its share of the gather's wall time.
-        const double glossyMs = double(glossyNs.load()) * 1e-6 / double(std::max(1, tbb::this_task_arena::max_concurrency()));
+        const double glossyMs =
+                double(glossyNs.load()) * 1e-6 / double(std::max(1, tbb::this_task_arena::max_concurrency()));
         times[options.aoOnly ? "ao" : "gather_diffuse"] = total - glossyMs;
         if (!options.aoOnly) times["gather_glossy"] = glossyMs;
     }

@@ -32,11 +32,11 @@ struct VctOptions {
     int diffuseCones = 6;           // 1 along the normal + a ring at 60° (see coneSet)
     float coneApertureDeg = 60.0f;  // full angle of the diffuse cones
     float stepFactor = 0.5f;
-    float maxDistance = 0.0f;       // metres; 0 = the voxel region's diagonal
-    bool anisotropic = true;  // isotropic inner levels are too transparent for thin walls (docs/vct.md)
-    float aoStrength = 0.0f;        // 0 = no AO term; 1 = the indirect diffuse light × AO
-    float aoFalloff = 0.0f;         // λ of 1/(1 + λr), 1/m; 0 = 8 / region size
-    bool aoOnly = false;            // --mode ao: the image is the ambient occlusion (1 = open)
+    float maxDistance = 0.0f;  // metres; 0 = the voxel region's diagonal
+    bool anisotropic = true;   // isotropic inner levels are too transparent for thin walls (docs/vct.md)
+    float aoStrength = 0.0f;   // 0 = no AO term; 1 = the indirect diffuse light × AO
+    float aoFalloff = 0.0f;    // λ of 1/(1 + λr), 1/m; 0 = 8 / region size
+    bool aoOnly = false;       // --mode ao: the image is the ambient occlusion (1 = open)
     int lightSamples = 16;
     uint64_t seed = 1;
     uint64_t maxMemoryBytes = 0;
@@ -59,7 +59,7 @@ ConeSet coneSet(int count);
 /// angular standard deviation for large n, clamped to [tan 0.5°, tan 40°].
 float glossyConeTanHalf(float exponent);
 
-Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights, const GBuffer& g,
-                        const VctOptions& options, StageTimes* times = nullptr);
+Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights,
+                        const GBuffer& g, const VctOptions& options, StageTimes* times = nullptr);
 
 }  // namespace vct

@@ -23,13 +23,13 @@ struct MeshImport {
 /// Loads each texture file once per scene; a file that cannot be read is warned about once and
 /// gives -1 (the caller falls back to the constant factor).
 class TextureCache {
-public:
+  public:
     explicit TextureCache(Scene& scene) : scene_(scene) {}
     int get(const std::string& path, bool srgb);
     /// For embedded images (glTF buffers / data URIs): 8-bit pixels already decoded.
     int add(Texture texture);
 
-private:
+  private:
     Scene& scene_;
     std::map<std::pair<std::string, bool>, int> byPath_;
 };

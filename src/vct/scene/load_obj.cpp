@@ -53,10 +53,11 @@ Status prescanObj(const std::string& path) {
                 float x = 0.0f;
                 const char* tok = p;
                 if (!parseFloatToken(p, end, x))
-                    return Error{fmt::format("{}:{}: vertex coordinate {} is not a number ('{}')", path, lineNo,
-                                             i + 1, std::string(tok, size_t(end - tok)))};
+                    return Error{fmt::format("{}:{}: vertex coordinate {} is not a number ('{}')", path,
+                                             lineNo, i + 1, std::string(tok, size_t(end - tok)))};
                 if (!std::isfinite(x))
-                    return Error{fmt::format("{}:{}: vertex coordinate {} is not finite", path, lineNo, i + 1)};
+                    return Error{
+                            fmt::format("{}:{}: vertex coordinate {} is not finite", path, lineNo, i + 1)};
             }
             ++nv;
         } else if (p[0] == 'v' && p[1] == 't') {
@@ -84,15 +85,17 @@ Status prescanObj(const std::string& path) {
                     const int64_t resolved = idx < 0 ? counts[k] + idx : idx - 1;
                     if (idx == 0 || resolved < 0 || resolved >= counts[k]) {
                         static const char* kWhat[3] = {"vertex", "texture coordinate", "normal"};
-                        return Error{fmt::format("{}:{}: face {} index {} out of range (1..{} defined so far)", path,
-                                                 lineNo, kWhat[k], idx, counts[k])};
+                        return Error{
+                                fmt::format("{}:{}: face {} index {} out of range (1..{} defined so far)",
+                                            path, lineNo, kWhat[k], idx, counts[k])};
                     }
                     if (p < end && *p == '/') ++p;
                 }
                 ++corners;
             }
             if (corners < 3)
-                return Error{fmt::format("{}:{}: face with {} corners (at least 3 needed)", path, lineNo, corners)};
+                return Error{fmt::format("{}:{}: face with {} corners (at least 3 needed)", path, lineNo,
+                                         corners)};
         }
     }
     return Ok{};
@@ -112,14 +115,16 @@ std::string texturePath(const fs::path& dir, std::string name) {
     return (dir / name).lexically_normal().string();
 }
 
-Material convertMaterial(const tinyobj::material_t& m, const fs::path& dir, Scene& scene, TextureCache& textures) {
+Material convertMaterial(const tinyobj::material_t& m, const fs::path& dir, Scene& scene,
+                         TextureCache& textures) {
     Material out;
     out.name = m.name;
     out.albedo = vec3(m.diffuse[0], m.diffuse[1], m.diffuse[2]);
     out.specular = vec3(m.specular[0], m.specular[1], m.specular[2]);
     out.exponent = std::max(0.0f, m.shininess);
     out.emission = vec3(m.emission[0], m.emission[1], m.emission[2]);
-    if (!m.diffuse_texname.empty()) out.albedoTexture = textures.get(texturePath(dir, m.diffuse_texname), true);
+    if (!m.diffuse_texname.empty())
+        out.albedoTexture = textures.get(texturePath(dir, m.diffuse_texname), true);
     if (!m.emissive_texname.empty())
         out.emissionTexture = textures.get(texturePath(dir, m.emissive_texname), true);
     if (!m.alpha_texname.empty()) {
@@ -136,7 +141,8 @@ Material convertMaterial(const tinyobj::material_t& m, const fs::path& dir, Scen
         if (t >= 0 && looksLikeNormalMap(scene.textures[size_t(t)])) {
             out.normalTexture = t;
         } else if (t >= 0) {
-            warn(fmt::format("material '{}': bump map '{}' is a height map, not a normal map; ignored", m.name, bump));
+            warn(fmt::format("material '{}': bump map '{}' is a height map, not a normal map; ignored",
+                             m.name, bump));
         }
     }
     for (float v : {out.albedo.x, out.albedo.y, out.albedo.z, out.specular.x, out.specular.y, out.specular.z,
@@ -213,7 +219,8 @@ Status loadObj(const std::string& path, Scene& scene, const MeshImport& import, 
     for (const tinyobj::shape_t& shape : reader.GetShapes()) {
         const auto& idx = shape.mesh.indices;
         for (size_t f = 0; f * 3 + 2 < idx.size(); ++f) {
-            const unsigned group = f < shape.mesh.smoothing_group_ids.size() ? shape.mesh.smoothing_group_ids[f] : 0;
+            const unsigned group =
+                    f < shape.mesh.smoothing_group_ids.size() ? shape.mesh.smoothing_group_ids[f] : 0;
             if (group == 0) continue;
             const vec3 a = position(idx[3 * f].vertex_index), b = position(idx[3 * f + 1].vertex_index),
                        c = position(idx[3 * f + 2].vertex_index);
@@ -241,7 +248,8 @@ Status loadObj(const std::string& path, Scene& scene, const MeshImport& import, 
                 }
                 material = defaultMaterial;
             }
-            const unsigned group = f < shape.mesh.smoothing_group_ids.size() ? shape.mesh.smoothing_group_ids[f] : 0;
+            const unsigned group =
+                    f < shape.mesh.smoothing_group_ids.size() ? shape.mesh.smoothing_group_ids[f] : 0;
             const vec3 a = position(idx[3 * f].vertex_index), b = position(idx[3 * f + 1].vertex_index),
                        c = position(idx[3 * f + 2].vertex_index);
             const vec3 faceNormal = glm::cross(b - a, c - a);
@@ -249,7 +257,8 @@ Status loadObj(const std::string& path, Scene& scene, const MeshImport& import, 
                 const tinyobj::index_t& ix = idx[3 * f + size_t(k)];
                 VCT_CHECK(ix.vertex_index >= 0 && size_t(ix.vertex_index) < nv);  // prescan guarantees it
                 VertexKey key{ix.vertex_index, ix.texcoord_index, ix.normal_index, 0};
-                if (ix.normal_index < 0 && !allFlat) key.flatOrGroup = group ? -int64_t(group) - 1 : faceCounter;
+                if (ix.normal_index < 0 && !allFlat)
+                    key.flatOrGroup = group ? -int64_t(group) - 1 : faceCounter;
                 auto [it, inserted] = vertexOf.try_emplace(key, uint32_t(mesh.positions.size()));
                 if (inserted) {
                     mesh.positions.push_back(position(ix.vertex_index));
@@ -266,17 +275,20 @@ Status loadObj(const std::string& path, Scene& scene, const MeshImport& import, 
                         n = faceNormal;
                     }
                     const float len = glm::length(n);
-                    mesh.normals.push_back(len > 0.0f && std::isfinite(len) ? n / len : vec3(0.0f, 1.0f, 0.0f));
+                    mesh.normals.push_back(len > 0.0f && std::isfinite(len) ? n / len
+                                                                            : vec3(0.0f, 1.0f, 0.0f));
                     if (anyUv) {
-                        mesh.uvs.push_back(ix.texcoord_index >= 0
-                                                   ? vec2(attrib.texcoords[2 * size_t(ix.texcoord_index)],
-                                                          1.0f - attrib.texcoords[2 * size_t(ix.texcoord_index) + 1])
-                                                   : vec2(0.0f));
+                        mesh.uvs.push_back(
+                                ix.texcoord_index >= 0
+                                        ? vec2(attrib.texcoords[2 * size_t(ix.texcoord_index)],
+                                               1.0f - attrib.texcoords[2 * size_t(ix.texcoord_index) + 1])
+                                        : vec2(0.0f));
                     }
                     if (anyColor) {
                         const size_t ci = 3 * size_t(ix.vertex_index);
                         mesh.colors.push_back(ci + 2 < attrib.colors.size()
-                                                      ? vec3(attrib.colors[ci], attrib.colors[ci + 1], attrib.colors[ci + 2])
+                                                      ? vec3(attrib.colors[ci], attrib.colors[ci + 1],
+                                                             attrib.colors[ci + 2])
                                                       : vec3(1.0f));
                     }
                 }

@@ -58,7 +58,7 @@ struct Mesh {
     std::vector<vec3> positions;
     std::vector<vec3> normals;
     std::vector<vec2> uvs;
-    std::vector<vec3> colors;  // linear vertex colours, multiply albedo
+    std::vector<vec3> colors;           // linear vertex colours, multiply albedo
     std::vector<uint32_t> indices;      // 3 per triangle
     std::vector<uint32_t> materialIds;  // 1 per triangle, into Scene::materials
     mat4 worldFromObject{1.0f};
@@ -71,11 +71,11 @@ enum class LightType { Directional, Point, Spot };
 
 struct Light {
     LightType type = LightType::Point;
-    vec3 position{0.0f};               // point, spot: world position (m)
+    vec3 position{0.0f};                // point, spot: world position (m)
     vec3 direction{0.0f, -1.0f, 0.0f};  // directional, spot: unit, from the light into the scene
-    vec3 intensity{0.0f};   // point, spot: W/sr
-    vec3 irradiance{0.0f};  // directional: W/m² on a surface facing the light
-    float cosInner = 1.0f;  // spot: cosines of the half-angles
+    vec3 intensity{0.0f};               // point, spot: W/sr
+    vec3 irradiance{0.0f};              // directional: W/m² on a surface facing the light
+    float cosInner = 1.0f;              // spot: cosines of the half-angles
     float cosOuter = 0.0f;
 };
 
@@ -90,12 +90,11 @@ struct Camera {
 };
 
 struct Environment {
-    vec3 radiance{0.0f};  // uniform sky, W/(m²·sr); used when map is empty
+    vec3 radiance{0.0f};                      // uniform sky, W/(m²·sr); used when map is empty
     std::shared_ptr<const struct Image> map;  // equirectangular, +Y up, linear; may be null
     std::string mapPath;
     float scale = 1.0f;  // multiplies the map
 };
-
 
 struct Bounds {
     vec3 min{std::numeric_limits<float>::max()};

@@ -672,8 +672,8 @@ Bounds parseVoxelRegion(const Json& j, const std::string& pointer) {
 
 RenderSettings parseRender(const Json& j, const std::string& pointer) {
     checkKeys(j, pointer,
-              {"width", "height", "voxel_resolution", "voxel_region", "bounces", "diffuse_cones", "cone_aperture_deg",
-               "step_factor", "max_distance", "anisotropic", "ao_strength"});
+              {"width", "height", "voxel_resolution", "voxel_region", "bounces", "diffuse_cones",
+               "cone_aperture_deg", "step_factor", "max_distance", "anisotropic", "ao_strength"});
     RenderSettings render;
     if (const Json* v = find(j, "width"))
         render.width = integerIn(*v, child(pointer, "width"), 1, kMaxImageSide);
@@ -700,17 +700,22 @@ RenderSettings parseRender(const Json& j, const std::string& pointer) {
         render.voxelRegion = parseVoxelRegion(*v, child(pointer, "voxel_region"));
     if (const Json* v = find(j, "bounces"))
         render.bounces = integerIn(*v, child(pointer, "bounces"), 0, kMaxBounces);
-    if (const Json* v = find(j, "diffuse_cones")) render.diffuseCones = integerIn(*v, child(pointer, "diffuse_cones"), 1, 64);
+    if (const Json* v = find(j, "diffuse_cones"))
+        render.diffuseCones = integerIn(*v, child(pointer, "diffuse_cones"), 1, 64);
     if (const Json* v = find(j, "cone_aperture_deg")) {
         const std::string p = child(pointer, "cone_aperture_deg");
         render.coneApertureDeg = floatIn(*v, p, 0.0, 180.0);
         if (!(render.coneApertureDeg > 0.0f && render.coneApertureDeg < 180.0f))
             fail(p, fmt::format("{} is outside (0, 180)", show(*v)));
     }
-    if (const Json* v = find(j, "step_factor")) render.stepFactor = floatIn(*v, child(pointer, "step_factor"), 0.05, 4.0);
-    if (const Json* v = find(j, "max_distance")) render.maxDistance = nonNegative(*v, child(pointer, "max_distance"));
-    if (const Json* v = find(j, "anisotropic")) render.anisotropic = boolean(*v, child(pointer, "anisotropic"));
-    if (const Json* v = find(j, "ao_strength")) render.aoStrength = floatIn(*v, child(pointer, "ao_strength"), 0.0, 1.0);
+    if (const Json* v = find(j, "step_factor"))
+        render.stepFactor = floatIn(*v, child(pointer, "step_factor"), 0.05, 4.0);
+    if (const Json* v = find(j, "max_distance"))
+        render.maxDistance = nonNegative(*v, child(pointer, "max_distance"));
+    if (const Json* v = find(j, "anisotropic"))
+        render.anisotropic = boolean(*v, child(pointer, "anisotropic"));
+    if (const Json* v = find(j, "ao_strength"))
+        render.aoStrength = floatIn(*v, child(pointer, "ao_strength"), 0.0, 1.0);
     return render;
 }
 

@@ -43,12 +43,14 @@ Texture::Level downsample(const Texture::Level& src, bool srgb) {
                     for (int dx = 0; dx < 2; ++dx) {
                         const int sx = std::min(2 * x + dx, src.width - 1);
                         const int sy = std::min(2 * y + dy, src.height - 1);
-                        const uint8_t v = src.rgba[(size_t(sy) * size_t(src.width) + size_t(sx)) * 4 + size_t(c)];
+                        const uint8_t v =
+                                src.rgba[(size_t(sy) * size_t(src.width) + size_t(sx)) * 4 + size_t(c)];
                         sum += decode ? table[v] : float(v) / 255.0f;
                         ++n;
                     }
                 }
-                dst.rgba[(size_t(y) * size_t(dst.width) + size_t(x)) * 4 + size_t(c)] = encode(sum / float(n), decode);
+                dst.rgba[(size_t(y) * size_t(dst.width) + size_t(x)) * 4 + size_t(c)] =
+                        encode(sum / float(n), decode);
             }
         }
     }
@@ -116,10 +118,18 @@ Texture makeTexture(std::string path, int width, int height, int channels, const
         const uint8_t* s = pixels + i * size_t(channels);
         uint8_t* d = &base.rgba[i * 4];
         switch (channels) {
-            case 1: d[0] = d[1] = d[2] = s[0], d[3] = 255; break;
-            case 2: d[0] = d[1] = d[2] = s[0], d[3] = s[1]; break;
-            case 3: d[0] = s[0], d[1] = s[1], d[2] = s[2], d[3] = 255; break;
-            default: d[0] = s[0], d[1] = s[1], d[2] = s[2], d[3] = s[3]; break;
+            case 1:
+                d[0] = d[1] = d[2] = s[0], d[3] = 255;
+                break;
+            case 2:
+                d[0] = d[1] = d[2] = s[0], d[3] = s[1];
+                break;
+            case 3:
+                d[0] = s[0], d[1] = s[1], d[2] = s[2], d[3] = 255;
+                break;
+            default:
+                d[0] = s[0], d[1] = s[1], d[2] = s[2], d[3] = s[3];
+                break;
         }
     }
     tex.levels.push_back(std::move(base));
