@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "vct/core/math.h"
+#include "vct/core/memory.h"
 #include "vct/core/result.h"
 #include "vct/octree/layout.h"
 #include "vct/voxelize/voxelize.h"
@@ -32,8 +33,8 @@ struct OctreeOptions {
 /// Flat arrays, one per attribute, indexed by brickSampleIndex (layout.h).
 struct BrickPool {
     uint32_t count = 0;
-    std::vector<float> opacity;
-    std::vector<vec3> color, normal, emission, radiance, lightDir;
+    PoolVector<float> opacity;
+    PoolVector<vec3> color, normal, emission, radiance, lightDir;
     void resize(uint32_t bricks);
     size_t bytes() const;
 };
@@ -42,8 +43,8 @@ struct BrickPool {
 /// allocated level by level from the root), indexed by directionalIndex (layout.h).
 struct DirectionalPool {
     uint32_t count = 0;
-    std::vector<float> opacity;
-    std::vector<vec3> color, emission, radiance;
+    PoolVector<float> opacity;
+    PoolVector<vec3> color, emission, radiance;
     void resize(uint32_t bricks);
     size_t bytes() const;
 };

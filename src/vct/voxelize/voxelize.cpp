@@ -15,6 +15,8 @@
 // is ever stored.
 #include "vct/voxelize/voxelize.h"
 
+#include "vct/core/memory.h"
+
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -58,7 +60,6 @@ constexpr double kBrickSlack = 1e-3;
 // to a convex polygon). Rounding can make a nearly degenerate polygon very slightly non-convex, so
 // there is room for more, and clipHalfSpace never writes past the end.
 constexpr int kMaxPolygonVertices = 16;
-constexpr size_t kHugePageBytes = size_t(2) << 20;
 
 std::string show(vec3 v) {
     return fmt::format("({}, {}, {})", v.x, v.y, v.z);
@@ -443,21 +444,6 @@ struct BrickAccumulator {
 
     explicit BrickAccumulator(size_t cells) : sums(cells), occupied((cells + 63) / 64, 0) {}
 };
-
-/// Asks Linux to back the 2 MB pages inside [p, p + bytes) with huge pages (a hint, where
-/// transparent huge pages are enabled for madvise). The output is about 100 MB for Sponza at
-/// R = 512, and on virtual machines first touching that in 4 KB pages took 0.3 s, longer than
-/// writing it.
-void adviseHugePages(void* p, size_t bytes) {
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-    const uintptr_t begin = (uintptr_t(p) + kHugePageBytes - 1) & ~uintptr_t(kHugePageBytes - 1);
-    const uintptr_t end = (uintptr_t(p) + bytes) & ~uintptr_t(kHugePageBytes - 1);
-    if (end > begin) (void)madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
-#else
-    (void)p;
-    (void)bytes;
-#endif
-}
 
 /// Where one thread's brick tasks put their merged cells until the total is known: chunks of
 /// uninitialised, huge-page-aligned memory, so that nothing is reallocated or written twice.
