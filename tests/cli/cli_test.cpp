@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 TEST(Cli, RendersTheBuiltInDemo) {
     TempDir dir;
     const std::string out = dir.file("demo.png");
-    const auto r = runVct("render --width 48 --height 48 -o " + out);
+    const auto r = runVct("render --width 48 --height 48 --voxel-res 32 -o " + out);
     ASSERT_EQ(r.exitCode, 0) << r.err;
     EXPECT_NE(r.out.find(out), std::string::npos);  // says where it wrote
     Result<Image> img = readImage(out);
@@ -31,9 +31,9 @@ TEST(Cli, RendersTheBuiltInDemo) {
 
 TEST(Cli, ExrOutputIsLinearRadiance) {
     TempDir dir;
-    const auto r = runVct("render --width 16 --height 16 --exposure 3 -o " + dir.file("a.exr"));
+    const auto r = runVct("render --width 16 --height 16 --voxel-res 32 --exposure 3 -o " + dir.file("a.exr"));
     ASSERT_EQ(r.exitCode, 0) << r.err;
-    const auto r2 = runVct("render --width 16 --height 16 -o " + dir.file("b.exr"));
+    const auto r2 = runVct("render --width 16 --height 16 --voxel-res 32 -o " + dir.file("b.exr"));
     ASSERT_EQ(r2.exitCode, 0) << r2.err;
     // Exposure applies to PNG only: both EXRs hold the same radiance.
     const auto c = runVct("compare " + dir.file("a.exr") + " " + dir.file("b.exr"));
@@ -100,6 +100,11 @@ TEST(Cli, BadInputExitsWithTwoAndLeavesNoFile) {
             {"render -o " + dir.file("out.bmp"), "out.bmp"},
             {"info " + dir.file("missing.obj"), "missing.obj"},
             {"compare " + dir.file("none.exr") + " " + dir.file("none2.exr"), "none.exr"},
+            // The octree's pools are sized before they are allocated: a limit below the need fails.
+            {"info " + dir.file("tri.obj") + " --octree --voxel-res 64 --max-memory 0.001", "--max-memory"},
+            {"render " + dir.file("tri.obj") + " --voxel-res 64 --max-memory 0.001 -o " + out, "--max-memory"},
+            {"info " + dir.file("tri.obj") + " --octree --voxel-res 48", "voxel-res"},
+            {"render --mode voxels --level 12 --voxel-res 32 -o " + out, "--level"},
     };
     for (const BadRun& c : cases) {
         const auto r = runVct(c.args);

@@ -245,7 +245,8 @@ int runInfo(const InfoArgs& args) {
     return 0;
 }
 
-int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct) {
+int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct,
+               const std::string& diffImage) {
     auto load = [](const std::string& p) { return readImage(p); };
     Result<Image> ia = load(a), ib = load(b);
     if (!ia) return fail(ia.error().message);
@@ -270,6 +271,11 @@ int runCompare(const std::string& a, const std::string& b, const std::vector<std
         Result<ImageMetrics> mi = compareImages(subtract(*ia, *da), subtract(*ib, *db));
         if (!mi) return fail(mi.error().message);
         j["indirect"] = toJson(*mi);
+    }
+    if (!diffImage.empty()) {
+        Image d = subtract(*ia, *ib);
+        for (vec3& p : d.pixels) p = glm::abs(p);
+        if (Status s = writeImage(diffImage, d); !s) return fail(s.error().message);
     }
     std::printf("%s\n", j.dump(2).c_str());
     return 0;

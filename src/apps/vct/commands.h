@@ -37,6 +37,7 @@ struct InfoArgs {
 
 int runRender(const RenderArgs& args);
 int runInfo(const InfoArgs& args);
-int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct);
+int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct,
+               const std::string& diffImage);
 
 }  // namespace vct::cli

@@ -55,6 +55,8 @@ int main(int argc, char** argv) {
     compare->add_option("b", b, "Reference image")->required();
     compare->add_option("--direct", direct, "DA DB: also compare the indirect parts A−DA against B−DB")
             ->expected(2);
+    std::string diffImage;
+    compare->add_option("--diff-image", diffImage, "Write |A − B| per pixel (.png or .exr)");
 
     try {
         app.parse(argc, argv);
@@ -65,7 +67,7 @@ int main(int argc, char** argv) {
     try {
         if (*render) return vct::cli::runRender(r);
         if (*info) return vct::cli::runInfo(ia);
-        if (*compare) return vct::cli::runCompare(a, b, direct);
+        if (*compare) return vct::cli::runCompare(a, b, direct, diffImage);
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "vct: error: out of memory\n");
         return 2;

@@ -15,7 +15,7 @@ echo "== load Sponza (vct info), wall time and peak memory"
 /usr/bin/time -f "load: %e s wall, peak RSS %M KiB" $vct info "$sponza" > /dev/null
 echo "== reference path tracer, Sponza + sun + sky, 1280x720, 4 spp, bounces 1"
 /usr/bin/time -f "peak RSS %M KiB" $vct render bench/sponza-sun.json --mode reference --spp 4 --bounces 1 -o "$out/s.exr"
-for r in 256 512; do
+for r in 256 512 1024; do
   for a in false true; do
     echo "== octree, Sponza, R=$r anisotropic=$a"
     /usr/bin/time -f "peak RSS %M KiB" $vct info bench/sponza-sun.json --octree --voxel-res $r --anisotropic $a \
@@ -27,3 +27,9 @@ for r in 64 128 256; do
   $vct info ../shared/scenes/cornell-box/CornellBox-Original.obj --octree --voxel-res $r \
     | python3 -c 'import json,sys; o=json.load(sys.stdin)["octree"]; b=o["bytes"]; print(json.dumps({k:o[k] for k in ("resolution","fragments","nodes","bricks","ms")}), "total MiB %.2f dense MiB %.1f ratio %.4f" % (b["total"]/2**20, o["dense_bytes"]/2**20, b["total"]/o["dense_bytes"]))'
 done
+echo "== vct (cone tracing), built-in Cornell box, 1280x720, R=256, bounces 1"
+$vct render --width 1280 --height 720 --voxel-res 256 --stats -o "$out/cv.png"
+echo "== vct, Sponza + sun (no sky), 1280x720, R=512, bounces 1"
+/usr/bin/time -f "peak RSS %M KiB" $vct render bench/sponza-sun-nosky.json --voxel-res 512 --stats -o "$out/sv.png"
+echo "== vct, Sponza + sun + sky, 1280x720, R=256, bounces 1"
+/usr/bin/time -f "peak RSS %M KiB" $vct render bench/sponza-sun.json --voxel-res 256 --stats -o "$out/sv2.png"
