@@ -162,13 +162,14 @@ TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
             EXPECT_LT(m.x, expected * 1.01f) << "B " << bounces;
             // The walls are one voxel thick: the wide diffuse cones see them at coarse levels
             // diluted in empty space, reach the region's border with part of their opacity and
-            // lose the rest. Measured (R = 64) fraction of the exact cone part: aniso 0.252 (B 1),
-            // 0.200 (B 2) (0.372, 0.321 while anisotropic lookups let cones see the unlit side of the
-            // walls — a bug, fixed); iso 0.008, 0.005 — the
+            // lose the rest. Measured (R = 64) fraction of the exact cone part: aniso 0.390 (B 1),
+            // 0.323 (B 2) (0.252, 0.200 before cones took a last sample on the region's border;
+            // 0.372, 0.321 while anisotropic lookups let cones see the unlit side of the walls — a
+            // bug, fixed); iso 0.011, 0.008 — the
             // isotropic inner levels are nearly transparent to such walls (docs: isotropic inner levels are
             // too transparent for thin walls). Bounds: the measured values ± 30%, iso below 0.05.
             if (aniso) {
-                const float measured = bounces == 1 ? 0.252f : 0.200f;
+                const float measured = bounces == 1 ? 0.390f : 0.323f;
                 EXPECT_GT(coneRatio, 0.7f * measured) << "B " << bounces;
                 EXPECT_LT(coneRatio, 1.3f * measured) << "B " << bounces;
             } else {

@@ -385,11 +385,12 @@ TEST(VctCornell, EnergyOfImageAndIndirectLightAgainstTheReference) {
                 "[measured] Cornell vct %s vs reference: energy %.4f, indirect %.4f, mae_rel %.4f, ssim "
                 "%.4f\n",
                 aniso ? "aniso" : "iso", whole, indirect, m->maeRel, m->ssim);
-        // Measured (64×64, R = 64): aniso energy 0.8651, indirect 0.5448 (mae_rel 0.150, SSIM 0.801) —
-        // 0.9654 / 0.8843 while anisotropic lookups let cones see the unlit side of walls (a bug, fixed);
-        // iso energy 0.7267, indirect 0.0762 (mae_rel 0.279, SSIM 0.664) (isotropic inner levels are nearly
+        // Measured (64×64, R = 64): aniso energy 0.8925, indirect 0.6375 (mae_rel 0.127, SSIM 0.820);
+        // 0.8651 / 0.5448 before cones took a last sample on the region's border; 0.9654 / 0.8843
+        // while anisotropic lookups let cones see the unlit side of walls (a bug, fixed);
+        // iso energy 0.7307, indirect 0.0896 (mae_rel 0.276, SSIM 0.677) (isotropic inner levels are nearly
         // transparent to the box's one-voxel walls, the cones see little). Bounds: measured ± 30%.
-        const double wholeMeasured = aniso ? 0.8651 : 0.7267, indirectMeasured = aniso ? 0.5448 : 0.0762;
+        const double wholeMeasured = aniso ? 0.8925 : 0.7307, indirectMeasured = aniso ? 0.6375 : 0.0896;
         EXPECT_GT(whole, 0.7 * wholeMeasured);
         EXPECT_LT(whole, 1.3 * wholeMeasured);
         EXPECT_GT(indirect, 0.7 * indirectMeasured);
@@ -447,12 +448,12 @@ TEST(VctLeaking, SealedRoomStaysDark) {
             for (const vec3& p : img.pixels) peak = std::max(peak, luminance(p) / outside);
             std::printf("[measured] leak %s %s: mean %.4f, max %.4f of the outside radiance %.3f\n", c.name,
                         aniso ? "aniso" : "iso", double(leak), double(peak), double(outside));
-            // Measured mean (max) leak, relative to the outside: thick walls aniso 0.1221 (0.2122),
-            // iso 0.0121 (0.0311); thin roof aniso 0.1734 (0.3023), iso 0.0174 (0.1065). The wide
+            // Measured mean (max) leak, relative to the outside: thick walls aniso 0.0973 (0.1536),
+            // iso 0.0129 (0.0317); thin roof aniso 0.1438 (0.2717), iso 0.0181 (0.1065). The wide
             // cones' coarse samples average the lit outer faces with the dark inner ones, where the
             // normals of opposite walls cancel and the lit-side test fades out. Bound: measured + 30%.
             const float measured =
-                    c.roof < c.thick ? (aniso ? 0.1734f : 0.0174f) : (aniso ? 0.1221f : 0.0121f);
+                    c.roof < c.thick ? (aniso ? 0.1438f : 0.0181f) : (aniso ? 0.0973f : 0.0129f);
             EXPECT_LT(leak, 1.3f * measured) << c.name << (aniso ? " aniso" : " iso");
             EXPECT_GT(leak, 0.0f);  // the exact answer is 0; vct leaks, by design of the prefiltering
             (aniso ? leaks[0] : leaks[1]).push_back(leak);

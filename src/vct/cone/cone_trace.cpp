@@ -35,7 +35,8 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
     const float maxDistance = options.maxDistance > 0.0f ? options.maxDistance : r * std::sqrt(3.0f);
     const float leaf = float(o.leafLevel);
     float transmittance = 1.0f;
-    for (float t = 0.0f; t < maxDistance && transmittance > 0.01f;) {
+    bool last = false;
+    for (float t = 0.0f; t < maxDistance && transmittance > 0.01f && !last;) {
         const float diameter = std::max(1.0f, 2.0f * t * tanHalfAngle);
         vec3 p = origin + t * dir;
         if (surface) {
@@ -43,7 +44,13 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
             const float need = kLift * (diameter + 1.0f) + 0.5f;
             if (height < need) p += (need - height) * surface->normal;
         }
-        if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) break;
+        if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) {
+            // A wide cone's step can jump over the region's border and the surfaces just inside it
+            // (a room's walls fill the fitted region): one last sample on the border, then stop.
+            if (t == 0.0f || !std::isfinite(p.x + p.y + p.z)) break;
+            p = glm::clamp(p, vec3(0.0f), vec3(r));
+            last = true;
+        }
         const float level = std::max(0.0f, leaf - std::log2(diameter));
         const float step = options.stepFactor * diameter;
         const VoxelSample s =
