@@ -2,7 +2,7 @@
 // the octree; the sample level follows the cone diameter (level = leaf − log2(diameter / leaf
 // spacing)), samples are quadrilinear, compositing is front to back with the opacity corrected for
 // the step length (α' = 1 − (1 − α)^(step / spacing)), and the march stops at full opacity, at the
-// maximum distance or when it leaves the voxel region.
+// maximum distance or when it leaves the voxel region (after one last sample on its border).
 //
 // Space: voxel coordinates of the R³ grid (cells); distances in cells.
 //
