@@ -468,6 +468,40 @@ TEST(SceneJson, VoxelRegion) {
     for (const auto& [text, expected] : cases) EXPECT_EQ(errorOf(text), expected) << text;
 }
 
+TEST(SceneJson, ConeOptions) {
+    TempDir dir;
+    const Result<Scene> result = dir.parse(withMesh(
+            R"("render": {"diffuse_cones": 9, "cone_aperture_deg": 45, "step_factor": 0.25, "max_distance": 12.5,
+                          "anisotropic": false, "ao_strength": 0.75})"));
+    ASSERT_TRUE(result.ok()) << result.error().message;
+    const ConeSettings& c = result->render.cones;
+    // Exact: the values are binary fractions, copied from the document.
+    EXPECT_EQ(c.diffuseCones, 9);
+    EXPECT_EQ(c.apertureDeg, 45.0f);
+    EXPECT_EQ(c.stepFactor, 0.25f);
+    EXPECT_EQ(c.maxDistance, 12.5f);
+    EXPECT_FALSE(c.anisotropic);
+    EXPECT_EQ(c.aoStrength, 0.75f);
+    // Absent: the documented defaults.
+    const Result<Scene> defaults = dir.parse(withMesh(""));
+    ASSERT_TRUE(defaults.ok()) << defaults.error().message;
+    EXPECT_EQ(defaults->render.cones.diffuseCones, 6);
+    EXPECT_EQ(defaults->render.cones.apertureDeg, 60.0f);
+    EXPECT_TRUE(defaults->render.cones.anisotropic);
+    EXPECT_EQ(defaults->render.cones.aoStrength, 0.0f);
+
+    const std::vector<std::pair<std::string, std::string>> cases = {
+            {withMesh(R"("render": {"diffuse_cones": 0})"), "/render/diffuse_cones"},
+            {withMesh(R"("render": {"cone_aperture_deg": 180})"), "/render/cone_aperture_deg"},
+            {withMesh(R"("render": {"step_factor": 0.01})"), "/render/step_factor"},
+            {withMesh(R"("render": {"max_distance": -1})"), "/render/max_distance"},
+            {withMesh(R"("render": {"anisotropic": 1})"), "/render/anisotropic"},
+            {withMesh(R"("render": {"ao_strength": 2})"), "/render/ao_strength"},
+    };
+    for (const auto& [text, pointer] : cases)
+        EXPECT_NE(errorOf(text).find(pointer), std::string::npos) << text << ": " << errorOf(text);
+}
+
 TEST(SceneJson, NumberOverflowNamesItsPointer) {
     // JSON has no NaN or infinity; a literal beyond the double range is the closest to them.
     const std::string text =

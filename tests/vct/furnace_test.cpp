@@ -32,7 +32,7 @@ Image renderOrDie(const Scene& scene, RenderMode mode, int bounces, int spp, int
     o.spp = spp;
     o.bounces = bounces;
     o.voxelResolution = resolution;
-    o.anisotropic = anisotropic;
+    o.cones.anisotropic = anisotropic;
     Result<Image> img = renderImage(scene, o);
     EXPECT_TRUE(img.ok()) << (img.ok() ? "" : img.error().message);
     return img.ok() ? std::move(img).value() : Image(o.width, o.height);

@@ -41,7 +41,7 @@ Image render(const Scene& scene, const Render& r) {
     o.spp = r.spp;
     o.bounces = r.bounces;
     o.voxelResolution = r.resolution;
-    o.anisotropic = r.anisotropic;
+    o.cones.anisotropic = r.anisotropic;
     o.seed = r.seed;
     Result<Image> img = renderImage(scene, o);
     EXPECT_TRUE(img.ok()) << (img.ok() ? "" : img.error().message);

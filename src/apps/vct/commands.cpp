@@ -135,12 +135,13 @@ int runRender(const RenderArgs& args) {
         return fail(fmt::format("--max-distance {} is negative or not finite", args.maxDistance));
     if (args.aoStrength != -1.0f && !(args.aoStrength >= 0.0f && args.aoStrength <= 1.0f))
         return fail(fmt::format("--ao-strength {} is outside 0..1", args.aoStrength));
-    options.diffuseCones = args.diffuseCones != -1 ? args.diffuseCones : rs.diffuseCones;
-    options.coneApertureDeg = args.coneApertureDeg != -1.0f ? args.coneApertureDeg : rs.coneApertureDeg;
-    options.stepFactor = args.stepFactor != -1.0f ? args.stepFactor : rs.stepFactor;
-    options.maxDistance = args.maxDistance != -1.0f ? args.maxDistance : rs.maxDistance;
-    options.aoStrength = args.aoStrength != -1.0f ? args.aoStrength : rs.aoStrength;
-    options.anisotropic = args.anisotropic != -1 ? args.anisotropic == 1 : rs.anisotropic;
+    options.cones = rs.cones;
+    if (args.diffuseCones != -1) options.cones.diffuseCones = args.diffuseCones;
+    if (args.coneApertureDeg != -1.0f) options.cones.apertureDeg = args.coneApertureDeg;
+    if (args.stepFactor != -1.0f) options.cones.stepFactor = args.stepFactor;
+    if (args.maxDistance != -1.0f) options.cones.maxDistance = args.maxDistance;
+    if (args.aoStrength != -1.0f) options.cones.aoStrength = args.aoStrength;
+    if (args.anisotropic != -1) options.cones.anisotropic = args.anisotropic == 1;
     options.voxelResolution = rs.voxelResolution;
     options.level = args.level;
     options.maxMemoryBytes = memoryLimitBytes(args.maxMemoryMiB);

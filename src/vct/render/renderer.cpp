@@ -41,12 +41,7 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
         VctOptions vo;
         vo.voxelResolution = options.voxelResolution;
         vo.bounces = options.bounces;
-        vo.diffuseCones = options.diffuseCones;
-        vo.coneApertureDeg = options.coneApertureDeg;
-        vo.stepFactor = options.stepFactor;
-        vo.maxDistance = options.maxDistance;
-        vo.anisotropic = options.anisotropic;
-        vo.aoStrength = options.aoStrength;
+        vo.cones = options.cones;
         vo.aoOnly = options.mode == RenderMode::Ao;
         vo.lightSamples = spp;
         vo.seed = options.seed;
@@ -65,7 +60,7 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
         local.samplesPerPixel = options.aa;
     } else if (options.mode == RenderMode::Voxels) {
         OctreeOptions oo;
-        oo.anisotropic = options.anisotropic;
+        oo.anisotropic = options.cones.anisotropic;
         oo.maxBytes = options.maxMemoryBytes;
         Result<Octree> octree = buildSceneOctree(scene, options.voxelResolution, oo);
         if (!octree) return octree.error();
@@ -73,7 +68,7 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
         if (level > octree->leafLevel)
             return Error{fmt::format("--level {} is deeper than the leaf level {} (R = {})", level,
                                      octree->leafLevel, options.voxelResolution)};
-        image = renderVoxelView(*octree, *camera, level, options.anisotropic);
+        image = renderVoxelView(*octree, *camera, level, options.cones.anisotropic);
         local.samplesPerPixel = 1;
     } else {
         PathTracerOptions pt;

@@ -26,18 +26,12 @@ struct RenderOptions {
     int spp = 0;      // 0 = the mode's default (direct: 16 light samples, reference: 64 paths)
     int aa = 1;       // primary samples per pixel in direct mode (1 = the pixel centre)
     uint64_t seed = 1;
-    double timeLimitS = 0;      // reference: stop after the pass that crosses it (0 = none)
-    bool progress = false;      // progress on stderr
-    int voxelResolution = 256;  // R for the modes that build an octree
-    bool anisotropic = true;
+    double timeLimitS = 0;        // reference: stop after the pass that crosses it (0 = none)
+    bool progress = false;        // progress on stderr
+    int voxelResolution = 256;    // R for the modes that build an octree
     int level = -1;               // voxels: the level shown (-1 = the leaf level)
     uint64_t maxMemoryBytes = 0;  // octree pools limit (0 = none)
-    // Cone tracing (vct, ao); see render/vct.h.
-    int diffuseCones = 6;
-    float coneApertureDeg = 60.0f;
-    float stepFactor = 0.5f;
-    float maxDistance = 0.0f;  // metres, 0 = the voxel region's diagonal
-    float aoStrength = 0.0f;
+    ConeSettings cones;           // vct, ao (and anisotropic for voxels); see render/vct.h
 };
 
 int defaultSpp(RenderMode mode);

@@ -137,7 +137,7 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
     times["voxelize"] = msSince(t0);
     t0 = Clock::now();
     OctreeOptions oo;
-    oo.anisotropic = options.anisotropic;
+    oo.anisotropic = options.cones.anisotropic;
     oo.maxBytes = options.maxMemoryBytes;
     Result<Octree> built = buildOctreeStructure(voxels, oo);
     if (!built) return built.error();
@@ -147,12 +147,12 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
 
     const float cellsPerMetre = float(grid->resolution) / grid->size;
     ConeOptions co;
-    co.stepFactor = options.stepFactor;
-    co.maxDistance = options.maxDistance > 0.0f ? options.maxDistance * cellsPerMetre : 0.0f;
-    co.anisotropic = options.anisotropic;
+    co.stepFactor = options.cones.stepFactor;
+    co.maxDistance = options.cones.maxDistance > 0.0f ? options.cones.maxDistance * cellsPerMetre : 0.0f;
+    co.anisotropic = options.cones.anisotropic;
     co.aoFalloff = (options.aoFalloff > 0.0f ? options.aoFalloff : 8.0f / grid->size) / cellsPerMetre;
-    const ConeSet cones = coneSet(options.diffuseCones);
-    const float tanHalf = std::tan(glm::radians(std::clamp(options.coneApertureDeg, 1.0f, 179.0f) * 0.5f));
+    const ConeSet cones = coneSet(options.cones.diffuseCones);
+    const float tanHalf = std::tan(glm::radians(std::clamp(options.cones.apertureDeg, 1.0f, 179.0f) * 0.5f));
 
     std::vector<CellLight> cellLight;
     const bool needLight = !options.aoOnly && options.bounces >= 1;
@@ -209,8 +209,8 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
                         }
                         const SurfacePoint& sp = gs.surface;
                         const vec3 p = grid->voxelFromWorld(sp.position);
-                        const bool diffuse =
-                                options.aoOnly || maxComponent(sp.albedo) > 0.0f || options.aoStrength > 0.0f;
+                        const bool diffuse = options.aoOnly || maxComponent(sp.albedo) > 0.0f ||
+                                             options.cones.aoStrength > 0.0f;
                         GatherResult gr;
                         if (diffuse) gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
                         const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
@@ -218,7 +218,8 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
                             sum += vec3(ao);
                             continue;
                         }
-                        vec3 indirect = sp.albedo * gr.radiance * (1.0f + options.aoStrength * (ao - 1.0f));
+                        vec3 indirect =
+                                sp.albedo * gr.radiance * (1.0f + options.cones.aoStrength * (ao - 1.0f));
                         if (maxComponent(sp.specular) > 0.0f) {
                             const auto gt = Clock::now();
                             const vec3 wo = -gs.viewDir;

@@ -29,14 +29,9 @@ namespace vct {
 struct VctOptions {
     int voxelResolution = 256;
     int bounces = 1;
-    int diffuseCones = 6;           // 1 along the normal + a ring at 60° (see coneSet)
-    float coneApertureDeg = 60.0f;  // full angle of the diffuse cones
-    float stepFactor = 0.5f;
-    float maxDistance = 0.0f;  // metres; 0 = the voxel region's diagonal
-    bool anisotropic = true;   // isotropic inner levels are too transparent for thin walls (docs/vct.md)
-    float aoStrength = 0.0f;   // 0 = no AO term; 1 = the indirect diffuse light × AO
-    float aoFalloff = 0.0f;    // λ of 1/(1 + λr), 1/m; 0 = 8 / region size
-    bool aoOnly = false;       // --mode ao: the image is the ambient occlusion (1 = open)
+    ConeSettings cones;      // the diffuse cone set (see coneSet), aperture, step, distance, filtering, AO
+    float aoFalloff = 0.0f;  // λ of 1/(1 + λr), 1/m; 0 = 8 / region size
+    bool aoOnly = false;     // --mode ao: the image is the ambient occlusion (1 = open)
     int lightSamples = 16;
     uint64_t seed = 1;
     uint64_t maxMemoryBytes = 0;

@@ -108,19 +108,24 @@ struct Bounds {
     vec3 extent() const { return max - min; }
 };
 
+/// Cone-tracing settings (docs/vct.md), from the scene's render block; command-line flags
+/// override them.
+struct ConeSettings {
+    int diffuseCones = 6;       // one along the normal + a ring at 60°
+    float apertureDeg = 60.0f;  // full angle of the diffuse cones
+    float stepFactor = 0.5f;    // cone step / cone diameter
+    float maxDistance = 0.0f;   // metres; 0 = the voxel region's diagonal
+    bool anisotropic = true;    // 6 directional values on the inner octree levels
+    float aoStrength = 0.0f;    // 0..1: darken the indirect diffuse light by the cones' AO
+};
+
 struct RenderSettings {
     int width = 640;
     int height = 360;
     int voxelResolution = 256;  // R, a power of two in 16..1024
     int bounces = 1;
     std::optional<Bounds> voxelRegion;  // render.voxel_region; absent = fitted to the scene
-    // Cone tracing (docs/vct.md).
-    int diffuseCones = 6;
-    float coneApertureDeg = 60.0f;  // full angle of the diffuse cones
-    float stepFactor = 0.5f;        // cone step / cone diameter
-    float maxDistance = 0.0f;       // metres; 0 = the voxel region's diagonal
-    bool anisotropic = true;
-    float aoStrength = 0.0f;  // 0..1
+    ConeSettings cones;
 };
 
 struct Scene {

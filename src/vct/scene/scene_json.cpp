@@ -701,21 +701,21 @@ RenderSettings parseRender(const Json& j, const std::string& pointer) {
     if (const Json* v = find(j, "bounces"))
         render.bounces = integerIn(*v, child(pointer, "bounces"), 0, kMaxBounces);
     if (const Json* v = find(j, "diffuse_cones"))
-        render.diffuseCones = integerIn(*v, child(pointer, "diffuse_cones"), 1, 64);
+        render.cones.diffuseCones = integerIn(*v, child(pointer, "diffuse_cones"), 1, 64);
     if (const Json* v = find(j, "cone_aperture_deg")) {
         const std::string p = child(pointer, "cone_aperture_deg");
-        render.coneApertureDeg = floatIn(*v, p, 0.0, 180.0);
-        if (!(render.coneApertureDeg > 0.0f && render.coneApertureDeg < 180.0f))
+        render.cones.apertureDeg = floatIn(*v, p, 0.0, 180.0);
+        if (!(render.cones.apertureDeg > 0.0f && render.cones.apertureDeg < 180.0f))
             fail(p, fmt::format("{} is outside (0, 180)", show(*v)));
     }
     if (const Json* v = find(j, "step_factor"))
-        render.stepFactor = floatIn(*v, child(pointer, "step_factor"), 0.05, 4.0);
+        render.cones.stepFactor = floatIn(*v, child(pointer, "step_factor"), 0.05, 4.0);
     if (const Json* v = find(j, "max_distance"))
-        render.maxDistance = nonNegative(*v, child(pointer, "max_distance"));
+        render.cones.maxDistance = nonNegative(*v, child(pointer, "max_distance"));
     if (const Json* v = find(j, "anisotropic"))
-        render.anisotropic = boolean(*v, child(pointer, "anisotropic"));
+        render.cones.anisotropic = boolean(*v, child(pointer, "anisotropic"));
     if (const Json* v = find(j, "ao_strength"))
-        render.aoStrength = floatIn(*v, child(pointer, "ao_strength"), 0.0, 1.0);
+        render.cones.aoStrength = floatIn(*v, child(pointer, "ao_strength"), 0.0, 1.0);
     return render;
 }
 
