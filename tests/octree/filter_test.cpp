@@ -18,14 +18,6 @@ using svo::kNull;
 using test::Attributes;
 using test::Directional;
 
-Octree build(const Voxelization& v, bool anisotropic = true) {
-    OctreeOptions options;
-    options.anisotropic = anisotropic;
-    Result<Octree> o = buildOctree(v, options);
-    EXPECT_TRUE(o.ok()) << (o.ok() ? "" : o.error().message);
-    return std::move(o).value();
-}
-
 struct Case {
     int resolution;
     uint64_t seed;
@@ -46,7 +38,7 @@ TEST(OctreeFilter, InnerBricksEqualTheDensePyramid) {
         SCOPED_TRACE(caseName(tc));
         const Voxelization v =
                 test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         const test::DensePyramid dense = test::buildDensePyramid(v);
         for (int level = 0; level < o.leafLevel; ++level) {
             SCOPED_TRACE("level " + std::to_string(level));
@@ -72,7 +64,7 @@ TEST(OctreeFilter, InnerBricksEqualTheDensePyramid) {
 // levels. Same reference and tolerance as above (1e-6 on the leaves, 1e-5 above).
 TEST(OctreeFilter, InjectedRadianceFollowsTheSameFilters) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 15, 0.05f));
-    Octree o = build(v);
+    Octree o = test::buildTestOctree(v);
     Rng rng(15, 4);
     std::vector<CellLight> light(v.cells.size());
     for (size_t i = 0; i < light.size(); ++i) {
@@ -116,7 +108,7 @@ TEST(OctreeFilter, DenseSamplesHeldByNoBrickAreZero) {
         SCOPED_TRACE(caseName(tc));
         const Voxelization v =
                 test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         const test::DensePyramid dense = test::buildDensePyramid(v);
         for (int level = 0; level <= o.leafLevel; ++level) {
             SCOPED_TRACE("level " + std::to_string(level));
@@ -173,7 +165,7 @@ TEST(OctreeFilter, SolidBlockInteriorIsTheConstantAtEveryLevel) {
                 for (int x = blk.lo; x < blk.hi; ++x)
                     cells.push_back(test::makeCell(ivec3(x, y, z), 1.0f, albedo, normal, emission));
         const Voxelization v = test::makeVoxelization(blk.resolution, std::move(cells));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         const Attributes want{1.0f, albedo, normal, emission, vec3(0.0f), vec3(0.0f)};
         const Directional wantDir{1.0f, albedo, emission, vec3(0.0f)};
         for (int level = 0; level <= o.leafLevel; ++level) {
@@ -216,7 +208,7 @@ TEST(OctreeFilter, TentConservesTheTotalOfPremultipliedValues) {
         SCOPED_TRACE(caseName(tc));
         const Voxelization v =
                 test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         double cellOpacity = 0.0;
         glm::dvec3 cellColor(0.0), cellEmission(0.0);
         for (const VoxelCell& c : v.cells) {
@@ -283,7 +275,7 @@ void expectDir(const Directional& got, float opacity, vec3 color, const char* wh
 TEST(OctreeAnisotropic, TwoColouredOpaqueLayers) {
     std::vector<VoxelCell> cells = test::slabCells(16, 8, 9, 1.0f, vec3(1, 0, 0));
     for (const VoxelCell& c : test::slabCells(16, 9, 10, 1.0f, vec3(0, 1, 0))) cells.push_back(c);
-    const Octree o = build(test::makeVoxelization(16, std::move(cells)));
+    const Octree o = test::buildTestOctree(test::makeVoxelization(16, std::move(cells)));
     ASSERT_EQ(o.leafLevel, 3);
     for (int ky = 1; ky <= 7; ++ky)
         for (int kz = 1; kz <= 7; ++kz) {
@@ -330,7 +322,7 @@ TEST(OctreeAnisotropic, TwoColouredOpaqueLayers) {
 // colour, so every colour is opacity × c.
 TEST(OctreeAnisotropic, ThickHalfOpaqueSlab) {
     const vec3 c(0.8f, 0.6f, 0.4f);
-    const Octree o = build(test::makeVoxelization(16, test::slabCells(16, 4, 12, 0.5f, c)));
+    const Octree o = test::buildTestOctree(test::makeVoxelization(16, test::slabCells(16, 4, 12, 0.5f, c)));
     const float sqrtHalf = std::sqrt(0.5f);
     const auto all = [&](const Stored& s, float opacity, const char* what) {
         for (uint32_t f = 0; f < svo::kFaces; ++f) expectDir(s.dir[f], opacity, opacity * c, what);
@@ -377,7 +369,7 @@ TEST(OctreeAnisotropic, ThickHalfOpaqueSlab) {
 // leaves and on the level below, never on what the inner bricks held before.
 TEST(OctreeFilter, FilteringAgainGivesTheSameValues) {
     const Voxelization v = test::makeVoxelization(16, test::randomCells(16, 21, 0.2f));
-    Octree o = build(v);
+    Octree o = test::buildTestOctree(v);
     const BrickPool before = o.bricks;
     const DirectionalPool dirBefore = o.directional;
     filterOctree(o);

@@ -29,14 +29,6 @@ struct Case {
 constexpr Case kCases[] = {{16, 1, 0.03f}, {16, 2, 0.10f}, {32, 3, 0.02f},  {32, 4, 0.005f},
                            {2, 8, 0.5f},   {4, 9, 0.2f},   {64, 10, 0.002f}};
 
-Octree build(const Voxelization& v, bool anisotropic = true) {
-    OctreeOptions options;
-    options.anisotropic = anisotropic;
-    Result<Octree> o = buildOctree(v, options);
-    EXPECT_TRUE(o.ok()) << (o.ok() ? "" : o.error().message);
-    return std::move(o).value();
-}
-
 std::string caseName(const Case& c) {
     return "R=" + std::to_string(c.resolution) + " seed=" + std::to_string(c.seed);
 }
@@ -59,7 +51,7 @@ TEST(OctreeStructure, MatchesTheCellSet) {
         SCOPED_TRACE(caseName(tc));
         const Voxelization v =
                 test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         const int leaf = o.leafLevel;
         ASSERT_EQ(1 << (leaf + 1), tc.resolution);  // leaf level = log2 R − 1
         ASSERT_EQ(o.levelStart.size(), size_t(o.levels()) + 1);
@@ -131,7 +123,7 @@ TEST(OctreeStructure, FindNodeAndNeighbourLinks) {
         SCOPED_TRACE(caseName(tc));
         const Voxelization v =
                 test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         std::vector<std::array<uint32_t, 27>> hood;
         for (int level = 0; level <= o.leafLevel; ++level) {
             SCOPED_TRACE("level " + std::to_string(level));
@@ -172,7 +164,7 @@ TEST(OctreeStructure, FindNodeAndNeighbourLinks) {
 // currently fails: build.cpp computes 1 << level before checking the level ("shift exponent -1
 // is negative"), undefined behaviour that a Release build happens to survive.
 TEST(OctreeStructure, FindNodeOutsideTheLevelsIsNull) {
-    const Octree o = build(test::makeVoxelization(16, test::randomCells(16, 1, 0.03f)));
+    const Octree o = test::buildTestOctree(test::makeVoxelization(16, test::randomCells(16, 1, 0.03f)));
     EXPECT_EQ(o.findNode(-1, ivec3(0)), kNull);
     EXPECT_EQ(o.findNode(-40, ivec3(0)), kNull);
     EXPECT_EQ(o.findNode(40, ivec3(0)), kNull);
@@ -185,7 +177,7 @@ TEST(OctreeLeaves, EqualTheDenseCornerLattice) {
         SCOPED_TRACE(caseName(tc));
         const Voxelization v =
                 test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         const test::DensePyramid dense = test::buildDensePyramid(v);
         const test::Lattice<test::Attributes>& leaf = dense.iso[size_t(o.leafLevel)];
         size_t nonzero = 0;
@@ -212,7 +204,7 @@ TEST(OctreeSharedSamples, AreBitwiseEqualInEveryBrickAtEveryLevel) {
         SCOPED_TRACE(caseName(tc));
         const Voxelization v =
                 test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         size_t shared = 0;
         for (int level = 0; level <= o.leafLevel; ++level) {
             SCOPED_TRACE("level " + std::to_string(level));
@@ -245,7 +237,7 @@ TEST(OctreeSharedSamples, AreBitwiseEqualInEveryBrickAtEveryLevel) {
 
 TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 5, 0.02f));
-    const Octree full = build(v);
+    const Octree full = test::buildTestOctree(v);
     // The build's own accounting (build.cpp): per node its word pair, key and 6 neighbour links;
     // per brick 27 samples × 64 B; per inner brick 27 × 6 × 40 B of directional values.
     const uint64_t nodeRecord = sizeof(svo::Node) + 4 + 6 * 4;
@@ -283,7 +275,7 @@ TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
 // allocation is a prefix sum in key order, every sample a fixed-order sum.
 TEST(OctreeStructure, BuildIsDeterministic) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 7, 0.05f));
-    const Octree a = build(v), b = build(v);
+    const Octree a = test::buildTestOctree(v), b = test::buildTestOctree(v);
     ASSERT_EQ(a.nodes.size(), b.nodes.size());
     for (size_t i = 0; i < a.nodes.size(); ++i) {
         ASSERT_EQ(a.nodes[i].children, b.nodes[i].children);
@@ -309,7 +301,7 @@ TEST(OctreeLimits, NoCellsIsAnError) {
 TEST(OctreeIsotropic, HasTheSameIsotropicValuesAndNoDirectionalPool) {
     // Exact: the isotropic values do not depend on the anisotropic option.
     const Voxelization v = test::makeVoxelization(16, test::randomCells(16, 6, 0.1f));
-    const Octree a = build(v, true), i = build(v, false);
+    const Octree a = test::buildTestOctree(v, true), i = test::buildTestOctree(v, false);
     EXPECT_FALSE(i.anisotropic);
     EXPECT_EQ(i.directional.count, 0u);
     EXPECT_TRUE(i.directional.opacity.empty());

@@ -1,5 +1,7 @@
 #include "octree/reference.h"
 
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -291,6 +293,14 @@ bool isZero(const Attributes& a) {
     const vec3 z(0.0f);
     return a.opacity == 0.0f && a.color == z && a.normal == z && a.emission == z && a.radiance == z &&
            a.lightDir == z;
+}
+
+Octree buildTestOctree(const Voxelization& v, bool anisotropic) {
+    OctreeOptions options;
+    options.anisotropic = anisotropic;
+    Result<Octree> o = buildOctree(v, options);
+    EXPECT_TRUE(o.ok()) << (o.ok() ? "" : o.error().message);
+    return std::move(o).value();
 }
 
 }  // namespace vct::test

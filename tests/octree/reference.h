@@ -20,6 +20,9 @@ VoxelCell makeCell(ivec3 c, float opacity, vec3 albedo, vec3 normal = vec3(0.0f,
 /// unit cube.
 Voxelization makeVoxelization(int resolution, std::vector<VoxelCell> cells);
 
+/// buildOctree with the given filtering; a failed build fails the calling test.
+Octree buildTestOctree(const Voxelization& v, bool anisotropic = true);
+
 /// Each of the R³ cells present with probability `density` (fixed seed), random opacity, albedo,
 /// unit normal and (for some) emission; plus the 8 corner cells of the region, so that the
 /// region's borders are always exercised.

@@ -15,14 +15,6 @@ namespace {
 using svo::kNull;
 using test::Attributes;
 
-Octree build(const Voxelization& v, bool anisotropic = true) {
-    OctreeOptions options;
-    options.anisotropic = anisotropic;
-    Result<Octree> o = buildOctree(v, options);
-    EXPECT_TRUE(o.ok()) << (o.ok() ? "" : o.error().message);
-    return std::move(o).value();
-}
-
 Attributes toAttributes(const VoxelSample& s) {
     return Attributes{s.opacity, s.color, s.normal, s.emission, s.radiance, s.lightDir};
 }
@@ -75,7 +67,7 @@ TEST(OctreeSample, EqualsQuadrilinearInterpolationOfTheDensePyramid) {
     for (const int resolution : {16, 32}) {
         SCOPED_TRACE("R=" + std::to_string(resolution));
         const Voxelization v = shellScene(resolution, 31 + uint64_t(resolution));
-        const Octree o = build(v);
+        const Octree o = test::buildTestOctree(v);
         const test::DensePyramid dense = test::buildDensePyramid(v);
         Rng rng(uint64_t(resolution), 3);
         const float r = float(resolution);
@@ -110,7 +102,7 @@ TEST(OctreeSample, EqualsQuadrilinearInterpolationOfTheDensePyramid) {
 // outside the region [0, R]³, or at a non-finite position.
 TEST(OctreeSample, EmptyNodesAndOutsideTheRegionAreExactlyZero) {
     const Voxelization v = shellScene(32, 41);
-    const Octree o = build(v);
+    const Octree o = test::buildTestOctree(v);
     Rng rng(5, 9);
     size_t checked = 0;
     for (int i = 0; i < 20000; ++i) {
@@ -138,7 +130,7 @@ TEST(OctreeSample, EmptyNodesAndOutsideTheRegionAreExactlyZero) {
 // Tolerance 1e-6 relative: one float lerp. The clamps are exact (the same computation).
 TEST(OctreeSample, FractionalLevelsInterpolateTheIntegerLevels) {
     const Voxelization v = shellScene(32, 51);
-    const Octree o = build(v);
+    const Octree o = test::buildTestOctree(v);
     Rng rng(6, 1);
     size_t nonzero = 0;
     for (int i = 0; i < 2000; ++i) {
@@ -172,7 +164,7 @@ TEST(OctreeSample, FractionalLevelsInterpolateTheIntegerLevels) {
 TEST(OctreeSample, DirectionalLookupBlendsTheFacesBySquaredComponents) {
     std::vector<VoxelCell> cells = test::slabCells(16, 8, 9, 1.0f, vec3(1, 0, 0));
     for (const VoxelCell& c : test::slabCells(16, 9, 10, 1.0f, vec3(0, 1, 0))) cells.push_back(c);
-    const Octree o = build(test::makeVoxelization(16, std::move(cells)));
+    const Octree o = test::buildTestOctree(test::makeVoxelization(16, std::move(cells)));
     const vec3 p(8.0f, 8.0f, 8.0f);
     const auto expectSample = [](const VoxelSample& s, float opacity, vec3 color, const char* what) {
         EXPECT_NEAR(s.opacity, opacity, 1e-6f) << what;
@@ -220,7 +212,7 @@ TEST(OctreeSample, DirectionalLookupBlendsTheFacesBySquaredComponents) {
     const VoxelSample half = sampleOctree(o, q, 2.5f, d), inner = sampleOctree(o, q, 2.0f, d);
     EXPECT_NEAR(half.opacity, 0.5f * (inner.opacity + leafIso.opacity), 1e-6f);
     std::vector<VoxelCell> cells2 = test::slabCells(16, 8, 9, 1.0f, vec3(1, 0, 0));
-    const Octree isoTree = build(test::makeVoxelization(16, std::move(cells2)), false);
+    const Octree isoTree = test::buildTestOctree(test::makeVoxelization(16, std::move(cells2)), false);
     const VoxelSample a = sampleOctree(isoTree, p, 2.0f, vec3(1, 0, 0)), b = sampleOctree(isoTree, p, 2.0f);
     EXPECT_EQ(a.opacity, b.opacity);
     EXPECT_EQ(a.color, b.color);
