@@ -95,46 +95,19 @@ float openPlaneSelfIllumination(float rho, bool aniso, int resolution) {
 }
 
 // The plane's voxels do carry ρ·L_sky (the emitter/sky gather at B ≥ 1), but no point of a plane
-// sees the plane: the cones must add nothing (bound 0.005: float sums).
-// Measured (what the cones add, × ρ·L_sky, the same for ρ = 1 and 0.5):
-//   iso   R = 32: 0.0825·ρ, R = 64: 0.0882·ρ  (0.0000 before voxelBounce gathered both hemispheres)
-//   aniso R = 32: 0.2783·ρ, R = 64: 0.3401·ρ  (0.1998·ρ, 0.2264·ρ before)
+// sees the plane: the cones must add nothing. Measured (what the cones add, × ρ·L_sky, the same
+// for ρ = 1 and 0.5): iso 0.0004 (R = 32), 0.0006 (R = 64); aniso 0.0022, 0.0040 — the residue of
+// the samples' clearance above the surface (cone_trace.cpp; before it, samples were lifted along
+// the normal and the cones added 0.08 (iso) and 0.34 (aniso)). Bound 0.01·ρ: the exact answer is 0,
+// the margin is for the residue at other resolutions.
 TEST(VctFurnace, OpenPlaneUnderUniformSkySeesOnlyTheSky) {
-    float worst[2] = {0.0f, 0.0f};  // iso, aniso
     for (bool aniso : {false, true})
         for (int r : {32, 64})
             for (float rho : {1.0f, 0.5f}) {
                 const float selfLit = openPlaneSelfIllumination(rho, aniso, r);
-                // Sanity until the defects below are fixed: the cones never add half the plane's
-                // true radiance, nor take any away.
-                EXPECT_LT(selfLit, 0.5f * rho) << (aniso ? "aniso" : "iso") << " rho " << rho << " R " << r;
+                EXPECT_LT(selfLit, 0.01f * rho) << (aniso ? "aniso" : "iso") << " rho " << rho << " R " << r;
                 EXPECT_GT(selfLit, -0.005f) << (aniso ? "aniso" : "iso") << " rho " << rho << " R " << r;
-                worst[aniso] = std::max(worst[aniso], std::abs(selfLit));
             }
-    if (worst[0] > 0.005f || worst[1] > 0.005f) {
-        GTEST_SKIP()
-                << "KNOWN BUG: an open plane under a uniform sky lights itself through the cones: they add "
-                << worst[0] << " (iso) and " << worst[1]
-                << " (aniso) × its exact radiance ρ·L_sky (must be 0). The cones' coarse samples still "
-                   "reach the plane's own voxels (src/vct/cone/cone_trace.cpp lifts a sample's centre "
-                   "kLift·(d + 1) + 0.5 cells above the surface, but the level's tent filter spans ±1 "
-                   "sample spacing ≈ ±d), and the lit-side test that should reject them fails: "
-                   "(1) iso: src/vct/render/vct.cpp voxelBounce keeps the brighter of the two hemispheres "
-                   "as the lit side; a plane with sky on both sides is lit on either side by small "
-                   "differences (the cones of both sides start from the cell centre, not from the surface, "
-                   "so at R = 64 the side below the plane starts closer to it), and cells marked lit "
-                   "below are seen by the upward cones (a 5% hysteresis in favour of n brings R = 32 back "
-                   "to 0, not R = 64). Proposed fix: keep n (or the injected lightDir) unless the other "
-                   "side is clearly brighter, and start both sides' cones from the surface (the cell's "
-                   "area centroid) rather than the cell centre. (2) aniso: src/vct/octree/sample.cpp "
-                   "sampleLevel's directional branch replaces the opacity by the directional one but "
-                   "keeps the normal and light direction premultiplied by the isotropic opacity, so "
-                   "litSideVisibility (cone_trace.cpp) sees a short normal at inner levels and blends the "
-                   "test away (visibility → 1). Proposed fix: scale normal and lightDir by directional / "
-                   "isotropic opacity there, or return the isotropic opacity with the sample for "
-                   "litSideVisibility (measured before the two-hemisphere change: aniso 0.20·ρ → 0.0000; "
-                   "the Cornell box's aniso indirect energy then fell from 0.95 to 0.51 of the reference).";
-    }
 }
 
 TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
@@ -162,20 +135,16 @@ TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
             EXPECT_LT(m.x, expected * 1.01f) << "B " << bounces;
             // The walls are one voxel thick: the wide diffuse cones see them at coarse levels
             // diluted in empty space, reach the region's border with part of their opacity and
-            // lose the rest. Measured (R = 64) fraction of the exact cone part: aniso 0.390 (B 1),
-            // 0.323 (B 2) (0.252, 0.200 before cones took a last sample on the region's border;
-            // 0.372, 0.321 while anisotropic lookups let cones see the unlit side of the walls — a
-            // bug, fixed); iso 0.011, 0.008 — the
-            // isotropic inner levels are nearly transparent to such walls (docs: isotropic inner levels are
-            // too transparent for thin walls). Bounds: the measured values ± 30%, iso below 0.05.
-            if (aniso) {
-                const float measured = bounces == 1 ? 0.390f : 0.323f;
-                EXPECT_GT(coneRatio, 0.7f * measured) << "B " << bounces;
-                EXPECT_LT(coneRatio, 1.3f * measured) << "B " << bounces;
-            } else {
-                EXPECT_GE(coneRatio, -0.01f) << "B " << bounces;
-                EXPECT_LT(coneRatio, 0.05f) << "B " << bounces;
-            }
+            // lose the rest. Measured (R = 64) fraction of the exact cone part: aniso 0.887 (B 1),
+            // 0.863 (B 2); iso 0.169, 0.137 — the isotropic inner levels are nearly transparent to
+            // such walls (docs/vct.md). History: aniso 0.390, 0.323 (iso 0.011, 0.008) while
+            // samples were lifted off the surface instead of keeping clear of it (the cones took
+            // their own wall for an occluder), 0.252, 0.200 before cones took a last sample on the
+            // region's border. Bounds: the measured values ± 30%.
+            const float measured =
+                    aniso ? (bounces == 1 ? 0.887f : 0.863f) : (bounces == 1 ? 0.169f : 0.137f);
+            EXPECT_GT(coneRatio, 0.7f * measured) << "B " << bounces;
+            EXPECT_LT(coneRatio, 1.3f * measured) << "B " << bounces;
             // More bounces, more light.
             EXPECT_GE(m.x, previous - 1e-4f) << "B " << bounces;
             previous = m.x;
@@ -188,8 +157,8 @@ TEST(VctFurnace, BounceLightDoesNotDependOnTheWinding) {
     // Every surface is two-sided (scene.h): flipping the winding of the furnace box's quads (their
     // normals point out instead of in) must not change the image. Direct light does not (B 0:
     // 1.5001 inwards, 1.5011 outwards, sampling noise); the cones' part must not either.
-    // Measured B 1 cone part (exact 0.25): inwards 0.0930, outwards 0.0937, the icosphere of
-    // test_scenes (wound outwards) 0.1020. Before voxelBounce gathered both hemispheres: 0.1039,
+    // Measured B 1 cone part (exact 0.25): inwards 0.2218, outwards 0.2212, the icosphere of
+    // test_scenes (wound outwards) 0.1686. Before voxelBounce gathered both hemispheres: 0.1039,
     // 0.0000 and 0.0281 (the bounce went to the outside of an outward-wound enclosure).
     const Scene in = makeFurnaceBox(kRho, vec3(1.0f), 4.0f, true);
     const Scene out = makeFurnaceBox(kRho, vec3(1.0f), 4.0f, false);

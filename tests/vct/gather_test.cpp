@@ -63,10 +63,10 @@ void addBox(Scene& s, vec3 lo, vec3 hi, uint32_t material) {
 TEST(VctAo, OpenPlaneIsUnoccluded) {
     // makeLitPlane: ±50 m, the 1° camera sees the centre; nothing but the plane itself is there,
     // so AO must be 1 up to the cones' self-occlusion (their footprint reaching the plane's voxels).
-    // Measured: aniso 0.8467 (R = 32), 0.7823 (R = 64); iso 0.9502, 0.9369 (before the cones' lift off
-    // the surface in cone_trace.cpp: aniso 0.8184, 0.7321; iso 0.9429, 0.9253).
+    // Measured: aniso 0.9994 (R = 32), 0.9987 (R = 64); iso 0.9999, 0.9998 (0.85, 0.78 and 0.95,
+    // 0.94 while samples were lifted off the surface instead of keeping clear of it). Bound: 0.95,
+    // the issue's.
     const Scene s = test::makeLitPlane(0.5f);
-    float worst = 1.0f;
     for (bool aniso : {true, false}) {
         for (int r : {32, 64}) {
             const Image ao = render(
@@ -74,25 +74,9 @@ TEST(VctAo, OpenPlaneIsUnoccluded) {
                     {.mode = RenderMode::Ao, .width = 8, .height = 8, .resolution = r, .anisotropic = aniso});
             const float m = meanPixel(ao).x;
             std::printf("[measured] AO open plane %s R=%d: %.4f\n", aniso ? "aniso" : "iso", r, double(m));
-            // Today's values less 0.05, until the weakness below is addressed.
-            EXPECT_GE(m, (aniso ? (r == 32 ? 0.847f : 0.782f) : (r == 32 ? 0.950f : 0.937f)) - 0.05f)
-                    << "R " << r;
-            worst = std::min(worst, m);
+            EXPECT_GE(m, 0.95f) << (aniso ? "aniso" : "iso") << " R " << r;
             if (HasFailure()) test::writeFailureImage("vct_ao_open_plane.exr", ao);
         }
-    }
-    if (worst < 0.95f) {
-        GTEST_SKIP()
-                << "KNOWN WEAKNESS: AO of an open plane is " << worst
-                << " (must be >= 0.95): the cones occlude themselves. src/vct/render/vct.cpp coneSet puts "
-                   "the ring at 60° from the normal and the cones are 60° wide, so the ring cones' lower "
-                   "edge is tangent to the surface; src/vct/cone/cone_trace.cpp lifts each sample's "
-                   "centre kLift·(d + 1) + 0.5 cells off the surface, but the level's tent filter spans "
-                   "±1 sample spacing (≈ ±d), so coarse samples still take in the surface's own voxels; "
-                   "occlusion has no lit-side test, and the anisotropic levels make the plane opaque "
-                   "along its normal (worse: 0.78 vs 0.94 at R = 64). Proposed fix: a lift that clears "
-                   "the filter's support (≈ 1.5·d) for the occlusion term, or ring cones at ≤ 50° or "
-                   "narrower.";
     }
 }
 
@@ -117,7 +101,11 @@ TEST(VctAo, DecreasesTowardsACrease) {
         const Ray ray = cam->ray(float(x) + 0.5f, float(row) + 0.5f);
         const Hit hit = rays.intersect(ray);
         if (!hit.valid() || hit.mesh != 0) continue;  // the wall, seen beyond the crease
-        xs.push_back({ray.origin.x + hit.t * ray.dir.x, ao.at(x, row).x});
+        // The mean over the middle half of the column: the pixels of a column see the floor at
+        // one x, and the cones' start jitter (cone_trace.cpp) gives each its own noise.
+        float sum = 0.0f;
+        for (int y = kH / 4; y < 3 * kH / 4; ++y) sum += ao.at(x, y).x;
+        xs.push_back({ray.origin.x + hit.t * ray.dir.x, sum / float(kH / 2)});
     }
     ASSERT_GT(xs.size(), 40u);
     const float h = 2.0f * (1.0f + 2.0f * kVoxelRegionMargin) / 64.0f;  // cell size (m)
@@ -128,7 +116,8 @@ TEST(VctAo, DecreasesTowardsACrease) {
     const float far = xs.front().second;
     EXPECT_GE(far, 0.9f);
     // Monotone within the voxel discretization: as x grows AO may rise by at most 0.01 between
-    // neighbouring pixels (the cones' samples cross cell borders; 0.01 ≫ float noise).
+    // neighbouring columns (the cones' samples cross cell borders, and the jitter's noise over 8
+    // pixels is about 0.002).
     for (size_t i = 1; i < xs.size(); ++i)
         EXPECT_LE(xs[i].second, xs[i - 1].second + 0.01f) << "x " << xs[i].first;
     // Near the crease (the last floor pixel, within 2 cells of the wall) clearly below the open
@@ -255,7 +244,8 @@ TEST(VctGlossy, MirrorFloorReflectsTheRedBoxAndARoughFloorBlursIt) {
     EXPECT_GT(ratio, 0.7f * 0.615f);
     EXPECT_LT(ratio, 1.3f * 0.615f);
     // Blur: the rough lobe spreads the box over its neighbours, in the reference and in vct.
-    // Measured contrast mirror: reference 0.955, vct 0.760; rough (exponent 10): 0.360, 0.242.
+    // Measured contrast mirror: reference 0.955, vct 0.773; rough (exponent 10): 0.360, 0.394
+    // (0.606 without the glossy cone's lateral taps near the floor, cone_trace.h).
     EXPECT_LT(cRefRough, cRefMirror);
     EXPECT_LT(cVctRough, cVctMirror);
     EXPECT_GT(cVctMirror, 0.5f);  // the mirror image is sharp in vct too
@@ -385,12 +375,14 @@ TEST(VctCornell, EnergyOfImageAndIndirectLightAgainstTheReference) {
                 "[measured] Cornell vct %s vs reference: energy %.4f, indirect %.4f, mae_rel %.4f, ssim "
                 "%.4f\n",
                 aniso ? "aniso" : "iso", whole, indirect, m->maeRel, m->ssim);
-        // Measured (64×64, R = 64): aniso energy 0.8925, indirect 0.6375 (mae_rel 0.127, SSIM 0.820);
-        // 0.8651 / 0.5448 before cones took a last sample on the region's border; 0.9654 / 0.8843
-        // while anisotropic lookups let cones see the unlit side of walls (a bug, fixed);
-        // iso energy 0.7307, indirect 0.0896 (mae_rel 0.276, SSIM 0.677) (isotropic inner levels are nearly
-        // transparent to the box's one-voxel walls, the cones see little). Bounds: measured ± 30%.
-        const double wholeMeasured = aniso ? 0.8925 : 0.7307, indirectMeasured = aniso ? 0.6375 : 0.0896;
+        // Measured (64×64, R = 64): aniso energy 0.9749, indirect 0.9166 (mae_rel 0.140, SSIM 0.751);
+        // iso energy 0.8163, indirect 0.3795 (mae_rel 0.197, SSIM 0.739) (isotropic inner levels
+        // are nearly transparent to the box's one-voxel walls). History (aniso): 0.8925 / 0.6375
+        // (mae_rel 0.127, SSIM 0.820) while samples were lifted off the surface (their own surface
+        // occluded the cones; less noise, as the start was not jittered); 0.8651 / 0.5448 before
+        // cones took a last sample on the region's border; 0.9654 / 0.8843 while anisotropic
+        // lookups let cones see the unlit side of walls (a bug, fixed). Bounds: measured ± 30%.
+        const double wholeMeasured = aniso ? 0.9749 : 0.8163, indirectMeasured = aniso ? 0.9166 : 0.3795;
         EXPECT_GT(whole, 0.7 * wholeMeasured);
         EXPECT_LT(whole, 1.3 * wholeMeasured);
         EXPECT_GT(indirect, 0.7 * indirectMeasured);
@@ -448,12 +440,14 @@ TEST(VctLeaking, SealedRoomStaysDark) {
             for (const vec3& p : img.pixels) peak = std::max(peak, luminance(p) / outside);
             std::printf("[measured] leak %s %s: mean %.4f, max %.4f of the outside radiance %.3f\n", c.name,
                         aniso ? "aniso" : "iso", double(leak), double(peak), double(outside));
-            // Measured mean (max) leak, relative to the outside: thick walls aniso 0.0973 (0.1536),
-            // iso 0.0129 (0.0317); thin roof aniso 0.1438 (0.2717), iso 0.0181 (0.1065). The wide
+            // Measured mean (max) leak, relative to the outside: thick walls aniso 0.0133 (0.0658),
+            // iso 0.0056 (0.0334); thin roof aniso 0.0146 (0.0892), iso 0.0071 (0.0891). The wide
             // cones' coarse samples average the lit outer faces with the dark inner ones, where the
-            // normals of opposite walls cancel and the lit-side test fades out. Bound: measured + 30%.
+            // normals of opposite walls cancel and the lit-side test fades out. (Aniso 0.0973 and
+            // 0.1438 while samples were lifted off the surface rather than kept clear of it: they
+            // were coarser near the walls.) Bound: measured + 30%.
             const float measured =
-                    c.roof < c.thick ? (aniso ? 0.1438f : 0.0181f) : (aniso ? 0.0973f : 0.0129f);
+                    c.roof < c.thick ? (aniso ? 0.0146f : 0.0071f) : (aniso ? 0.0133f : 0.0056f);
             EXPECT_LT(leak, 1.3f * measured) << c.name << (aniso ? " aniso" : " iso");
             EXPECT_GT(leak, 0.0f);  // the exact answer is 0; vct leaks, by design of the prefiltering
             (aniso ? leaks[0] : leaks[1]).push_back(leak);

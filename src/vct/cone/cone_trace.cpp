@@ -1,18 +1,55 @@
 #include "vct/cone/cone_trace.h"
 
 #include <algorithm>
+#include <bit>
+#include <cstdint>
 
 #include "vct/octree/sample.h"
 
 namespace vct {
 namespace {
-// How far a sample's centre is kept above the tangent plane of the surface the cone leaves, in
-// sample diameters. A level's samples reach about one spacing (≈ the diameter) around them, so 1
-// would keep the footprint off the plane entirely but bends wide cones towards the normal;
-// measured on the Cornell box against the path tracer (indirect mae_rel 0.62 at 0.5, 0.55 at
-// 0.75, 0.46 at 1 with the energy falling to 0.87) and on a plane under a sky (self-lighting
-// +43 %, +34 %, +22 %), 0.75 is the compromise.
-constexpr float kLift = 0.75f;
+// Footprint clearance. A sample of spacing h (the cone diameter picks the level) interpolates
+// lattice values that each filter the cells within one spacing of them, so it takes in geometry up
+// to about 2h away, and the leaf box filter adds a cell: a surface's own voxels (one cell thick)
+// enter a sample whose centre is less than ≈ 1 + 3h above the surface's tangent plane. The ring
+// cones of the diffuse set are tangent to that plane, so at their own level they always see the
+// surface they leave (an open plane lit itself by 8 % (iso) and 34 % (aniso) of its radiance, its
+// AO was 0.78). Samples therefore use the spacing min(d, (height − kSurfaceReach) / kClearance):
+// near the surface a finer level than the cone's diameter, i.e. the cone's cross-section is
+// represented by its part away from the surface. Measured (tests/vct/furnace_test.cpp, R = 32,
+// 64): clearance 2 leaves 2 % (iso) / 10 % (aniso) self-lighting, 3 leaves < 0.5 %; the Cornell
+// box's indirect energy rises from 0.64 to 0.93 of the reference, as the cones stop mistaking
+// their own surface for an occluder. This replaced a lift of the sample centres along the normal,
+// which bent the cones towards it.
+constexpr float kClearance = 3.0f;
+constexpr float kSurfaceReach = 1.0f;  // cells: the surface's own voxels and the leaf box filter
+
+// A pseudo-random fraction of a cell from the origin's bits: the first sample's distance is
+// jittered by up to one cell, so that the finer samples near surfaces, which would alias into
+// bands parallel to nearby walls (visible in --mode ao), give fine noise instead. Deterministic:
+// the same origin always gives the same march (no frame history).
+float startJitter(vec3 origin) {
+    uint32_t h = std::bit_cast<uint32_t>(origin.x) * 0x9E3779B1u;
+    h = (h ^ std::bit_cast<uint32_t>(origin.y)) * 0x85EBCA77u;
+    h = (h ^ std::bit_cast<uint32_t>(origin.z)) * 0xC2B2AE3Du;
+    h ^= h >> 16;
+    h *= 0x7FEB352Du;
+    h ^= h >> 15;
+    return float(h >> 8) * (1.0f / 16777216.0f);
+}
+
+VoxelSample average3(const VoxelSample& a, const VoxelSample& b, const VoxelSample& c) {
+    constexpr float k = 1.0f / 3.0f;
+    VoxelSample m;
+    m.opacity = (a.opacity + b.opacity + c.opacity) * k;
+    m.isoOpacity = (a.isoOpacity + b.isoOpacity + c.isoOpacity) * k;
+    m.color = (a.color + b.color + c.color) * k;
+    m.normal = (a.normal + b.normal + c.normal) * k;
+    m.emission = (a.emission + b.emission + c.emission) * k;
+    m.radiance = (a.radiance + b.radiance + c.radiance) * k;
+    m.lightDir = (a.lightDir + b.lightDir + c.lightDir) * k;
+    return m;
+}
 }  // namespace
 
 float litSideVisibility(vec3 normal, vec3 lightDir, float opacity, vec3 dir) {
@@ -36,30 +73,45 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
     const float leaf = float(o.leafLevel);
     float transmittance = 1.0f;
     bool last = false;
-    for (float t = 0.0f; t < maxDistance && transmittance > 0.01f && !last;) {
+    const float t0 = surface ? startJitter(origin) : 0.0f;
+    for (float t = t0; t < maxDistance && transmittance > 0.01f && !last;) {
         const float diameter = std::max(1.0f, 2.0f * t * tanHalfAngle);
         vec3 p = origin + t * dir;
+        float spacing = diameter;
         if (surface) {
             const float height = glm::dot(p - surface->point, surface->normal);
-            const float need = kLift * (diameter + 1.0f) + 0.5f;
-            if (height < need) p += (need - height) * surface->normal;
+            spacing = std::clamp((height - kSurfaceReach) / kClearance, 1.0f, diameter);
         }
         if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) {
             // A wide cone's step can jump over the region's border and the surfaces just inside it
             // (a room's walls fill the fitted region): one last sample on the border, then stop.
-            if (t == 0.0f || !std::isfinite(p.x + p.y + p.z)) break;
+            if (t == t0 || !std::isfinite(p.x + p.y + p.z)) break;
             p = glm::clamp(p, vec3(0.0f), vec3(r));
             last = true;
         }
-        const float level = std::max(0.0f, leaf - std::log2(diameter));
+        const float level = std::max(0.0f, leaf - std::log2(spacing));
         const float step = options.stepFactor * diameter;
-        const VoxelSample s =
-                options.anisotropic ? sampleOctree(o, p, level, dir) : sampleOctree(o, p, level);
+        auto lookup = [&](vec3 q) {
+            return options.anisotropic ? sampleOctree(o, q, level, dir) : sampleOctree(o, q, level);
+        };
+        VoxelSample s = lookup(p);
         ++res.samples;
+        if (options.lateralTaps && surface && diameter >= 2.0f * spacing) {
+            // Two more taps beside the first, across the cone, parallel to the surface: the
+            // clamped cross-section regains the cone's width along the surface.
+            vec3 side = glm::cross(dir, surface->normal);
+            if (glm::dot(side, side) < 1e-4f) {
+                vec3 unused;
+                makeBasis(dir, side, unused);
+            }
+            side = glm::normalize(side) * (0.5f * (diameter - spacing));
+            s = average3(s, lookup(p - side), lookup(p + side));
+            res.samples += 2;
+        }
         if (s.opacity > 1e-6f) {
-            // Opacity is per sample spacing of its level (≈ the diameter, the level being chosen so).
+            // Opacity is per sample spacing of its level.
             const float a = std::min(s.opacity, 1.0f);
-            const float corrected = 1.0f - std::pow(1.0f - a, step / diameter);
+            const float corrected = 1.0f - std::pow(1.0f - a, step / spacing);
             const float weight = transmittance * corrected / s.opacity;  // un-premultiplies
             const float visible = litSideVisibility(s.normal, s.lightDir, s.isoOpacity, dir);
             res.radiance += weight * visible * s.radiance;

@@ -22,6 +22,10 @@ struct ConeOptions {
     float maxDistance = 0.0f;  // cells; 0 = the region's diagonal
     bool anisotropic = false;  // use the directional values on inner levels (if the octree has them)
     float aoFalloff = 0.0f;    // λ (1/cell) of the occlusion weight 1/(1 + λ·r)
+    // Where a sample near the surface is finer than the cone (see ConeSurface), add two taps
+    // beside it across the cone, parallel to the surface, so that a lone cone (the glossy one)
+    // keeps its blur along the surface. Off for the diffuse set, whose cones overlap.
+    bool lateralTaps = false;
 };
 
 struct ConeResult {
@@ -32,10 +36,12 @@ struct ConeResult {
     uint32_t samples = 0;    // octree lookups
 };
 
-/// The surface a cone leaves: a point on it and its unit normal (voxel coordinates). A sample's
-/// centre is kept above the surface's tangent plane by ¾ of its diameter (+ 1¼ cells), so that
-/// wide cones leaving a plane see less of the plane's own voxels (a plane cannot light itself;
-/// the remaining self-lighting is measured in tests/vct/furnace_test.cpp).
+/// The surface a cone leaves: a point on it and its unit normal (voxel coordinates). Samples near
+/// it use a level finer than the cone's diameter, so that their footprint stays clear of the
+/// surface's tangent plane (≈ 1 + 3 spacings above it): wide cones leaving a plane never see the
+/// plane's own voxels (a plane cannot light or occlude itself; measured in
+/// tests/vct/furnace_test.cpp). With a surface, the march also starts at a pseudo-random distance
+/// in [0, 1) cell (a hash of the origin) that turns the finer samples' aliasing into noise.
 struct ConeSurface {
     vec3 point{0.0f};
     vec3 normal{0.0f};

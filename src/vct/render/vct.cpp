@@ -151,6 +151,8 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
     co.maxDistance = options.cones.maxDistance > 0.0f ? options.cones.maxDistance * cellsPerMetre : 0.0f;
     co.anisotropic = options.cones.anisotropic;
     co.aoFalloff = (options.aoFalloff > 0.0f ? options.aoFalloff : 8.0f / grid->size) / cellsPerMetre;
+    ConeOptions glossyOptions = co;
+    glossyOptions.lateralTaps = true;
     const ConeSet cones = coneSet(options.cones.diffuseCones);
     const float tanHalf = std::tan(glm::radians(std::clamp(options.cones.apertureDeg, 1.0f, 179.0f) * 0.5f));
 
@@ -225,8 +227,9 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
                             const vec3 wo = -gs.viewDir;
                             const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
                             const ConeSurface surface{p, sp.n};
-                            const ConeResult cr = traceCone(octree, p + sp.n * kConeOriginOffset, refl,
-                                                            glossyConeTanHalf(sp.exponent), co, &surface);
+                            const ConeResult cr =
+                                    traceCone(octree, p + sp.n * kConeOriginOffset, refl,
+                                              glossyConeTanHalf(sp.exponent), glossyOptions, &surface);
                             // Normalized Phong: ∫ f cos dω over the lobe ≈ cos θ_r·(n+2)/(n+1).
                             indirect += sp.specular * cr.radiance *
                                         (std::max(0.0f, glm::dot(sp.n, refl)) * (sp.exponent + 2.0f) /
