@@ -221,5 +221,26 @@ TEST(MetricsDeathTest, SubtractChecksSizes) {
     EXPECT_DEATH(subtract(Image(2, 2), Image(3, 2)), "CHECK");
 }
 
+TEST(MetricsTest, BoxDownsampleAveragesBlocksAndDropsPartialOnes) {
+    // 10×7 by 3: 3×2 blocks; the last column and row do not fill a block and are dropped.
+    Image image(10, 7);
+    for (int y = 0; y < 7; ++y)
+        for (int x = 0; x < 10; ++x) image.at(x, y) = vec3(float(x), float(y), float(x * y));
+    const Image d = boxDownsample(image, 3);
+    ASSERT_EQ(d.width, 3);
+    ASSERT_EQ(d.height, 2);
+    for (int by = 0; by < 2; ++by)
+        for (int bx = 0; bx < 3; ++bx) {
+            // The mean of x over 3 columns is the middle one; of x·y, the product of the middles.
+            const float mx = float(3 * bx + 1), my = float(3 * by + 1);
+            EXPECT_FLOAT_EQ(d.at(bx, by).x, mx);
+            EXPECT_FLOAT_EQ(d.at(bx, by).y, my);
+            EXPECT_FLOAT_EQ(d.at(bx, by).z, mx * my);
+        }
+    // Factor 1 is the identity.
+    const Image same = boxDownsample(image, 1);
+    EXPECT_EQ(same.pixels, image.pixels);
+}
+
 }  // namespace
 }  // namespace vct

@@ -392,6 +392,35 @@ TEST(VctCornell, EnergyOfImageAndIndirectLightAgainstTheReference) {
     }
 }
 
+TEST(VctCornell, TwoBouncesAgainstTheReferencesTwoBounces) {
+    // --bounces 2 against the path tracer's --bounces 2: the second bounce is the voxel-space
+    // gather (render/vct.cpp voxelBounce) re-filtered, then the per-pixel cones.
+    const Scene s = makeCornellBox();
+    constexpr int kSize = 64;
+    Render ref{.mode = RenderMode::Reference, .width = kSize, .height = kSize, .spp = 256, .bounces = 2};
+    const Image b2 = render(s, ref);
+    ref.bounces = 1;
+    const Image b1 = render(s, ref);
+    const Image v2 = render(s, {.width = kSize, .height = kSize, .bounces = 2});
+    const Image v1 = render(s, {.width = kSize, .height = kSize, .bounces = 1});
+    const Result<ImageMetrics> m = compareImages(v2, b2);
+    ASSERT_TRUE(m.ok());
+    // What the second bounce adds, in each renderer.
+    const double refAdded = meanPixel(b2).y - meanPixel(b1).y, vctAdded = meanPixel(v2).y - meanPixel(v1).y;
+    std::printf(
+            "[measured] Cornell vct B2 vs reference B2: energy %.4f, mae_rel %.4f, ssim %.4f; the 2nd bounce "
+            "adds %.4f (reference %.4f, ratio %.3f)\n",
+            m->energyRatio, m->maeRel, m->ssim, vctAdded, refAdded, vctAdded / refAdded);
+    // Measured (64×64, R = 64, aniso): energy 0.9634, mae_rel 0.1475, SSIM 0.7305; the second bounce
+    // adds 0.0823 of luminance (reference 0.0928: ratio 0.887). Bounds: measured ± 30% (the ratio
+    // at most 1.1: more than the reference's second bounce would be light from nowhere).
+    EXPECT_NEAR(m->energyRatio, 0.9634, 0.3 * 0.9634);
+    EXPECT_LT(m->maeRel, 1.3 * 0.1475);
+    EXPECT_GT(vctAdded / refAdded, 0.7 * 0.887);
+    EXPECT_LT(vctAdded / refAdded, 1.1);
+    if (HasFailure()) test::writeFailureImage("vct_cornell_b2.exr", v2);
+}
+
 // ---------------------------------------------------------------------------------------------
 // (e) Light leaking into a sealed room.
 

@@ -159,4 +159,19 @@ Image subtract(const Image& a, const Image& b) {
     return out;
 }
 
+Image boxDownsample(const Image& image, int factor) {
+    VCT_CHECK_GE(factor, 1);
+    VCT_CHECK_LE(factor, std::min(image.width, image.height));
+    Image out(image.width / factor, image.height / factor);
+    const float scale = 1.0f / float(factor * factor);
+    for (int y = 0; y < out.height; ++y)
+        for (int x = 0; x < out.width; ++x) {
+            vec3 sum(0.0f);
+            for (int dy = 0; dy < factor; ++dy)
+                for (int dx = 0; dx < factor; ++dx) sum += image.at(x * factor + dx, y * factor + dy);
+            out.at(x, y) = sum * scale;
+        }
+    return out;
+}
+
 }  // namespace vct

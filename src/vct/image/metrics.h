@@ -40,4 +40,9 @@ double ssim(const Image& a, const Image& b);
 /// (CHECK). Values may be negative.
 Image subtract(const Image& a, const Image& b);
 
+/// The mean of every factor×factor block of pixels (a partial block at the right or bottom edge
+/// is dropped): compares renders at a scale where a noisy reference's per-pixel noise averages
+/// out. factor ≥ 1 and at most the image's width and height (CHECK).
+Image boxDownsample(const Image& image, int factor);
+
 }  // namespace vct
