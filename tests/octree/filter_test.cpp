@@ -1,7 +1,9 @@
 // The inner levels (filter/mipmap.h): isotropic tent filtering and the anisotropic directional
 // values, against the dense pyramid of reference.h and against values derived by hand (see
 // docs/octree.md, "Anisotropic values").
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <unordered_set>
 
@@ -377,6 +379,100 @@ TEST(OctreeFilter, FilteringAgainGivesTheSameValues) {
     EXPECT_EQ(o.bricks.color, before.color);
     EXPECT_EQ(o.directional.opacity, dirBefore.opacity);
     EXPECT_EQ(o.directional.color, dirBefore.color);
+}
+
+// Random light on the cells (premultiplied by their opacity), scaled by `scale`.
+std::vector<CellLight> randomLight(const Voxelization& v, uint64_t seed, float scale = 1.0f) {
+    Rng rng(seed, 4);
+    std::vector<CellLight> light(v.cells.size());
+    for (size_t i = 0; i < light.size(); ++i) {
+        const float a = v.cells[i].opacity;
+        light[i].radiance = a * scale * vec3(rng.next(), rng.next(), rng.next());
+        light[i].lightDir = a * glm::normalize(vec3(rng.next() - 0.5f, rng.next() - 0.5f, rng.next() + 0.1f));
+    }
+    return light;
+}
+
+void expectSamePools(const Octree& a, const Octree& b) {
+    EXPECT_EQ(a.bricks.opacity, b.bricks.opacity);
+    EXPECT_EQ(a.bricks.color, b.bricks.color);
+    EXPECT_EQ(a.bricks.normal, b.bricks.normal);
+    EXPECT_EQ(a.bricks.emission, b.bricks.emission);
+    EXPECT_EQ(a.bricks.radiance, b.bricks.radiance);
+    EXPECT_EQ(a.bricks.lightDir, b.bricks.lightDir);
+    EXPECT_EQ(a.directional.opacity, b.directional.opacity);
+    EXPECT_EQ(a.directional.color, b.directional.color);
+    EXPECT_EQ(a.directional.emission, b.directional.emission);
+    EXPECT_EQ(a.directional.radiance, b.directional.radiance);
+}
+
+// After light injection only the light needs filtering: the light-only pass gives the same bits
+// as filtering everything (the same sums in the same order; exact comparison), and leaves the
+// geometry alone.
+TEST(OctreeFilter, LightOnlyFilterEqualsTheFullFilter) {
+    for (bool aniso : {true, false}) {
+        const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 31, 0.05f));
+        Octree full = test::buildTestOctree(v, aniso);
+        Octree light = full;
+        const std::vector<CellLight> l = randomLight(v, 32);
+        writeLeafRadiance(full, v, l);
+        filterOctree(full);
+        writeLeafRadiance(light, v, l);
+        filterOctree(light, FilterAttributes::Light);
+        expectSamePools(full, light);
+    }
+}
+
+// A frame whose light changed in one corner: only the leaves whose cells' light changed are
+// rewritten (writeLeafRadiance with the previous light) and only their ancestors and those
+// ancestors' neighbours are re-filtered; the octree equals (exactly) one filtered from scratch,
+// with far fewer nodes touched.
+TEST(OctreeFilter, RefilteringTheChangedNodesEqualsFilteringEverything) {
+    for (bool aniso : {true, false}) {
+        SCOPED_TRACE(aniso ? "aniso" : "iso");
+        const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 41, 0.1f));
+        Octree o = test::buildTestOctree(v, aniso);
+        const std::vector<CellLight> before = randomLight(v, 42);
+        writeLeafRadiance(o, v, before);
+        filterOctree(o, FilterAttributes::Light);
+        // The light changes in the cells with x, y, z < 8 (1/64 of the region).
+        std::vector<CellLight> after = before;
+        size_t changedCells = 0;
+        for (size_t i = 0; i < v.cells.size(); ++i) {
+            const ivec3 c = mortonDecode(v.cells[i].morton);
+            if (c.x < 8 && c.y < 8 && c.z < 8) after[i].radiance *= 2.0f, ++changedCells;
+        }
+        ASSERT_GT(changedCells, 10u);
+        std::vector<uint8_t> changed(o.nodes.size(), 0);
+        writeLeafRadiance(o, v, after, &before, &changed);
+        const uint32_t leaves =
+                uint32_t(std::count(changed.begin() + o.levelStart[size_t(o.leafLevel)], changed.end(), 1));
+        const uint32_t inner = refilterChanged(o, changed, FilterAttributes::Light);
+
+        Octree scratch = test::buildTestOctree(v, aniso);
+        writeLeafRadiance(scratch, v, after);
+        filterOctree(scratch, FilterAttributes::Light);
+        expectSamePools(o, scratch);
+
+        uint32_t innerBricks = 0, leafBricks = 0;
+        for (int level = 0; level <= o.leafLevel; ++level)
+            for (uint32_t n = o.levelStart[size_t(level)]; n < o.levelStart[size_t(level) + 1]; ++n)
+                if (o.nodes[n].brick != kNull) (level == o.leafLevel ? leafBricks : innerBricks) += 1;
+        std::printf(
+                "[measured] light changed in %zu cells: %u of %u leaves rewritten, %u of %u inner nodes "
+                "re-filtered\n",
+                changedCells, leaves, leafBricks, inner, innerBricks);
+        // The changed corner holds 1/64 of the region; with the one-leaf shell of the leaf box
+        // filter and the neighbours of every ancestor, well under half of the tree is touched.
+        EXPECT_LT(leaves, leafBricks / 4);
+        EXPECT_LT(inner, innerBricks / 2);
+        EXPECT_GT(leaves, 0u);
+        // Nothing changed: nothing to do.
+        std::fill(changed.begin(), changed.end(), 0);
+        writeLeafRadiance(o, v, after, &after, &changed);
+        EXPECT_EQ(std::count(changed.begin(), changed.end(), 1), 0);
+        EXPECT_EQ(refilterChanged(o, changed, FilterAttributes::Light), 0u);
+    }
 }
 
 }  // namespace

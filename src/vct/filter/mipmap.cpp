@@ -1,6 +1,10 @@
 #include "vct/filter/mipmap.h"
 
+#include <atomic>
+
 #include <tbb/parallel_for.h>
+
+#include "vct/core/check.h"
 
 namespace vct {
 namespace {
@@ -26,7 +30,7 @@ struct Block {
     DirectionalValue dir[svo::kFaces][343];
 };
 
-void gatherBlock(const Octree& o, int level, const std::array<uint32_t, 27>& hood, bool childDirectional,
+void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool childDirectional, bool lightOnly,
                  Block& block) {
     // Child nodes 2c−1 … 2c+2 per axis (t = 0..3): children of the parent's neighbourhood.
     uint32_t childBricks[64];
@@ -45,7 +49,6 @@ void gatherBlock(const Octree& o, int level, const std::array<uint32_t, 27>& hoo
                 }
                 childBricks[tx + 4 * ty + 16 * tz] = brick;
             }
-    (void)level;
     const BrickPool& b = o.bricks;
     const DirectionalPool& d = o.directional;
     for (int bz = 0; bz < 7; ++bz)
@@ -76,23 +79,32 @@ void gatherBlock(const Octree& o, int level, const std::array<uint32_t, 27>& hoo
                 LatticeValue& v = block.iso[i];
                 if (brick == kNull) {
                     v = LatticeValue{};
-                    for (auto& f : block.dir) f[i] = DirectionalValue{};
+                    if (o.anisotropic)
+                        for (auto& f : block.dir) f[i] = DirectionalValue{};
                     continue;
                 }
                 const size_t s = svo::brickSampleIndex(brick, offset);
                 v.opacity = b.opacity[s];
-                v.color = b.color[s];
-                v.normal = b.normal[s];
-                v.emission = b.emission[s];
                 v.radiance = b.radiance[s];
                 v.lightDir = b.lightDir[s];
+                if (!lightOnly) {
+                    v.color = b.color[s];
+                    v.normal = b.normal[s];
+                    v.emission = b.emission[s];
+                }
+                if (!o.anisotropic) continue;
                 for (uint32_t f = 0; f < svo::kFaces; ++f) {
                     DirectionalValue& dv = block.dir[f][i];
-                    if (childDirectional) {
-                        const size_t ds = svo::directionalIndex(brick, f, offset);
-                        dv = DirectionalValue{d.opacity[ds], d.color[ds], d.emission[ds], d.radiance[ds]};
-                    } else {
+                    if (!childDirectional) {
                         dv = DirectionalValue{v.opacity, v.color, v.emission, v.radiance};
+                        continue;
+                    }
+                    const size_t ds = svo::directionalIndex(brick, f, offset);
+                    dv.opacity = d.opacity[ds];
+                    dv.radiance = d.radiance[ds];
+                    if (!lightOnly) {
+                        dv.color = d.color[ds];
+                        dv.emission = d.emission[ds];
                     }
                 }
             }
@@ -100,7 +112,9 @@ void gatherBlock(const Octree& o, int level, const std::array<uint32_t, 27>& hoo
 
 }  // namespace
 
-void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27>>& hood) {
+void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27>>& hood,
+                 FilterAttributes what, const std::vector<uint8_t>* changed) {
+    const bool lightOnly = what == FilterAttributes::Light;
     const uint32_t start = o.levelStart[size_t(level)];
     const uint32_t count = o.levelNodeCount(level);
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;
@@ -108,8 +122,8 @@ void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27
         auto block = std::make_unique<Block>();
         for (uint32_t i = r.begin(); i < r.end(); ++i) {
             const svo::Node& node = o.nodes[start + i];
-            if (node.brick == kNull) continue;
-            gatherBlock(o, level, hood[i], childDirectional, *block);
+            if (node.brick == kNull || (changed && !(*changed)[start + i])) continue;
+            gatherBlock(o, hood[i], childDirectional, lightOnly, *block);
             for (uint32_t kz = 0; kz < 3; ++kz)
                 for (uint32_t ky = 0; ky < 3; ++ky)
                     for (uint32_t kx = 0; kx < 3; ++kx) {
@@ -131,12 +145,14 @@ void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27
                                 }
                         const uint32_t offset = svo::brickSampleOffset(kx, ky, kz);
                         const size_t s = svo::brickSampleIndex(node.brick, offset);
-                        o.bricks.opacity[s] = acc.opacity;
-                        o.bricks.color[s] = acc.color;
-                        o.bricks.normal[s] = acc.normal;
-                        o.bricks.emission[s] = acc.emission;
                         o.bricks.radiance[s] = acc.radiance;
                         o.bricks.lightDir[s] = acc.lightDir;
+                        if (!lightOnly) {
+                            o.bricks.opacity[s] = acc.opacity;
+                            o.bricks.color[s] = acc.color;
+                            o.bricks.normal[s] = acc.normal;
+                            o.bricks.emission[s] = acc.emission;
+                        }
                         if (!o.anisotropic) continue;
                         const int k[3] = {int(kx), int(ky), int(kz)};
                         for (uint32_t f = 0; f < svo::kFaces; ++f) {
@@ -175,24 +191,65 @@ void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27
                                 transmittance *= 1.0f - corrected;
                             }
                             const size_t ds = svo::directionalIndex(node.brick, f, offset);
-                            o.directional.opacity[ds] = out.opacity;
-                            o.directional.color[ds] = out.color;
-                            o.directional.emission[ds] = out.emission;
                             o.directional.radiance[ds] = out.radiance;
+                            if (!lightOnly) {
+                                o.directional.opacity[ds] = out.opacity;
+                                o.directional.color[ds] = out.color;
+                                o.directional.emission[ds] = out.emission;
+                            }
                         }
                     }
         }
     });
 }
 
-void filterOctree(Octree& o) {
+namespace {
+std::vector<std::vector<std::array<uint32_t, 27>>> innerNeighborhoods(const Octree& o) {
     std::vector<std::vector<std::array<uint32_t, 27>>> hoods(size_t(o.leafLevel));
     std::vector<std::array<uint32_t, 27>> hood;
     for (int level = 0; level < o.leafLevel; ++level) {
         hood = levelNeighborhood(o, level, hood);
         hoods[size_t(level)] = hood;
     }
-    for (int level = o.leafLevel - 1; level >= 0; --level) filterLevel(o, level, hoods[size_t(level)]);
+    return hoods;
+}
+}  // namespace
+
+void filterOctree(Octree& o, FilterAttributes what) {
+    const auto hoods = innerNeighborhoods(o);
+    for (int level = o.leafLevel - 1; level >= 0; --level) filterLevel(o, level, hoods[size_t(level)], what);
+}
+
+uint32_t refilterChanged(Octree& o, std::vector<uint8_t>& changed, FilterAttributes what) {
+    VCT_CHECK_EQ(changed.size(), o.nodes.size());
+    const auto hoods = innerNeighborhoods(o);
+    std::atomic<uint32_t> total{0};
+    for (int level = o.leafLevel - 1; level >= 0; --level) {
+        // A parent sample filters the child lattice within one child spacing, which reaches into
+        // the children of its face, edge and corner neighbours: flag a node when a child of its
+        // 27-neighbourhood changed.
+        const uint32_t start = o.levelStart[size_t(level)];
+        const auto& hood = hoods[size_t(level)];
+        tbb::parallel_for(tbb::blocked_range<uint32_t>(0, o.levelNodeCount(level), 256),
+                          [&](const tbb::blocked_range<uint32_t>& r) {
+                              uint32_t count = 0;
+                              for (uint32_t i = r.begin(); i < r.end(); ++i) {
+                                  if (o.nodes[start + i].brick == kNull) continue;
+                                  bool dirty = false;
+                                  for (int k = 0; k < 27 && !dirty; ++k) {
+                                      const uint32_t p = hood[i][size_t(k)];
+                                      if (p == kNull || o.nodes[p].children == kNull) continue;
+                                      for (uint32_t c = 0; c < 8 && !dirty; ++c)
+                                          dirty = changed[o.nodes[p].children + c] != 0;
+                                  }
+                                  changed[start + i] = dirty;
+                                  count += dirty;
+                              }
+                              total += count;
+                          });
+        filterLevel(o, level, hood, what, &changed);
+    }
+    return total.load();
 }
 
 }  // namespace vct

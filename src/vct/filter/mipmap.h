@@ -19,10 +19,27 @@
 
 namespace vct {
 
-/// Filters every inner level from the level below, bottom-up (all attributes).
-void filterOctree(Octree& octree);
+/// What a filter pass writes. Light: radiance and light direction only (after light injection
+/// or a bounce), reading the opacities that the directional compositing needs; the geometry
+/// (opacity, colour, normal, emission) is left as it is.
+enum class FilterAttributes { All, Light };
+
+/// Filters every inner level from the level below, bottom-up.
+void filterOctree(Octree& octree, FilterAttributes what = FilterAttributes::All);
+
+/// Re-filters only the inner nodes that depend on changed nodes, bottom-up. `changed` has one
+/// flag per node (octree.nodes.size()); the caller flags the leaves whose bricks it rewrote (for
+/// example writeLeafRadiance with the previous light). A node is re-filtered when a child of its
+/// 27-neighbourhood is flagged (the tent reaches one child spacing into the neighbours), and is
+/// flagged in turn. Gives the same bits as filterOctree over the whole tree (the same sums in
+/// the same order). Returns the number of inner nodes re-filtered.
+uint32_t refilterChanged(Octree& octree, std::vector<uint8_t>& changed,
+                         FilterAttributes what = FilterAttributes::All);
 
 /// Filters one inner level from the level below; `hood` is levelNeighborhood() of `level`.
-void filterLevel(Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& hood);
+/// With `changed` (flags per node), only the flagged nodes of the level.
+void filterLevel(Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& hood,
+                 FilterAttributes what = FilterAttributes::All,
+                 const std::vector<uint8_t>* changed = nullptr);
 
 }  // namespace vct

@@ -205,7 +205,7 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
 
 namespace {
 
-// Calls fn(brick, block) for every leaf with a brick, where block holds the indices (into
+// Calls fn(node, brick, block) for every leaf with a brick, where block holds the indices (into
 // voxels.cells, or kNull) of the 4×4×4 cells around the leaf: its own 2×2×2 and a one-cell shell
 // taken from the 26 neighbouring leaves. Multi-threaded over leaves.
 template <typename Fn>
@@ -252,7 +252,7 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
                             block[size_t(bc.x + 4 * bc.y + 16 * bc.z)] = c;
                         }
                     }
-                    fn(node.brick, block);
+                    fn(start + i, node.brick, block);
                 }
             });
 }
@@ -273,7 +273,7 @@ void forCornerCells(const std::array<uint32_t, 64>& block, uint32_t sx, uint32_t
 
 void writeLeafBricks(Octree& o, const Voxelization& voxels) {
     BrickPool& b = o.bricks;
-    forEachLeafBlock(o, voxels, [&](uint32_t brick, const std::array<uint32_t, 64>& block) {
+    forEachLeafBlock(o, voxels, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
         for (uint32_t sz = 0; sz < 3; ++sz)
             for (uint32_t sy = 0; sy < 3; ++sy)
                 for (uint32_t sx = 0; sx < 3; ++sx) {
@@ -295,10 +295,24 @@ void writeLeafBricks(Octree& o, const Voxelization& voxels) {
     });
 }
 
-void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<CellLight>& light) {
+void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<CellLight>& light,
+                       const std::vector<CellLight>* previous, std::vector<uint8_t>* changed) {
     VCT_CHECK_EQ(light.size(), voxels.cells.size());
+    if (previous) VCT_CHECK_EQ(previous->size(), light.size());
+    if (changed) VCT_CHECK_EQ(changed->size(), o.nodes.size());
     BrickPool& b = o.bricks;
-    forEachLeafBlock(o, voxels, [&](uint32_t brick, const std::array<uint32_t, 64>& block) {
+    forEachLeafBlock(o, voxels, [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
+        if (previous) {
+            bool differs = false;
+            for (const uint32_t c : block)
+                if (c != kNull && (light[c].radiance != (*previous)[c].radiance ||
+                                   light[c].lightDir != (*previous)[c].lightDir)) {
+                    differs = true;
+                    break;
+                }
+            if (!differs) return;
+        }
+        if (changed) (*changed)[node] = 1;
         for (uint32_t sz = 0; sz < 3; ++sz)
             for (uint32_t sy = 0; sy < 3; ++sy)
                 for (uint32_t sx = 0; sx < 3; ++sx) {

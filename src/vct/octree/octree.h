@@ -89,8 +89,14 @@ struct CellLight {
 };
 
 /// Fills the leaf bricks' radiance and light direction from per-cell light (indexed like
-/// voxels.cells), with the same box filter as writeLeafBricks.
-void writeLeafRadiance(Octree& octree, const Voxelization& voxels, const std::vector<CellLight>& light);
+/// voxels.cells), with the same box filter as writeLeafBricks. With `previous` (the light written
+/// last time, same cells), only the leaves whose 4×4×4 cell neighbourhood holds a cell whose light
+/// differs are rewritten — this is how a frame finds what its light injection changed, exactly
+/// (finer than the paper's light-view map) — and, with `changed` (one flag per node), they are
+/// flagged for refilterChanged (filter/mipmap.h).
+void writeLeafRadiance(Octree& octree, const Voxelization& voxels, const std::vector<CellLight>& light,
+                       const std::vector<CellLight>* previous = nullptr,
+                       std::vector<uint8_t>* changed = nullptr);
 
 /// The whole static build: structure, leaf bricks, filtering of the inner levels.
 Result<Octree> buildOctree(const Voxelization& voxels, const OctreeOptions& options);

@@ -164,9 +164,10 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
         io.seed = options.seed;
         cellLight = injectDeltaLights(rays, voxels, io);
         times["inject"] = msSince(t0);
-        if (lights.hasEmitters() || lights.hasEnvironment()) {
+        const bool emitterGather = lights.hasEmitters() || lights.hasEnvironment();
+        if (emitterGather) {
             t0 = Clock::now();
-            filterOctree(octree);  // emission on every level, for the emitter gather
+            filterOctree(octree);  // the geometry and emission on every level, for the emitter gather
             times["filter"] += msSince(t0);
             t0 = Clock::now();
             voxelBounce(octree, voxels, cones, tanHalf, co, lights, true, cellLight);
@@ -174,13 +175,14 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
         }
         t0 = Clock::now();
         writeLeafRadiance(octree, voxels, cellLight);
-        filterOctree(octree);
+        // The geometry is filtered already where the emitter gather needed it.
+        filterOctree(octree, emitterGather ? FilterAttributes::Light : FilterAttributes::All);
         times["filter"] += msSince(t0);
         for (int b = 2; b <= options.bounces; ++b) {
             t0 = Clock::now();
             voxelBounce(octree, voxels, cones, tanHalf, co, lights, false, cellLight);
             writeLeafRadiance(octree, voxels, cellLight);
-            filterOctree(octree);
+            filterOctree(octree, FilterAttributes::Light);
             times["bounce"] += msSince(t0);
         }
     } else {
