@@ -8,6 +8,7 @@
 #include <tbb/task_arena.h>
 
 #include "vct/cone/cone_trace.h"
+#include "vct/core/check.h"
 #include "vct/filter/mipmap.h"
 #include "vct/inject/inject.h"
 #include "vct/render/direct.h"
@@ -53,16 +54,16 @@ GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n
     return g;
 }
 
-// A voxel-space gather at every cell: adds albedo × gathered light to the cells' radiance.
-// `emitters` gathers emission and sky (the first bounce of those lights), else voxel radiance.
-// Surfaces are two-sided and a cell's averaged normal may face either way, so both hemispheres
-// are gathered and the brighter one is the cell's lit side (one radiance per cell: the side that
-// receives more light is the one that shows it).
-void voxelBounce(const Octree& o, const Voxelization& voxels, const ConeSet& cones, float tanHalf,
-                 const ConeOptions& co, const LightSampler& lights, bool emitters,
-                 std::vector<CellLight>& light) {
-    std::vector<vec3> added(voxels.cells.size(), vec3(0.0f));
-    std::vector<vec3> side(voxels.cells.size(), vec3(0.0f));
+// A voxel-space gather at every cell: the light albedo × gathered light that each cell adds to its
+// radiance (premultiplied, lightDir = opacity × the side it is gathered on). `emitters` gathers
+// emission and sky (the first bounce of those lights), else voxel radiance. Surfaces are two-sided
+// and a cell's averaged normal may face either way, so both hemispheres are gathered and the
+// brighter one is the cell's lit side (one radiance per cell: the side that receives more light is
+// the one that shows it).
+std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, const ConeSet& cones,
+                                   float tanHalf, const ConeOptions& co, const LightSampler& lights,
+                                   bool emitters) {
+    std::vector<CellLight> added(voxels.cells.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, voxels.cells.size(), 64),
                       [&](const tbb::blocked_range<size_t>& r) {
                           for (size_t c = r.begin(); c < r.end(); ++c) {
@@ -81,19 +82,42 @@ void voxelBounce(const Octree& o, const Voxelization& voxels, const ConeSet& con
                               }
                               // cell.color is opacity × albedo: the result is premultiplied like the
                               // radiance.
-                              added[c] = cell.color * best;
-                              side[c] = bestSide;
+                              added[c].radiance = cell.color * best;
+                              added[c].lightDir = cell.opacity * bestSide;
                           }
                       });
+    return added;
+}
+
+// light += added, per cell: the added light's side joins the lit side, weighted by the radiance
+// each brings.
+void addCellLight(const Voxelization& voxels, const std::vector<CellLight>& added,
+                  std::vector<CellLight>& light) {
+    VCT_CHECK_EQ(added.size(), light.size());
     for (size_t c = 0; c < light.size(); ++c) {
-        if (maxComponent(added[c]) <= 0.0f) continue;
-        // The gathered light's side joins the lit side, weighted by the radiance each brings.
-        const float wOld = luminance(light[c].radiance), wNew = luminance(added[c]);
-        const vec3 old = glm::length(light[c].lightDir) > 0.0f ? glm::normalize(light[c].lightDir) : side[c];
-        const vec3 dir = wOld * old + wNew * side[c];
-        light[c].radiance += added[c];
+        if (maxComponent(added[c].radiance) <= 0.0f) continue;
+        const vec3 side = glm::normalize(added[c].lightDir);
+        const float wOld = luminance(light[c].radiance), wNew = luminance(added[c].radiance);
+        const vec3 old = glm::length(light[c].lightDir) > 0.0f ? glm::normalize(light[c].lightDir) : side;
+        const vec3 dir = wOld * old + wNew * side;
+        light[c].radiance += added[c].radiance;
         if (glm::length(dir) > 0.0f) light[c].lightDir = voxels.cells[c].opacity * glm::normalize(dir);
     }
+}
+
+// Cone options in cells from the metric options.
+ConeOptions coneOptions(const VctOptions& options, const VoxelGrid& grid) {
+    const float cellsPerMetre = float(grid.resolution) / grid.size;
+    ConeOptions co;
+    co.stepFactor = options.cones.stepFactor;
+    co.maxDistance = options.cones.maxDistance > 0.0f ? options.cones.maxDistance * cellsPerMetre : 0.0f;
+    co.anisotropic = options.cones.anisotropic;
+    co.aoFalloff = (options.aoFalloff > 0.0f ? options.aoFalloff : 8.0f / grid.size) / cellsPerMetre;
+    return co;
+}
+
+float diffuseTanHalf(const VctOptions& options) {
+    return std::tan(glm::radians(std::clamp(options.cones.apertureDeg, 1.0f, 179.0f) * 0.5f));
 }
 
 }  // namespace
@@ -127,13 +151,12 @@ float glossyConeTanHalf(float exponent) {
                       std::tan(glm::radians(40.0f)));
 }
 
-Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights,
-                        const GBuffer& g, const VctOptions& options, StageTimes* timesOut) {
+Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, StageTimes* timesOut) {
     StageTimes times;
     auto t0 = Clock::now();
     Result<VoxelGrid> grid = makeVoxelGrid(scene, options.voxelResolution);
     if (!grid) return grid.error();
-    const Voxelization voxels = voxelize(scene, *grid);
+    Voxelization voxels = voxelize(scene, *grid);
     times["voxelize"] = msSince(t0);
     t0 = Clock::now();
     OctreeOptions oo;
@@ -141,54 +164,68 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
     oo.maxBytes = options.maxMemoryBytes;
     Result<Octree> built = buildOctreeStructure(voxels, oo);
     if (!built) return built.error();
-    Octree& octree = *built;
-    writeLeafBricks(octree, voxels);
+    writeLeafBricks(*built, voxels);
     times["build"] = msSince(t0);
+    t0 = Clock::now();
+    filterOctree(*built);  // the geometry (and emission) on every level; no light yet
+    times["filter"] = msSince(t0);
+    if (timesOut)
+        for (const auto& [stage, ms] : times) (*timesOut)[stage] += ms;
+    return VctState{
+            .options = options, .grid = *grid, .voxels = std::move(voxels), .octree = std::move(*built)};
+}
 
-    const float cellsPerMetre = float(grid->resolution) / grid->size;
-    ConeOptions co;
-    co.stepFactor = options.cones.stepFactor;
-    co.maxDistance = options.cones.maxDistance > 0.0f ? options.cones.maxDistance * cellsPerMetre : 0.0f;
-    co.anisotropic = options.cones.anisotropic;
-    co.aoFalloff = (options.aoFalloff > 0.0f ? options.aoFalloff : 8.0f / grid->size) / cellsPerMetre;
+Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightSampler& lights,
+                             const GBuffer& g, StageTimes* timesOut) {
+    const VctOptions& options = state.options;
+    const Voxelization& voxels = state.voxels;
+    Octree& octree = state.octree;
+    StageTimes times;
+    const ConeOptions co = coneOptions(options, state.grid);
     ConeOptions glossyOptions = co;
     glossyOptions.lateralTaps = true;
     const ConeSet cones = coneSet(options.cones.diffuseCones);
-    const float tanHalf = std::tan(glm::radians(std::clamp(options.cones.apertureDeg, 1.0f, 179.0f) * 0.5f));
+    const float tanHalf = diffuseTanHalf(options);
+    auto t0 = Clock::now();
 
-    std::vector<CellLight> cellLight;
-    const bool needLight = !options.aoOnly && options.bounces >= 1;
-    if (needLight) {
+    state.refilteredNodes = 0;
+    if (!options.aoOnly && options.bounces >= 1) {
         t0 = Clock::now();
         InjectionOptions io;
         io.seed = options.seed;
-        cellLight = injectDeltaLights(rays, voxels, io);
+        std::vector<CellLight> light = injectDeltaLights(rays, voxels, io);
         times["inject"] = msSince(t0);
-        const bool emitterGather = lights.hasEmitters() || lights.hasEnvironment();
-        if (emitterGather) {
-            t0 = Clock::now();
-            filterOctree(octree);  // the geometry and emission on every level, for the emitter gather
-            times["filter"] += msSince(t0);
-            t0 = Clock::now();
-            voxelBounce(octree, voxels, cones, tanHalf, co, lights, true, cellLight);
-            times["inject_emitters_sky"] = msSince(t0);
+        if (lights.hasEmitters() || lights.hasEnvironment()) {
+            // Emitters and sky light the static voxels the same way every frame: gathered once.
+            if (state.emitterLight.empty()) {
+                t0 = Clock::now();
+                state.emitterLight = voxelBounce(octree, voxels, cones, tanHalf, co, lights, true);
+                times["inject_emitters_sky"] = msSince(t0);
+            }
+            addCellLight(voxels, state.emitterLight, light);
         }
-        t0 = Clock::now();
-        writeLeafRadiance(octree, voxels, cellLight);
-        // The geometry is filtered already where the emitter gather needed it.
-        filterOctree(octree, emitterGather ? FilterAttributes::Light : FilterAttributes::All);
-        times["filter"] += msSince(t0);
         for (int b = 2; b <= options.bounces; ++b) {
+            // The light so far must be in the octree for the next bounce's voxel gather.
             t0 = Clock::now();
-            voxelBounce(octree, voxels, cones, tanHalf, co, lights, false, cellLight);
-            writeLeafRadiance(octree, voxels, cellLight);
+            writeLeafRadiance(octree, voxels, light);
             filterOctree(octree, FilterAttributes::Light);
+            addCellLight(voxels, voxelBounce(octree, voxels, cones, tanHalf, co, lights, false), light);
             times["bounce"] += msSince(t0);
+            state.lastLight.clear();  // the octree no longer holds the last frame's light
         }
-    } else {
         t0 = Clock::now();
-        filterOctree(octree);
-        times["filter"] = msSince(t0);
+        if (state.lastLight.empty()) {
+            writeLeafRadiance(octree, voxels, light);
+            filterOctree(octree, FilterAttributes::Light);
+            state.refilteredNodes = uint32_t(octree.nodes.size());
+        } else {
+            // Only what this frame's light changed (octree.h writeLeafRadiance, mipmap.h).
+            std::vector<uint8_t> changed(octree.nodes.size(), 0);
+            writeLeafRadiance(octree, voxels, light, &state.lastLight, &changed);
+            state.refilteredNodes = refilterChanged(octree, changed, FilterAttributes::Light);
+        }
+        state.lastLight = std::move(light);
+        times["filter"] += msSince(t0);
     }
 
     Image image(g.width, g.height);
@@ -212,7 +249,7 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
                             continue;
                         }
                         const SurfacePoint& sp = gs.surface;
-                        const vec3 p = grid->voxelFromWorld(sp.position);
+                        const vec3 p = state.grid.voxelFromWorld(sp.position);
                         const bool diffuse = options.aoOnly || maxComponent(sp.albedo) > 0.0f ||
                                              options.cones.aoStrength > 0.0f;
                         GatherResult gr;
@@ -254,8 +291,15 @@ Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSam
         if (!options.aoOnly) times["gather_glossy"] = glossyMs;
     }
     if (timesOut)
-        for (const auto& [stage, ms] : times) (*timesOut)[stage] = ms;
+        for (const auto& [stage, ms] : times) (*timesOut)[stage] += ms;
     return image;
+}
+
+Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights,
+                        const GBuffer& g, const VctOptions& options, StageTimes* times) {
+    Result<VctState> state = buildVctState(scene, options, times);
+    if (!state) return state.error();
+    return renderVctFrame(*state, rays, lights, g, times);
 }
 
 }  // namespace vct

@@ -21,6 +21,7 @@
 #include <string>
 
 #include "vct/image/image.h"
+#include "vct/octree/octree.h"
 #include "vct/render/gbuffer.h"
 #include "vct/render/lights.h"
 
@@ -54,6 +55,32 @@ ConeSet coneSet(int count);
 /// angular standard deviation for large n, clamped to [tan 0.5°, tan 40°].
 float glossyConeTanHalf(float exponent);
 
+/// What a sequence of frames keeps between frames: the voxelization and the octree with its
+/// geometry filtered (built once for static geometry), the emitter and sky light gathered into the
+/// voxels (static while the geometry and the environment are; empty until a frame needs it), and
+/// the light written to the leaves by the last frame (empty: none), from which a frame finds what
+/// its injection changed.
+struct VctState {
+    VctOptions options;
+    VoxelGrid grid;
+    Voxelization voxels;
+    Octree octree;
+    std::vector<CellLight> emitterLight;
+    std::vector<CellLight> lastLight;
+    uint32_t refilteredNodes = 0;  // inner nodes the last frame re-filtered (all nodes: a full filter)
+};
+
+/// Voxelize → octree build → leaf bricks → filter (the geometry). Errors: the voxel region, the
+/// memory limit. Adds its stage times (voxelize, build, filter) to `times`.
+Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, StageTimes* times = nullptr);
+
+/// One frame with the state's octree: light injection, [emitter/sky gather, once], [bounces],
+/// leaf radiance of what changed + re-filter of its dependants, direct light, per-pixel cones.
+/// Adds its stage times to `times`.
+Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightSampler& lights,
+                             const GBuffer& g, StageTimes* times = nullptr);
+
+/// buildVctState + renderVctFrame: one image from scratch.
 Result<Image> renderVct(const Scene& scene, const RayScene& rays, const LightSampler& lights,
                         const GBuffer& g, const VctOptions& options, StageTimes* times = nullptr);
 

@@ -1,0 +1,81 @@
+// Frames that share one octree (render/vct.h VctState): what a frame sequence of a scene with
+// static geometry does. A frame re-injects the light and re-filters only what it changed; its image
+// must equal a render of the same instant from scratch.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "support/test_scenes.h"
+#include "vct/render/camera.h"
+#include "vct/render/gbuffer.h"
+#include "vct/render/lights.h"
+#include "vct/render/ray_scene.h"
+#include "vct/render/vct.h"
+#include "vct/scene/load.h"
+
+namespace vct {
+namespace {
+
+constexpr int kSize = 32;
+
+VctOptions options() {
+    VctOptions o;
+    o.voxelResolution = 64;
+    o.bounces = 1;
+    return o;
+}
+
+// One frame of `scene` with `state`'s octree.
+Image frame(VctState& state, const Scene& scene) {
+    const RayScene rays(scene);
+    const LightSampler lights(rays);
+    Result<CameraFrame> cam = makeCameraFrame(scene.camera, kSize, kSize);
+    EXPECT_TRUE(cam.ok());
+    const GBuffer g = renderGBuffer(rays, *cam, 1, 1);
+    Result<Image> img = renderVctFrame(state, rays, lights, g);
+    EXPECT_TRUE(img.ok()) << (img.ok() ? "" : img.error().message);
+    return img.ok() ? std::move(img).value() : Image(kSize, kSize);
+}
+
+Image fromScratch(const Scene& scene) {
+    Result<VctState> state = buildVctState(scene, options());
+    EXPECT_TRUE(state.ok());
+    return frame(*state, scene);
+}
+
+// The bits of both images: the changed-only re-filter sums the same floats in the same order as a
+// full filter (tests/octree/filter_test.cpp) and the injection is deterministic for a seed.
+void expectSameImage(const Image& a, const Image& b) {
+    ASSERT_EQ(a.pixels.size(), b.pixels.size());
+    size_t differ = 0;
+    for (size_t i = 0; i < a.pixels.size(); ++i) differ += a.pixels[i] != b.pixels[i];
+    EXPECT_EQ(differ, 0u);
+}
+
+TEST(VctFrames, AFrameEqualsTheSameInstantFromScratchAndRefiltersOnlyWhatChanged) {
+    Scene a = makeCornellBox();
+    Result<VctState> state = buildVctState(a, options());
+    ASSERT_TRUE(state.ok()) << state.error().message;
+    const Image first = frame(*state, a);
+    EXPECT_EQ(state->refilteredNodes, uint32_t(state->octree.nodes.size()));  // the first frame filters all
+
+    // The same light again: nothing changed, nothing re-filtered, the same image.
+    const Image again = frame(*state, a);
+    EXPECT_EQ(state->refilteredNodes, 0u);
+    expectSameImage(again, first);
+
+    // The light moves: the frame equals a render of the moved light from scratch.
+    Scene b = a;
+    ASSERT_FALSE(b.lights.empty());
+    b.lights[0].position += vec3(0.15f, -0.1f, 0.1f);
+    const Image moved = frame(*state, b);
+    std::printf("[measured] moved light: %u of %zu nodes re-filtered\n", state->refilteredNodes,
+                state->octree.nodes.size());
+    EXPECT_GT(state->refilteredNodes, 0u);
+    expectSameImage(moved, fromScratch(b));
+    // And back.
+    expectSameImage(frame(*state, a), first);
+}
+
+}  // namespace
+}  // namespace vct
