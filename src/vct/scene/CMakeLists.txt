@@ -1,5 +1,6 @@
 target_sources(vct_lib PRIVATE
   scene.cpp
+  animation.cpp
   texture.cpp
   texture_cache.cpp
   load_obj.cpp

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "vct/core/math.h"
+#include "vct/scene/animation.h"
 #include "vct/scene/texture.h"
 
 namespace vct {
@@ -58,11 +59,13 @@ struct Mesh {
     std::vector<vec3> positions;
     std::vector<vec3> normals;
     std::vector<vec2> uvs;
-    std::vector<vec3> colors;           // linear vertex colours, multiply albedo
-    std::vector<uint32_t> indices;      // 3 per triangle
-    std::vector<uint32_t> materialIds;  // 1 per triangle, into Scene::materials
-    mat4 worldFromObject{1.0f};
-    bool dynamic = false;
+    std::vector<vec3> colors;                    // linear vertex colours, multiply albedo
+    std::vector<uint32_t> indices;               // 3 per triangle
+    std::vector<uint32_t> materialIds;           // 1 per triangle, into Scene::materials
+    mat4 worldFromObject{1.0f};                  // = placementMatrix(placement) (animation.h)
+    Placement placement;                         // its parts, which an animation replaces over time
+    bool dynamic = false;                        // moves: voxelized every frame
+    std::shared_ptr<const Animation> animation;  // null: static (shared by the meshes of one file)
 
     size_t triangleCount() const { return indices.size() / 3; }
 };
@@ -77,6 +80,7 @@ struct Light {
     vec3 irradiance{0.0f};              // directional: W/m² on a surface facing the light
     float cosInner = 1.0f;              // spot: cosines of the half-angles
     float cosOuter = 0.0f;
+    std::shared_ptr<const Animation> animation;  // position, direction, intensity, irradiance
 };
 
 /// Spot falloff: smoothstep((cosθ − cos outer)/(cos inner − cos outer)); 1 inside inner.
@@ -86,7 +90,8 @@ struct Camera {
     vec3 position{0.0f, 1.0f, 3.0f};
     vec3 target{0.0f, 1.0f, 0.0f};
     vec3 up{0.0f, 1.0f, 0.0f};
-    float fovYDeg = 40.0f;  // full vertical field of view
+    float fovYDeg = 40.0f;                       // full vertical field of view
+    std::shared_ptr<const Animation> animation;  // position, target
 };
 
 struct Environment {

@@ -771,7 +771,8 @@ Result<VoxelGrid> makeVoxelGrid(const Scene& scene, int resolution) {
         const dvec3 extent = hi - lo;
         size = std::max(extent.x, std::max(extent.y, extent.z));
     } else {
-        const Bounds bounds = scene.worldBounds();
+        // Over the whole animation, so that every frame of a sequence shares this grid.
+        const Bounds bounds = animatedWorldBounds(scene);
         if (bounds.empty()) return Error{"the scene has no geometry to voxelize"};
         const std::string what = fmt::format("the scene bounds {}..{}", show(bounds.min), show(bounds.max));
         if (!isFinite(bounds.min) || !isFinite(bounds.max)) return Error{what + " are not finite"};
