@@ -10,6 +10,7 @@
 #include "vct/render/gbuffer.h"
 #include "vct/render/lights.h"
 #include "vct/render/ray_scene.h"
+#include "vct/render/renderer.h"
 #include "vct/render/vct.h"
 #include "vct/scene/load.h"
 
@@ -75,6 +76,46 @@ TEST(VctFrames, AFrameEqualsTheSameInstantFromScratchAndRefiltersOnlyWhatChanged
     expectSameImage(moved, fromScratch(b));
     // And back.
     expectSameImage(frame(*state, a), first);
+}
+
+// renderFrames: a sequence's frame K equals frame K rendered alone from scratch (renderImage of
+// the scene at K / fps), with a light and the camera animated, in vct mode (one shared octree)
+// and in direct mode (each instant on its own).
+TEST(VctFrames, ASequencesFrameEqualsThatFrameAlone) {
+    Scene s = makeCornellBox();
+    auto lightAnim = std::make_shared<Animation>();
+    lightAnim->keys = {{.t = 0.0f}, {.t = 1.0f, .position = s.lights[0].position + vec3(0.2f, -0.15f, 0.0f)}};
+    s.lights[0].animation = lightAnim;
+    auto camAnim = std::make_shared<Animation>();
+    camAnim->keys = {{.t = 0.0f}, {.t = 1.0f, .position = s.camera.position + vec3(0.1f, 0.05f, 0.1f)}};
+    s.camera.animation = camAnim;
+    for (RenderMode mode : {RenderMode::Vct, RenderMode::Direct}) {
+        RenderOptions o;
+        o.mode = mode;
+        o.width = o.height = kSize;
+        o.voxelResolution = 64;
+        std::vector<Image> frames;
+        const Status st = renderFrames(s, o, FrameRange{.first = 1, .last = 3, .fps = 3.0},
+                                       [&](int, const Image& image, const RenderStats&) -> Status {
+                                           frames.push_back(image);
+                                           return Ok{};
+                                       });
+        ASSERT_TRUE(st.ok()) << st.error().message;
+        ASSERT_EQ(frames.size(), 3u);
+        for (int k = 1; k <= 3; ++k) {
+            Scene at;
+            sceneAtTime(s, double(k) / 3.0, at);
+            Result<Image> alone = renderImage(at, o);
+            ASSERT_TRUE(alone.ok()) << alone.error().message;
+            SCOPED_TRACE("frame " + std::to_string(k));
+            expectSameImage(frames[size_t(k - 1)], *alone);
+        }
+        // The animation moves the image.
+        size_t moved = 0;
+        for (size_t i = 0; i < frames[0].pixels.size(); ++i)
+            moved += frames[0].pixels[i] != frames[2].pixels[i];
+        EXPECT_GT(moved, frames[0].pixels.size() / 2);
+    }
 }
 
 }  // namespace

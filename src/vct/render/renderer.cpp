@@ -1,6 +1,8 @@
 #include "vct/render/renderer.h"
 
 #include <chrono>
+#include <cmath>
+#include <optional>
 
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
@@ -8,6 +10,7 @@
 #include <fmt/format.h>
 
 #include "vct/reference/path_tracer.h"
+#include "vct/render/camera.h"
 #include "vct/render/direct.h"
 #include "vct/render/gbuffer.h"
 #include "vct/render/vct.h"
@@ -19,15 +22,40 @@ int defaultSpp(RenderMode mode) {
     return mode == RenderMode::Reference ? 64 : 16;
 }
 
-Result<Image> renderImage(const Scene& scene, const RenderOptions& options, RenderStats* stats) {
+namespace {
+
+Status checkOptions(const Scene& scene, const RenderOptions& options) {
     if (scene.triangleCount() == 0) return Error{"the scene has no triangles"};
-    Result<CameraFrame> camera = makeCameraFrame(scene.camera, options.width, options.height);
-    if (!camera) return camera.error();
     if (options.spp < 0) return Error{fmt::format("--spp {} is negative", options.spp)};
     if (options.aa < 1 || options.aa > 4096)
         return Error{fmt::format("--aa {} is outside 1..4096", options.aa)};
     if (options.bounces < 0 || options.bounces > 64)
         return Error{fmt::format("--bounces {} is outside 0..64", options.bounces)};
+    return Ok{};
+}
+
+VctOptions vctOptions(const RenderOptions& options) {
+    VctOptions vo;
+    vo.voxelResolution = options.voxelResolution;
+    vo.bounces = options.bounces;
+    vo.cones = options.cones;
+    vo.aoOnly = options.mode == RenderMode::Ao;
+    vo.lightSamples = options.spp > 0 ? options.spp : defaultSpp(options.mode);
+    vo.seed = options.seed;
+    vo.maxMemoryBytes = options.maxMemoryBytes;
+    return vo;
+}
+
+double msSince(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
+}
+
+}  // namespace
+
+Result<Image> renderImage(const Scene& scene, const RenderOptions& options, RenderStats* stats) {
+    if (Status s = checkOptions(scene, options); !s) return s.error();
+    Result<CameraFrame> camera = makeCameraFrame(scene.camera, options.width, options.height);
+    if (!camera) return camera.error();
 
     const auto start = std::chrono::steady_clock::now();
     const RayScene rays(scene);
@@ -38,18 +66,9 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
     if (options.mode == RenderMode::Vct || options.mode == RenderMode::Ao) {
         const auto g0 = std::chrono::steady_clock::now();
         const GBuffer g = renderGBuffer(rays, *camera, options.aa, options.seed);
-        VctOptions vo;
-        vo.voxelResolution = options.voxelResolution;
-        vo.bounces = options.bounces;
-        vo.cones = options.cones;
-        vo.aoOnly = options.mode == RenderMode::Ao;
-        vo.lightSamples = spp;
-        vo.seed = options.seed;
-        vo.maxMemoryBytes = options.maxMemoryBytes;
         StageTimes times;
-        times["gbuffer"] =
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - g0).count();
-        Result<Image> img = renderVct(scene, rays, lights, g, vo, &times);
+        times["gbuffer"] = msSince(g0);
+        Result<Image> img = renderVct(scene, rays, lights, g, vctOptions(options), &times);
         if (!img) return img.error();
         image = std::move(img).value();
         local.samplesPerPixel = options.aa;
@@ -85,6 +104,61 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
     local.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (stats) *stats = local;
     return image;
+}
+
+void sceneAtTime(const Scene& scene, double t, Scene& out) {
+    out = scene;
+    applyAnimation(scene, float(t), out);
+}
+
+Status renderFrames(const Scene& scene, const RenderOptions& options, const FrameRange& range,
+                    const FrameSink& sink) {
+    if (Status s = checkOptions(scene, options); !s) return s;
+    if (!(range.fps > 0.0) || !std::isfinite(range.fps))
+        return Error{fmt::format("--fps {} is not a positive number", range.fps)};
+    if (range.last < range.first)
+        return Error{
+                fmt::format("--frames {}:{}: the last frame is before the first", range.first, range.last)};
+    bool dynamicMeshes = false;
+    for (const Mesh& m : scene.meshes) dynamicMeshes |= m.dynamic;
+    // One octree for the whole sequence while the geometry holds still.
+    const bool shareOctree =
+            (options.mode == RenderMode::Vct || options.mode == RenderMode::Ao) && !dynamicMeshes;
+    Scene now = scene;
+    std::optional<VctState> state;
+    for (int frame = range.first; frame <= range.last; ++frame) {
+        const auto start = std::chrono::steady_clock::now();
+        applyAnimation(scene, float(double(frame) / range.fps), now);
+        RenderStats stats;
+        Image image;
+        if (!shareOctree) {
+            Result<Image> img = renderImage(now, options, &stats);
+            if (!img) return Error{fmt::format("frame {}: {}", frame, img.error().message)};
+            image = std::move(img).value();
+        } else {
+            Result<CameraFrame> camera = makeCameraFrame(now.camera, options.width, options.height);
+            if (!camera) return Error{fmt::format("frame {}: {}", frame, camera.error().message)};
+            StageTimes times;
+            auto t0 = std::chrono::steady_clock::now();
+            const RayScene rays(now);
+            const LightSampler lights(rays);
+            const GBuffer g = renderGBuffer(rays, *camera, options.aa, options.seed);
+            times["gbuffer"] = msSince(t0);
+            if (!state) {
+                Result<VctState> built = buildVctState(now, vctOptions(options), &times);
+                if (!built) return built.error();
+                state = std::move(built).value();
+            }
+            Result<Image> img = renderVctFrame(*state, rays, lights, g, &times);
+            if (!img) return Error{fmt::format("frame {}: {}", frame, img.error().message)};
+            image = std::move(img).value();
+            stats.samplesPerPixel = options.aa;
+            stats.stageMs = times;
+        }
+        stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        if (Status s = sink(frame, image, stats); !s) return s;
+    }
+    return Ok{};
 }
 
 }  // namespace vct

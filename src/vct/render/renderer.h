@@ -7,6 +7,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <string>
 
@@ -45,5 +46,27 @@ struct RenderStats {
 
 /// Renders the scene; errors for a degenerate camera, an empty scene or bad sizes.
 Result<Image> renderImage(const Scene& scene, const RenderOptions& options, RenderStats* stats = nullptr);
+
+/// The scene at the instant t (seconds) of its animation (scene/animation.h), into `out`.
+void sceneAtTime(const Scene& scene, double t, Scene& out);
+
+/// Frames first..last of an animated scene; frame K is the instant K / fps.
+struct FrameRange {
+    int first = 0;
+    int last = 0;
+    double fps = 24.0;
+};
+
+/// Receives each finished frame in order; an error stops the sequence.
+using FrameSink = std::function<Status(int frame, const Image& image, const RenderStats& stats)>;
+
+/// Renders the frames in order. In --mode vct and ao, while no mesh is dynamic, one octree
+/// serves the whole sequence: each frame re-injects the light and re-filters only what changed
+/// (render/vct.h VctState), so moving lights and a moving camera cost a frame's light and gather
+/// only. With dynamic meshes every frame still builds its octree from scratch (the incremental
+/// octree update is not built yet). Other modes render each instant on its own. A frame equals
+/// renderImage of sceneAtTime at its instant.
+Status renderFrames(const Scene& scene, const RenderOptions& options, const FrameRange& range,
+                    const FrameSink& sink);
 
 }  // namespace vct

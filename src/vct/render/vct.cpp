@@ -165,10 +165,8 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     Result<Octree> built = buildOctreeStructure(voxels, oo);
     if (!built) return built.error();
     writeLeafBricks(*built, voxels);
-    times["build"] = msSince(t0);
-    t0 = Clock::now();
     filterOctree(*built);  // the geometry (and emission) on every level; no light yet
-    times["filter"] = msSince(t0);
+    times["build"] = msSince(t0);
     if (timesOut)
         for (const auto& [stage, ms] : times) (*timesOut)[stage] += ms;
     return VctState{

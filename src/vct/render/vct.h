@@ -71,7 +71,8 @@ struct VctState {
 };
 
 /// Voxelize → octree build → leaf bricks → filter (the geometry). Errors: the voxel region, the
-/// memory limit. Adds its stage times (voxelize, build, filter) to `times`.
+/// memory limit. Adds its stage times to `times`: voxelize, build (structure, leaf bricks and the
+/// filtering of the geometry).
 Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, StageTimes* times = nullptr);
 
 /// One frame with the state's octree: light injection, [emitter/sky gather, once], [bounces],
