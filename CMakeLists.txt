@@ -14,6 +14,7 @@ option(VCT_WERROR "Treat compiler warnings as errors" ON)
 option(VCT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(VCT_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(VCT_BUILD_BENCHMARKS "Build the Google Benchmark programs" ON)
+option(VCT_BUILD_FUZZERS "Build the libFuzzer targets of fuzz/ (clang only; see scripts/fuzz.sh)" OFF)
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)
@@ -56,6 +57,9 @@ if(VCT_SANITIZE)
 endif()
 
 add_subdirectory(src)
+if(VCT_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
+endif()
 
 if(VCT_BUILD_TESTS)
   enable_testing()

@@ -6,6 +6,8 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git
   libembree-dev libtbb-dev libglm-dev libtinyobjloader-dev libtinygltf-dev libstb-dev
   libopenexr-dev libcli11-dev nlohmann-json3-dev libfmt-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # reliability (docs/RELIABILITY.md): libFuzzer (scripts/fuzz.sh) and assimp's test models
+  clang libclang-rt-14-dev assimp-testmodels
 )
 missing=()
 for p in "${packages[@]}"; do

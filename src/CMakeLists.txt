@@ -3,7 +3,7 @@ add_library(vct_lib STATIC)
 target_include_directories(vct_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(vct_lib
   PUBLIC vct_options glm::glm fmt::fmt TBB::tbb
-  PRIVATE embree tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF OpenEXR::OpenEXR PkgConfig::stb
+  PRIVATE embree tinyobjloader::tinyobjloader TinyGLTF::TinyGLTF OpenEXR::OpenEXR OpenEXR::OpenEXRCore PkgConfig::stb
           nlohmann_json::nlohmann_json)
 
 add_subdirectory(vct/core)

@@ -2,7 +2,8 @@ include(GoogleTest)
 
 # vct_test(NAME LABEL sources...): one GoogleTest binary per folder and label.
 # Labels: 'unit' (fast, pure functions), 'render' (renders small images), 'cli' (runs the vct
-# binary), 'scenes' (reads ../shared/scenes and skips itself with a message when they are absent).
+# binary), 'scenes' (reads ../shared/scenes and skips itself with a message when they are absent),
+# 'corpus' (Debian's assimp-testmodels; skips itself when the package is absent).
 function(vct_test name label)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE vct_lib vct_test_support GTest::gtest GTest::gtest_main
@@ -30,3 +31,4 @@ add_subdirectory(render)
 add_subdirectory(cli)
 add_subdirectory(octree)
 add_subdirectory(vct)
+add_subdirectory(reliability)

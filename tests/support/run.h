@@ -11,7 +11,15 @@ struct RunResult {
     std::string err;  // stderr
 };
 
-/// Runs `vct <args>` (args already shell-quoted where needed) and captures both streams.
+/// Runs `vct <args>` (args already shell-quoted where needed) and captures both streams. The
+/// exit code of a process killed by signal N is 128 + N.
 RunResult runVct(const std::string& args);
+
+/// The same under coreutils `timeout`: a run past `seconds` is killed; its exit code is then 124
+/// (or 137 if it ignored the TERM signal and was killed 5 s later).
+RunResult runVct(const std::string& args, int seconds);
+
+/// A string in single quotes for the shell (file names with spaces or non-UTF-8 bytes).
+std::string shellQuote(const std::string& s);
 
 }  // namespace vct::test

@@ -30,6 +30,12 @@ std::string lowerExtension(const std::string& path) {
     return ext;
 }
 
+// File names need not be UTF-8 (nor mesh or material names); JSON must be, so invalid bytes
+// are printed as U+FFFD instead of failing the command.
+void printJson(const json& j) {
+    std::printf("%s\n", j.dump(2, ' ', false, json::error_handler_t::replace).c_str());
+}
+
 json vec3Json(vec3 v) {
     return json::array({v.x, v.y, v.z});
 }
@@ -38,9 +44,16 @@ bool isPowerOfTwoInRange(int r) {
     return r >= 16 && r <= 1024 && (r & (r - 1)) == 0;
 }
 
-// --max-memory in MiB; 0 means 3/4 of the machine's physical memory.
-uint64_t memoryLimitBytes(double mib) {
-    if (mib > 0.0) return uint64_t(mib * 1048576.0);
+// --max-memory in MiB: positive and finite, and less than 2^44 MiB so that its bytes fit 64 bits.
+Status checkMaxMemory(std::optional<double> mib) {
+    if (mib && !(*mib > 0.0 && *mib < 0x1p44))
+        return Error{fmt::format("--max-memory {} is not a positive number of MiB below 2^44", *mib)};
+    return Ok{};
+}
+
+// --max-memory in bytes; left out, 3/4 of the machine's physical memory.
+uint64_t memoryLimitBytes(std::optional<double> mib) {
+    if (mib) return uint64_t(*mib * 1048576.0);
     const long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
     return pages > 0 && pageSize > 0 ? uint64_t(pages) * uint64_t(pageSize) / 4 * 3 : 0;
 }
@@ -102,10 +115,10 @@ int runRender(const RenderArgs& args) {
         scene = std::move(loaded).value();
     }
     // Command-line overrides, validated like the scene file's values.
-    if (args.width != -1) scene.render.width = args.width;
-    if (args.height != -1) scene.render.height = args.height;
-    if (args.bounces != -1) scene.render.bounces = args.bounces;
-    if (args.voxelRes != -1) scene.render.voxelResolution = args.voxelRes;
+    scene.render.width = args.width.value_or(scene.render.width);
+    scene.render.height = args.height.value_or(scene.render.height);
+    scene.render.bounces = args.bounces.value_or(scene.render.bounces);
+    scene.render.voxelResolution = args.voxelRes.value_or(scene.render.voxelResolution);
     const RenderSettings& rs = scene.render;
     if (rs.width < 1 || rs.width > 16384 || rs.height < 1 || rs.height > 16384)
         return fail(fmt::format("--width/--height {}x{}: each must be in 1..16384", rs.width, rs.height));
@@ -125,25 +138,27 @@ int runRender(const RenderArgs& args) {
                                                      {"voxels", RenderMode::Voxels}};
     options.mode = modes.at(args.mode);
     // Cone options: the scene's render block (validated when read), then the flags, validated alike.
-    if (args.diffuseCones != -1 && (args.diffuseCones < 1 || args.diffuseCones > 64))
-        return fail(fmt::format("--diffuse-cones {} is outside 1..64", args.diffuseCones));
-    if (args.coneApertureDeg != -1.0f && !(args.coneApertureDeg > 0.0f && args.coneApertureDeg < 180.0f))
-        return fail(fmt::format("--cone-aperture-deg {} is outside (0, 180)", args.coneApertureDeg));
-    if (args.stepFactor != -1.0f && !(args.stepFactor >= 0.05f && args.stepFactor <= 4.0f))
-        return fail(fmt::format("--step-factor {} is outside 0.05..4", args.stepFactor));
-    if (args.maxDistance != -1.0f && (!(args.maxDistance >= 0.0f) || !std::isfinite(args.maxDistance)))
-        return fail(fmt::format("--max-distance {} is negative or not finite", args.maxDistance));
-    if (args.aoStrength != -1.0f && !(args.aoStrength >= 0.0f && args.aoStrength <= 1.0f))
-        return fail(fmt::format("--ao-strength {} is outside 0..1", args.aoStrength));
+    if (args.diffuseCones && (*args.diffuseCones < 1 || *args.diffuseCones > 64))
+        return fail(fmt::format("--diffuse-cones {} is outside 1..64", *args.diffuseCones));
+    if (args.coneApertureDeg && !(*args.coneApertureDeg > 0.0f && *args.coneApertureDeg < 180.0f))
+        return fail(fmt::format("--cone-aperture-deg {} is outside (0, 180)", *args.coneApertureDeg));
+    if (args.stepFactor && !(*args.stepFactor >= 0.05f && *args.stepFactor <= 4.0f))
+        return fail(fmt::format("--step-factor {} is outside 0.05..4", *args.stepFactor));
+    if (args.maxDistance && (!(*args.maxDistance >= 0.0f) || !std::isfinite(*args.maxDistance)))
+        return fail(fmt::format("--max-distance {} is negative or not finite", *args.maxDistance));
+    if (args.aoStrength && !(*args.aoStrength >= 0.0f && *args.aoStrength <= 1.0f))
+        return fail(fmt::format("--ao-strength {} is outside 0..1", *args.aoStrength));
+    if (args.level && *args.level < 0) return fail(fmt::format("--level {} is negative", *args.level));
+    if (Status s = checkMaxMemory(args.maxMemoryMiB); !s) return fail(s.error().message);
     options.cones = rs.cones;
-    if (args.diffuseCones != -1) options.cones.diffuseCones = args.diffuseCones;
-    if (args.coneApertureDeg != -1.0f) options.cones.apertureDeg = args.coneApertureDeg;
-    if (args.stepFactor != -1.0f) options.cones.stepFactor = args.stepFactor;
-    if (args.maxDistance != -1.0f) options.cones.maxDistance = args.maxDistance;
-    if (args.aoStrength != -1.0f) options.cones.aoStrength = args.aoStrength;
-    if (args.anisotropic != -1) options.cones.anisotropic = args.anisotropic == 1;
+    options.cones.diffuseCones = args.diffuseCones.value_or(options.cones.diffuseCones);
+    options.cones.apertureDeg = args.coneApertureDeg.value_or(options.cones.apertureDeg);
+    options.cones.stepFactor = args.stepFactor.value_or(options.cones.stepFactor);
+    options.cones.maxDistance = args.maxDistance.value_or(options.cones.maxDistance);
+    options.cones.aoStrength = args.aoStrength.value_or(options.cones.aoStrength);
+    if (args.anisotropic) options.cones.anisotropic = *args.anisotropic == 1;
     options.voxelResolution = rs.voxelResolution;
-    options.level = args.level;
+    options.level = args.level.value_or(-1);  // -1: the leaf level
     options.maxMemoryBytes = memoryLimitBytes(args.maxMemoryMiB);
     options.width = rs.width;
     options.height = rs.height;
@@ -231,18 +246,20 @@ int runInfo(const InfoArgs& args) {
                    {"voxel_resolution", scene.render.voxelResolution},
                    {"bounces", scene.render.bounces}};
     if (args.octree) {
-        const int r = args.voxelRes != -1 ? args.voxelRes : scene.render.voxelResolution;
+        const int r = args.voxelRes.value_or(scene.render.voxelResolution);
         if (!isPowerOfTwoInRange(r))
             return fail(fmt::format("--voxel-res {} is not a power of two in 16..1024", r));
         OctreeOptions oo;
         oo.anisotropic = args.anisotropic;
+        if (Status s = checkMaxMemory(args.maxMemoryMiB); !s) return fail(s.error().message);
         oo.maxBytes = memoryLimitBytes(args.maxMemoryMiB);
         OctreeTimings timings;
         Result<Octree> octree = buildSceneOctree(scene, r, oo, &timings);
         if (!octree) return fail(path + ": " + octree.error().message);
         j["octree"] = octreeJson(*octree, timings);
+        j["octree"]["bytes"]["limit"] = oo.maxBytes;  // --max-memory, or its default from the RAM
     }
-    std::printf("%s\n", j.dump(2).c_str());
+    printJson(j);
     return 0;
 }
 
@@ -278,7 +295,7 @@ int runCompare(const std::string& a, const std::string& b, const std::vector<std
         for (vec3& p : d.pixels) p = glm::abs(p);
         if (Status s = writeImage(diffImage, d); !s) return fail(s.error().message);
     }
-    std::printf("%s\n", j.dump(2).c_str());
+    printJson(j);
     return 0;
 }
 

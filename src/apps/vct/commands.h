@@ -2,6 +2,7 @@
 // 2 bad input or runtime failure (the message on stderr names the file and the place).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,30 +10,32 @@
 
 namespace vct::cli {
 
+// An option left out is empty (std::nullopt) rather than a sentinel value, so that no value a
+// user types (--bounces -1) can silently mean "the default".
 struct RenderArgs {
     std::string scene;  // empty = the built-in Cornell box
     std::string output;
     std::string mode = "vct";
-    int width = -1, height = -1, bounces = -1, voxelRes = -1;  // -1 = from the scene
+    std::optional<int> width, height, bounces, voxelRes;  // default: the scene's
     int spp = 0;
     int aa = 1;
     uint64_t seed = 1;
     float exposure = 0.0f;
     double timeLimit = 0.0;
-    int level = -1;
-    int anisotropic = -1;       // -1 = the scene's (default true); 0 / 1 from --anisotropic false / true
-    double maxMemoryMiB = 0.0;  // 0 = the default: 3/4 of the machine's RAM
-    int diffuseCones = -1;      // -1 = the default of RenderOptions
-    float coneApertureDeg = -1.0f, stepFactor = -1.0f, maxDistance = -1.0f, aoStrength = -1.0f;
+    std::optional<int> level;            // default: the leaf level
+    std::optional<int> anisotropic;      // default: the scene's (true); 0 / 1 from --anisotropic false / true
+    std::optional<double> maxMemoryMiB;  // default: 3/4 of the machine's RAM
+    std::optional<int> diffuseCones;     // default: the scene's, else RenderOptions'
+    std::optional<float> coneApertureDeg, stepFactor, maxDistance, aoStrength;
     bool stats = false;
 };
 
 struct InfoArgs {
     std::string scene;
     bool octree = false;
-    int voxelRes = -1;
+    std::optional<int> voxelRes;  // default: the scene's
     bool anisotropic = true;
-    double maxMemoryMiB = 0.0;
+    std::optional<double> maxMemoryMiB;
 };
 
 int runRender(const RenderArgs& args);

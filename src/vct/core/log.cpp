@@ -30,4 +30,11 @@ void info(const std::string& message) {
     std::fprintf(stderr, "%s\n", message.c_str());
 }
 
+std::string printableReason(const char* reason) {
+    std::string out = reason != nullptr ? reason : "unknown reason";
+    for (char& c : out)
+        if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+    return out;
+}
+
 }  // namespace vct

@@ -13,4 +13,9 @@ std::vector<std::string> takeWarnings();
 /// Progress and information on stderr (not deduplicated).
 void info(const std::string& message);
 
+/// A library's failure reason (stb's can quote input bytes, such as an unknown PNG chunk's type)
+/// with every byte outside printable ASCII shown as '?', so that no message carries raw input to
+/// the terminal; "unknown reason" for a null pointer.
+std::string printableReason(const char* reason);
+
 }  // namespace vct

@@ -1,6 +1,7 @@
 // Images: linear RGB radiance in W/(m²·sr), row 0 at the top, x to the right.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -30,8 +31,14 @@ struct WriteOptions {
 /// no output and an existing file is only replaced by a complete one.
 Status writeImage(const std::string& path, const Image& image, const WriteOptions& options = {});
 
+struct ReadOptions {
+    /// A file whose header claims more pixels is an error before they are allocated. The default is
+    /// the largest image vct writes (16384², the limit of the scene's render block): 3 GiB of floats.
+    int64_t maxPixels = int64_t(1) << 28;
+};
+
 /// Reads an .exr (linear) or an 8-bit image (.png/.jpg/.tga/.bmp/.hdr; 8-bit ones are linearized
 /// from sRGB). Errors name the file.
-Result<Image> readImage(const std::string& path);
+Result<Image> readImage(const std::string& path, const ReadOptions& options = {});
 
 }  // namespace vct

@@ -206,6 +206,15 @@ uint32_t readIndexComponent(const uint8_t* p, int componentType, bool /*normaliz
     }
 }
 
+// ---- files --------------------------------------------------------------------------------------
+
+// tinygltf opens a buffer or image file to learn whether it exists; a FIFO or device named by a
+// uri would block that open or never end, so only regular files exist.
+bool regularFileExists(const std::string& path, void* /*user*/) {
+    std::error_code ec;
+    return std::filesystem::is_regular_file(path, ec);
+}
+
 // ---- images -------------------------------------------------------------------------------------
 
 // tinygltf's image callback. It only keeps the encoded bytes: images are decoded later, in
@@ -254,7 +263,7 @@ DecodedImage decodeImage(const tg::Image& image) {
                                             &out.height, &out.channels, 0);
     if (pixels == nullptr) {
         const char* reason = stbi_failure_reason();
-        out.failure = reason != nullptr ? reason : "cannot be decoded";
+        out.failure = reason != nullptr ? printableReason(reason) : "cannot be decoded";
         return out;
     }
     if (out.width > 0 && out.height > 0 && out.channels >= 1 && out.channels <= 4)
@@ -371,16 +380,24 @@ class GltfLoader {
     // -- parsing --
 
     Status parse() {
+        std::error_code ec;
+        const auto status = std::filesystem::status(path_, ec);
+        if (std::filesystem::exists(status) && !std::filesystem::is_regular_file(status))
+            return Error{path_ + ": not a regular file"};  // a FIFO or device would block or never end
         std::FILE* file = std::fopen(path_.c_str(), "rb");
         if (file == nullptr) return Error{path_ + ": cannot open file"};
-        char magic[4] = {};
-        const size_t got = std::fread(magic, 1, sizeof magic, file);
-        std::fclose(file);
+        uint8_t header[20] = {};
+        const size_t got = std::fread(header, 1, sizeof header, file);
         // By content, not extension: a .gltf that is really binary (or the reverse) still loads.
-        const bool binary = got == 4 && std::memcmp(magic, "glTF", 4) == 0;
+        const bool binary = got >= 4 && std::memcmp(header, "glTF", 4) == 0;
+        Status layout = binary ? checkGlbLayout(file, header, got) : Status(Ok{});
+        std::fclose(file);
+        if (!layout) return layout;
 
         tg::TinyGLTF gltf;
         gltf.SetImageLoader(&keepEncodedImage, &model_);
+        gltf.SetFsCallbacks(
+                {&regularFileExists, &tg::ExpandFilePath, &tg::ReadWholeFile, &tg::WriteWholeFile, nullptr});
         std::string err, warnings;
         bool ok = false;
         try {
@@ -392,10 +409,56 @@ class GltfLoader {
         }
         if (!ok) {
             err = stripTrailingNewlines(err);
+            // nlohmann's syntax errors quote the input ("last read: '…'"), which can be raw bytes;
+            // its line and column say where.
+            if (const size_t lastRead = err.find("; last read:"); lastRead != std::string::npos) {
+                const size_t expected = err.find("; expected", lastRead);
+                err = err.substr(0, lastRead) + (expected != std::string::npos ? err.substr(expected) : "");
+            }
             if (err.empty()) err = "tinygltf cannot parse it";
             return Error{fmt::format("{}: {}", path_, err)};
         }
         forwardWarnings(warnings);
+        return Ok{};
+    }
+
+    /// The GLB header and chunk headers, each field named: tinygltf says only "Invalid glTF
+    /// binary." and lets the BIN chunk end up to 8 bytes past the GLB (it does not count the
+    /// chunk's own header), which reads past the end of a truncated file.
+    Status checkGlbLayout(std::FILE* file, const uint8_t* header, size_t got) const {
+        const auto word = [](const uint8_t* p) {
+            return uint64_t(p[0]) | uint64_t(p[1]) << 8 | uint64_t(p[2]) << 16 | uint64_t(p[3]) << 24;
+        };
+        if (std::fseek(file, 0, SEEK_END) != 0) return Error{path_ + ": cannot seek"};
+        const long end = std::ftell(file);
+        const uint64_t fileSize = end > 0 ? uint64_t(end) : 0;
+        if (got < 20)
+            return Error{
+                    fmt::format("{}: GLB header: the file has {} bytes, fewer than the 20 of the header "
+                                "and the JSON chunk header",
+                                path_, fileSize)};
+        const uint64_t version = word(header + 4), length = word(header + 8);
+        const uint64_t jsonLength = word(header + 12), jsonType = word(header + 16);
+        if (version != 2) return Error{fmt::format("{}: GLB header: version {}, expected 2", path_, version)};
+        if (length > fileSize)
+            return Error{fmt::format("{}: GLB header: length {} exceeds the file size {} (truncated?)", path_,
+                                     length, fileSize)};
+        if (jsonType != 0x4E4F534Au)
+            return Error{fmt::format("{}: GLB chunk 0: type 0x{:08X}, expected JSON", path_, jsonType)};
+        const uint64_t jsonEnd = 20 + jsonLength;
+        if (jsonEnd > length)
+            return Error{fmt::format("{}: GLB chunk 0 (JSON): length {} exceeds the GLB length {}", path_,
+                                     jsonLength, length)};
+        if (jsonEnd == length) return Ok{};  // no BIN chunk
+        uint8_t chunk[8] = {};
+        if (jsonEnd + 8 > length || std::fseek(file, long(jsonEnd), SEEK_SET) != 0 ||
+            std::fread(chunk, 1, sizeof chunk, file) != sizeof chunk)
+            return Error{fmt::format("{}: GLB chunk 1: its header at byte {} is cut off by the GLB length {}",
+                                     path_, jsonEnd, length)};
+        const uint64_t binLength = word(chunk);
+        if (jsonEnd + 8 + binLength > length)
+            return Error{fmt::format("{}: GLB chunk 1 (BIN): length {} at byte {} exceeds the GLB length {}",
+                                     path_, binLength, jsonEnd, length)};
         return Ok{};
     }
 

@@ -1,12 +1,17 @@
 // Wavefront OBJ + MTL through tinyobjloader. tinyobjloader reads malformed numbers as 0 and does
-// not range-check face indices, so a light pre-scan validates `v` and `f` lines first and names
-// the offending line; the loader itself then only converts.
+// not range-check face indices, so a light pre-scan validates the `v`, `vt`, `vn` and `f` lines
+// (and the numbers of the .mtl files that vct uses: Kd, Ks, Ke, Ns) first and names the offending
+// line; the loader itself then only converts.
 #include <tiny_obj_loader.h>
 
+#include <array>
 #include <charconv>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <sstream>
+#include <string_view>
 #include <unordered_map>
 
 #include <fmt/format.h>
@@ -22,6 +27,8 @@ namespace fs = std::filesystem;
 bool parseFloatToken(const char*& p, const char* end, float& out) {
     while (p < end && (*p == ' ' || *p == '\t')) ++p;
     if (p >= end) return false;
+    // from_chars takes no '+', which OBJ writers use ("v +1 +2. +3.0").
+    if (*p == '+' && end - p > 1 && *(p + 1) != '-') ++p;
     const char* start = p;
     while (p < end && *p != ' ' && *p != '\t' && *p != '\r') ++p;
     auto [ptr, ec] = std::from_chars(start, p, out);
@@ -32,16 +39,98 @@ bool parseFloatToken(const char*& p, const char* end, float& out) {
     return ec == std::errc() && ptr == p;
 }
 
-// Checks what tinyobjloader would silently accept: non-finite or unparsable vertex coordinates
-// and face indices outside the vertex lists. Returns the first problem, with its line.
-Status prescanObj(const std::string& path) {
+// One line as tinyobjloader reads it: lines end at "\n", "\r" or "\r\n" (so a file with old Mac
+// line ends is as many lines to the check as to the parser), and a NUL byte ends what it sees.
+bool getObjLine(std::istream& in, std::string& line) {
+    line.clear();
+    std::streambuf* sb = in.rdbuf();
+    for (;;) {
+        const int c = sb->sbumpc();
+        if (c == std::char_traits<char>::eof()) {
+            if (line.empty()) in.setstate(std::ios::eofbit);
+            break;
+        }
+        if (c == '\n') break;
+        if (c == '\r') {
+            if (sb->sgetc() == '\n') sb->sbumpc();
+            break;
+        }
+        line += char(c);
+    }
+    if (const size_t nul = line.find('\0'); nul != std::string::npos) line.resize(nul);
+    return !line.empty() || !in.eof();
+}
+
+// Reads up to `count` numbers of a statement (after its keyword); the first `required` must be
+// there, and every one present must be a finite number. Returns how many there were.
+Result<int> checkNumbers(const char*& p, const char* end, int required, int count, const std::string& where,
+                         const std::string& what) {
+    int i = 0;
+    for (; i < count; ++i) {
+        while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+        if (p >= end && i >= required) break;
+        float x = 0.0f;
+        const char* tok = p;
+        if (!parseFloatToken(p, end, x))
+            return Error{fmt::format("{}: {} {} is not a number ('{}')", where, what, i + 1,
+                                     std::string(tok, size_t(end - tok)))};
+        if (!std::isfinite(x)) return Error{fmt::format("{}: {} {} is not finite", where, what, i + 1)};
+    }
+    return i;
+}
+
+// Per material name: whether its Kd, Ks, Ke was given as one number, which the MTL format means
+// as grey (r = g = b) but tinyobjloader reads as (r, 0, 0).
+using GreyColours = std::map<std::string, std::array<bool, 3>>;
+
+// The material statements whose numbers vct uses (Kd, Ks, Ke, Ns): tinyobjloader reads a missing
+// or malformed number as 0, so a truncated `Kd 0.8 0.1` would silently lose its blue.
+Status prescanMtl(const std::string& path, GreyColours& greys) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) return Ok{};  // tinyobjloader warns about a missing .mtl; the default material is used
+    std::string line;
+    std::string material;
+    size_t lineNo = 0;
+    while (getObjLine(in, line)) {
+        ++lineNo;
+        const char* p = line.data();
+        const char* end = p + line.size();
+        while (p < end && (*p == ' ' || *p == '\t')) ++p;
+        const char* key = p;
+        while (p < end && *p != ' ' && *p != '\t' && *p != '\r') ++p;
+        const std::string_view keyword(key, size_t(p - key));
+        const std::string where = fmt::format("{}:{}", path, lineNo);
+        if (keyword == "newmtl" && p < end) {
+            // As tinyobjloader names it: the rest of the line, without trailing blanks.
+            material.assign(p + 1, end);
+            while (!material.empty() &&
+                   (material.back() == ' ' || material.back() == '\t' || material.back() == '\r'))
+                material.pop_back();
+        } else if (keyword == "Kd" || keyword == "Ks" || keyword == "Ke") {
+            Result<int> n = checkNumbers(p, end, 1, 3, where, std::string(keyword) + " component");
+            if (!n) return n.error();
+            if (*n == 2)
+                return Error{
+                        fmt::format("{}: {} has 2 numbers; it takes 1 (grey) or 3 (r g b)", where, keyword)};
+            if (*n == 1) greys[material][keyword == "Kd" ? 0 : keyword == "Ks" ? 1 : 2] = true;
+        } else if (keyword == "Ns") {
+            if (Result<int> n = checkNumbers(p, end, 1, 1, where, "Ns value"); !n) return n.error();
+        }
+    }
+    return Ok{};
+}
+
+// Checks what tinyobjloader would silently accept: non-finite or unparsable vertex coordinates,
+// texture coordinates and normals, face indices outside the vertex lists, and the numbers of the
+// .mtl files it names. Returns the first problem, with its file and line.
+Status prescanObj(const std::string& path, GreyColours& greys) {
     std::ifstream in(path, std::ios::binary);
     if (!in) return Error{fmt::format("{}: cannot open: {}", path, std::strerror(errno))};
     std::string line;
     size_t lineNo = 0;
     int64_t nv = 0, nt = 0, nn = 0;
     std::vector<std::pair<size_t, std::string>> faces;  // checked at the end: counts known then
-    while (std::getline(in, line)) {
+    while (getObjLine(in, line)) {
         ++lineNo;
         const char* p = line.data();
         const char* end = p + line.size();
@@ -49,21 +138,52 @@ Status prescanObj(const std::string& path) {
         if (end - p < 2) continue;
         if (p[0] == 'v' && (p[1] == ' ' || p[1] == '\t')) {
             p += 2;
-            for (int i = 0; i < 3; ++i) {
-                float x = 0.0f;
-                const char* tok = p;
-                if (!parseFloatToken(p, end, x))
-                    return Error{fmt::format("{}:{}: vertex coordinate {} is not a number ('{}')", path,
-                                             lineNo, i + 1, std::string(tok, size_t(end - tok)))};
-                if (!std::isfinite(x))
-                    return Error{
-                            fmt::format("{}:{}: vertex coordinate {} is not finite", path, lineNo, i + 1)};
-            }
+            if (Result<int> n =
+                        checkNumbers(p, end, 3, 3, fmt::format("{}:{}", path, lineNo), "vertex coordinate");
+                !n)
+                return n.error();
             ++nv;
-        } else if (p[0] == 'v' && p[1] == 't') {
+        } else if (p[0] == 'v' && p[1] == 't' && (p[2] == ' ' || p[2] == '\t')) {
+            p += 3;
+            if (Result<int> n =
+                        checkNumbers(p, end, 1, 3, fmt::format("{}:{}", path, lineNo), "texture coordinate");
+                !n)
+                return n.error();
             ++nt;
-        } else if (p[0] == 'v' && p[1] == 'n') {
+        } else if (p[0] == 'v' && p[1] == 'n' && (p[2] == ' ' || p[2] == '\t')) {
+            p += 3;
+            if (Result<int> n =
+                        checkNumbers(p, end, 3, 3, fmt::format("{}:{}", path, lineNo), "normal component");
+                !n)
+                return n.error();
             ++nn;
+        } else if (p[0] == 'v' && p[1] == 'w' && (p[2] == ' ' || p[2] == '\t')) {
+            // Skin weights "vw vertex joint weight ...", unused by vct: tinyobjloader converts each
+            // joint to int unchecked (undefined beyond the int range; found by fuzz_obj).
+            p += 3;
+            for (int k = 0;; ++k) {  // k = 0: the vertex; then joint, weight pairs
+                while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
+                if (p >= end) break;
+                float x = 0.0f;
+                if (!parseFloatToken(p, end, x) || !std::isfinite(x))
+                    return Error{
+                            fmt::format("{}:{}: vw value {} is not a finite number", path, lineNo, k + 1)};
+                if (k % 2 == 1 && !(x < 2147483648.0f))
+                    return Error{
+                            fmt::format("{}:{}: vw joint {} is not an index", path, lineNo, (k + 1) / 2)};
+            }
+        } else if (std::string_view(p, size_t(end - p)).starts_with("mtllib") && end - p > 6 &&
+                   (p[6] == ' ' || p[6] == '\t')) {
+            // tinyobjloader looks the files up beside the OBJ; a missing one is its warning.
+            std::istringstream names(std::string(p + 7, end));
+            std::string name;
+            while (names >> name) {
+                const fs::path mtl = fs::path(path).parent_path() / name;
+                std::error_code ec;
+                if (fs::is_regular_file(mtl, ec))
+                    if (Status s = prescanMtl(mtl.string(), greys); !s)
+                        return Error{fmt::format("{}:{}: mtllib {}", path, lineNo, s.error().message)};
+            }
         } else if (p[0] == 'f' && (p[1] == ' ' || p[1] == '\t')) {
             // Negative indices are relative to the lists as read so far.
             p += 2;
@@ -116,13 +236,18 @@ std::string texturePath(const fs::path& dir, std::string name) {
 }
 
 Material convertMaterial(const tinyobj::material_t& m, const fs::path& dir, Scene& scene,
-                         TextureCache& textures) {
+                         TextureCache& textures, const GreyColours& greys) {
     Material out;
     out.name = m.name;
     out.albedo = vec3(m.diffuse[0], m.diffuse[1], m.diffuse[2]);
     out.specular = vec3(m.specular[0], m.specular[1], m.specular[2]);
     out.exponent = std::max(0.0f, m.shininess);
     out.emission = vec3(m.emission[0], m.emission[1], m.emission[2]);
+    if (auto it = greys.find(m.name); it != greys.end()) {
+        if (it->second[0]) out.albedo = vec3(m.diffuse[0]);
+        if (it->second[1]) out.specular = vec3(m.specular[0]);
+        if (it->second[2]) out.emission = vec3(m.emission[0]);
+    }
     if (!m.diffuse_texname.empty())
         out.albedoTexture = textures.get(texturePath(dir, m.diffuse_texname), true);
     if (!m.emissive_texname.empty())
@@ -145,14 +270,16 @@ Material convertMaterial(const tinyobj::material_t& m, const fs::path& dir, Scen
                              m.name, bump));
         }
     }
-    for (float v : {out.albedo.x, out.albedo.y, out.albedo.z, out.specular.x, out.specular.y, out.specular.z,
-                    out.emission.x, out.emission.y, out.emission.z, out.exponent}) {
-        if (!std::isfinite(v) || v < 0.0f) {
-            out.albedo = glm::clamp(out.albedo, 0.0f, 1.0f);
-            warn(fmt::format("material '{}': negative or non-finite value replaced", m.name));
-            break;
+    // Negative light would follow from a negative value in any of them, not only in Kd.
+    bool replaced = false;
+    for (float* v : {&out.albedo.x, &out.albedo.y, &out.albedo.z, &out.specular.x, &out.specular.y,
+                     &out.specular.z, &out.emission.x, &out.emission.y, &out.emission.z, &out.exponent}) {
+        if (!std::isfinite(*v) || *v < 0.0f) {
+            *v = 0.0f;
+            replaced = true;
         }
     }
+    if (replaced) warn(fmt::format("material '{}': negative or non-finite values replaced by 0", m.name));
     return out;
 }
 
@@ -175,7 +302,8 @@ struct VertexKeyHash {
 
 Status loadObj(const std::string& path, Scene& scene, const MeshImport& import, TextureCache& textures) {
     if (!fs::is_regular_file(path)) return Error{fmt::format("{}: cannot open: no such file", path)};
-    if (Status s = prescanObj(path); !s) return s;
+    GreyColours greys;
+    if (Status s = prescanObj(path, greys); !s) return s;
 
     const fs::path dir = fs::path(path).parent_path();
     tinyobj::ObjReaderConfig config;
@@ -196,7 +324,7 @@ Status loadObj(const std::string& path, Scene& scene, const MeshImport& import, 
 
     const auto materialBase = uint32_t(scene.materials.size());
     for (const tinyobj::material_t& m : reader.GetMaterials())
-        scene.materials.push_back(convertMaterial(m, dir, scene, textures));
+        scene.materials.push_back(convertMaterial(m, dir, scene, textures, greys));
     uint32_t defaultMaterial = UINT32_MAX;
 
     Mesh mesh;
@@ -209,6 +337,19 @@ Status loadObj(const std::string& path, Scene& scene, const MeshImport& import, 
     bool anyUv = !attrib.texcoords.empty();
     const size_t nv = attrib.vertices.size() / 3;
     for (size_t i = 0; i < attrib.colors.size(); ++i) anyColor |= attrib.colors[i] != 1.0f;
+    // The prescan has checked every index by its line; this keeps a disagreement between it and
+    // tinyobjloader about what a line is from becoming an out-of-bounds read.
+    for (const tinyobj::shape_t& shape : reader.GetShapes()) {
+        for (const tinyobj::index_t& ix : shape.mesh.indices) {
+            if (ix.vertex_index < 0 || size_t(ix.vertex_index) >= nv ||
+                ix.texcoord_index >= int64_t(attrib.texcoords.size() / 2) ||
+                ix.normal_index >= int64_t(attrib.normals.size() / 3))
+                return Error{fmt::format(
+                        "{}: shape '{}': face index out of range (vertex {}, texture "
+                        "coordinate {}, normal {})",
+                        path, shape.name, ix.vertex_index + 1, ix.texcoord_index + 1, ix.normal_index + 1)};
+        }
+    }
 
     // Smooth normals for faces without `vn` but in a smoothing group: area-weighted per position.
     std::unordered_map<uint64_t, vec3> smoothNormal;  // key: (group << 32) | position index

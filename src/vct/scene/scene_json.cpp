@@ -51,6 +51,14 @@ constexpr double kMaxSpotOuterDeg = 90.0;
 // renderer traces, and larger n only risks overflow in (n+2)/(2π)·cos^n.
 constexpr double kMaxPhongExponent = 10000.0;
 
+// The renderer computes in 32-bit floats: the length of a vector beyond sqrt(FLT_MAX) ≈ 1.8e19
+// overflows, and with it every direction and area. A margin below that keeps edge vectors and
+// their sums finite.
+constexpr double kMaxWorldCoordinate = 1e18;
+// A bare model smaller than this is framed as if it had this radius: the camera distance must
+// stay well above the renderer's 1e-9 m minimum view length.
+constexpr double kMinFramingRadius = 1e-6;
+
 constexpr float kBareFovYDeg = 40.0f;
 constexpr vec3 kBareSunDirection{-0.3f, -1.0f, -0.5f};
 constexpr float kBareSunIrradiance = 3.0f;
@@ -453,8 +461,10 @@ Camera framingCamera(const Bounds& bounds) {
     const dvec3 hi(bounds.max);
     const dvec3 centre = 0.5 * (lo + hi);
     double radius = 0.5 * glm::length(hi - lo);
-    // A single point still needs a camera that is not at the target.
+    // A single point still needs a camera that is not at the target; a tiny model one that is
+    // not closer to it than 32-bit floats resolve.
     if (!(radius > 0.0)) radius = 1.0;
+    radius = std::max(radius, kMinFramingRadius);
     const double distance = radius / std::sin(0.5 * double(kBareFovYDeg) * (3.14159265358979323846 / 180.0));
     camera.target = vec3(centre);
     camera.position = vec3(centre + dvec3(0.0, 0.0, distance));
@@ -745,6 +755,26 @@ Status loadEnvironmentMap(Environment& environment, const std::string& jsonPath,
     return Ok{};
 }
 
+/// Checks that the vertices of meshes[firstMesh..] stay where 32-bit floats can compute with them,
+/// after their transforms (which can overflow even when the file's numbers are finite).
+Status checkWorldRange(const Scene& scene, size_t firstMesh, const std::string& where) {
+    for (size_t m = firstMesh; m < scene.meshes.size(); ++m) {
+        const Mesh& mesh = scene.meshes[m];
+        for (size_t v = 0; v < mesh.positions.size(); ++v) {
+            const vec3 p = vec3(mesh.worldFromObject * vec4(mesh.positions[v], 1.0f));
+            for (int c = 0; c < 3; ++c) {
+                if (!(std::abs(double(p[c])) <= kMaxWorldCoordinate)) {
+                    return Error{fmt::format(
+                            "{}: mesh '{}': vertex {} is at ({}, {}, {}) m; vct computes in 32-bit floats "
+                            "and takes coordinates up to {:g} m: scale the model down",
+                            where, mesh.name, v, p.x, p.y, p.z, kMaxWorldCoordinate)};
+                }
+            }
+        }
+    }
+    return Ok{};
+}
+
 /// Points every triangle the file produced at one new material. The file's own materials are
 /// dropped (only its meshes used them); its textures stay, because the shared TextureCache may
 /// hand them to a later file.
@@ -810,6 +840,9 @@ Result<Scene> parseOrThrow(const std::string& text, const std::string& path) {
                                         : loadObj(spec.path, scene, spec.import, textures);
         if (!status.ok())
             return Error{fmt::format("{}: {}/file: {}", path, spec.pointer, status.error().message)};
+        if (Status range = checkWorldRange(scene, firstMesh, fmt::format("{}: {}", path, spec.pointer));
+            !range)
+            return range.error();
         if (spec.material) overrideMaterial(scene, firstMesh, firstMaterial, *spec.material);
     }
     // Neither the JSON nor a glTF file had a camera: frame the scene as for a bare model. (Lights
@@ -837,7 +870,10 @@ Result<Scene> parseSceneJson(const std::string& text, const std::string& path) {
 
 Result<Scene> loadScene(const std::string& path) {
     std::error_code ec;
-    if (fs::is_directory(path, ec)) return Error{path + ": is a directory"};
+    const fs::file_status type = fs::status(path, ec);
+    if (fs::is_directory(type)) return Error{path + ": is a directory"};
+    // A FIFO or a device would block the read or never end it.
+    if (fs::exists(type) && !fs::is_regular_file(type)) return Error{path + ": not a regular file"};
     std::ifstream in(path, std::ios::binary);
     if (!in) return Error{path + ": cannot open"};
     const std::string ext = lowerExtension(path);
@@ -854,6 +890,7 @@ Result<Scene> loadScene(const std::string& path) {
         const Status status = ext == ".obj" ? loadObj(path, scene, MeshImport{}, textures)
                                             : loadGltf(path, scene, MeshImport{}, textures);
         if (!status.ok()) return status.error();
+        if (Status range = checkWorldRange(scene, 0, path); !range) return range.error();
         applyBareModelDefaults(scene);
         return scene;
     }

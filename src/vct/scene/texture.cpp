@@ -10,6 +10,8 @@
 
 #include <fmt/format.h>
 
+#include "vct/core/log.h"
+
 namespace vct {
 namespace {
 
@@ -141,7 +143,9 @@ Texture makeTexture(std::string path, int width, int height, int channels, const
 Result<Texture> loadTexture(const std::string& path, bool srgb) {
     int w = 0, h = 0, n = 0;
     stbi_uc* data = stbi_load(path.c_str(), &w, &h, &n, 0);
-    if (!data) return Error{fmt::format("'{}': cannot read image ({})", path, stbi_failure_reason())};
+    if (!data)
+        return Error{
+                fmt::format("'{}': cannot read image ({})", path, printableReason(stbi_failure_reason()))};
     if (w <= 0 || h <= 0 || n < 1 || n > 4) {
         stbi_image_free(data);
         return Error{fmt::format("'{}': unsupported image ({}x{}, {} channels)", path, w, h, n)};
