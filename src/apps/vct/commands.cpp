@@ -264,7 +264,7 @@ int runInfo(const InfoArgs& args) {
 }
 
 int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct,
-               const std::string& diffImage) {
+               const std::string& diffImage, int block) {
     auto load = [](const std::string& p) { return readImage(p); };
     Result<Image> ia = load(a), ib = load(b);
     if (!ia) return fail(ia.error().message);
@@ -286,9 +286,13 @@ int runCompare(const std::string& a, const std::string& b, const std::vector<std
         if (da->width != ia->width || da->height != ia->height || db->width != ib->width ||
             db->height != ib->height)
             return fail("--direct images must have the sizes of A and B");
-        Result<ImageMetrics> mi = compareImages(subtract(*ia, *da), subtract(*ib, *db));
+        if (block < 1 || block > std::min(ia->width, ia->height))
+            return fail(fmt::format("--block {} is outside 1..{}", block, std::min(ia->width, ia->height)));
+        Result<ImageMetrics> mi = compareImages(boxDownsample(subtract(*ia, *da), block),
+                                                boxDownsample(subtract(*ib, *db), block));
         if (!mi) return fail(mi.error().message);
         j["indirect"] = toJson(*mi);
+        if (block > 1) j["indirect"]["block"] = block;
     }
     if (!diffImage.empty()) {
         Image d = subtract(*ia, *ib);

@@ -41,6 +41,6 @@ struct InfoArgs {
 int runRender(const RenderArgs& args);
 int runInfo(const InfoArgs& args);
 int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct,
-               const std::string& diffImage);
+               const std::string& diffImage, int block = 1);
 
 }  // namespace vct::cli

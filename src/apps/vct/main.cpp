@@ -57,6 +57,10 @@ int main(int argc, char** argv) {
             ->expected(2);
     std::string diffImage;
     compare->add_option("--diff-image", diffImage, "Write |A − B| per pixel (.png or .exr)");
+    int block = 1;
+    compare->add_option("--block", block,
+                        "With --direct: compare the indirect parts as means of N×N pixel blocks (a noisy "
+                        "reference's per-pixel noise averages out)");
 
     try {
         app.parse(argc, argv);
@@ -67,7 +71,7 @@ int main(int argc, char** argv) {
     try {
         if (*render) return vct::cli::runRender(r);
         if (*info) return vct::cli::runInfo(ia);
-        if (*compare) return vct::cli::runCompare(a, b, direct, diffImage);
+        if (*compare) return vct::cli::runCompare(a, b, direct, diffImage, block);
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "vct: error: out of memory\n");
         return 2;
