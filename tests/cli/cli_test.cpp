@@ -1,6 +1,7 @@
 // End to end through the `vct` binary: exit codes (0 ok, 1 usage, 2 bad input), messages that
 // name the file and the place, and no output file left behind by a failed render.
 #include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -31,7 +32,8 @@ TEST(Cli, RendersTheBuiltInDemo) {
 
 TEST(Cli, ExrOutputIsLinearRadiance) {
     TempDir dir;
-    const auto r = runVct("render --width 16 --height 16 --voxel-res 32 --exposure 3 -o " + dir.file("a.exr"));
+    const auto r =
+            runVct("render --width 16 --height 16 --voxel-res 32 --exposure 3 -o " + dir.file("a.exr"));
     ASSERT_EQ(r.exitCode, 0) << r.err;
     const auto r2 = runVct("render --width 16 --height 16 --voxel-res 32 -o " + dir.file("b.exr"));
     ASSERT_EQ(r2.exitCode, 0) << r2.err;
@@ -102,7 +104,8 @@ TEST(Cli, BadInputExitsWithTwoAndLeavesNoFile) {
             {"compare " + dir.file("none.exr") + " " + dir.file("none2.exr"), "none.exr"},
             // The octree's pools are sized before they are allocated: a limit below the need fails.
             {"info " + dir.file("tri.obj") + " --octree --voxel-res 64 --max-memory 0.001", "--max-memory"},
-            {"render " + dir.file("tri.obj") + " --voxel-res 64 --max-memory 0.001 -o " + out, "--max-memory"},
+            {"render " + dir.file("tri.obj") + " --voxel-res 64 --max-memory 0.001 -o " + out,
+             "--max-memory"},
             {"info " + dir.file("tri.obj") + " --octree --voxel-res 48", "voxel-res"},
             {"render --mode voxels --level 12 --voxel-res 32 -o " + out, "--level"},
     };
@@ -162,6 +165,66 @@ TEST(Cli, ObjAndGltfOfTheSameGeometryAgree) {
     EXPECT_EQ(ja["triangles"], jb["triangles"]);
     EXPECT_EQ(ja["bounds"], jb["bounds"]);  // exact: the same float values
     EXPECT_EQ(ja["triangles"].get<int>(), 2);
+}
+
+// An animated scene: a point light moving across a floor under a box, the camera dollying.
+std::string animatedScene(const TempDir& dir) {
+    writeText(dir.file("floor.obj"),
+              "v -1 0 -1\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -0.2 0 -0.2\nv -0.2 0.4 -0.2\nv 0.2 0.4 -0.2\n"
+              "f 1 2 3 4\nf 5 6 7\n");
+    const std::string path = dir.file("anim.json");
+    writeText(path, R"({"camera": {"position": [0, 2, 2], "target": [0, 0, 0],
+                         "animation": {"keys": [{"t": 0}, {"t": 1, "position": [0.5, 2, 2]}]}},
+                        "lights": [{"type": "point", "position": [-0.5, 1, 0], "intensity": [2, 2, 2],
+                                    "animation": {"keys": [{"t": 0}, {"t": 1, "position": [0.5, 1, 0]}]}}],
+                        "meshes": [{"file": "floor.obj"}],
+                        "render": {"width": 24, "height": 16, "voxel_resolution": 32}})");
+    return path;
+}
+
+TEST(Cli, FramesRenderASequenceAndFrameKAloneMatchesIt) {
+    TempDir dir;
+    const std::string scene = animatedScene(dir);
+    const std::string pattern = dir.file("f_%03d.exr");
+    const auto r = runVct("render " + scene + " --frames 0:2 --fps 2 --stats-json " + dir.file("stats.json") +
+                          " -o " + pattern);
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    for (int k = 0; k <= 2; ++k) EXPECT_TRUE(fs::exists(dir.file("f_00" + std::to_string(k) + ".exr"))) << k;
+    // Per-frame stage times: the issue's stages for every frame, the octree built on frame 0 only.
+    std::ifstream in(dir.file("stats.json"));
+    const auto j = nlohmann::json::parse(in);
+    ASSERT_EQ(j["frames"].size(), 3u);
+    for (size_t k = 0; k < 3; ++k) {
+        const auto& f = j["frames"][k];
+        EXPECT_EQ(f["frame"].get<int>(), int(k));
+        for (const char* stage : {"octree", "inject", "filter", "gather"})
+            EXPECT_TRUE(f["ms"].contains(stage)) << "frame " << k << " stage " << stage;
+        EXPECT_GT(f["total_ms"].get<double>(), 0.0);
+    }
+    EXPECT_GT(j["frames"][0]["ms"]["octree"].get<double>(), 0.0);
+    EXPECT_EQ(j["frames"][1]["ms"]["octree"].get<double>(), 0.0);  // reused: the geometry is static
+    // --frame 2 renders the instant alone, from scratch: the same image as the sequence's.
+    const auto alone = runVct("render " + scene + " --frame 2 --fps 2 -o " + dir.file("alone.exr"));
+    ASSERT_EQ(alone.exitCode, 0) << alone.err;
+    const Result<Image> a = readImage(dir.file("alone.exr")), b = readImage(dir.file("f_002.exr"));
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(a->pixels, b->pixels);
+    // And the animation changes the picture between frames.
+    const Result<Image> first = readImage(dir.file("f_000.exr"));
+    ASSERT_TRUE(first.ok());
+    EXPECT_NE(first->pixels, b->pixels);
+}
+
+TEST(Cli, FramesNeedAFrameNumberPatternInTheOutputName) {
+    TempDir dir;
+    const std::string scene = animatedScene(dir);
+    const auto r = runVct("render " + scene + " --frames 0:1 -o " + dir.file("still.png"));
+    EXPECT_EQ(r.exitCode, 1);  // a usage error
+    EXPECT_NE(r.err.find("no %d pattern"), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir.file("still.png")));
+    const auto bad = runVct("render " + scene + " --frames 3:1 -o " + dir.file("f_%d.png"));
+    EXPECT_EQ(bad.exitCode, 1);
+    EXPECT_NE(bad.err.find("--frames 3:1"), std::string::npos) << bad.err;
 }
 
 }  // namespace

@@ -76,8 +76,9 @@ TEST(NumericGuards, EveryModeWritesFiniteNonNegativePixels) {
     EXPECT_EQ(png->width, 32);  // the scene's render block
 }
 
-// Only zero-area triangles: the path tracer and direct light render the sky; the octree modes have
-// no surface to voxelize and say so (exit 2, a clear message, no file) rather than crash or lie.
+// Only zero-area triangles: every mode but the voxel debug view renders the sky (vct and ao build
+// no octree: nothing to voxelize, so no cones, AO 1); the voxel view has no voxels to show and
+// says so (exit 2, a clear message, no file) rather than crash or lie.
 TEST(NumericGuards, OnlyDegenerateTrianglesRenderOrFailClearly) {
     const std::string scene = shellQuote((kData / "malformed/obj/only_degenerate.obj").string());
     TempDir dir;
@@ -86,9 +87,7 @@ TEST(NumericGuards, OnlyDegenerateTrianglesRenderOrFailClearly) {
         const std::string out = dir.file(std::string(mode) + ".exr");
         const auto r = runVct("render " + scene + " --width 32 --height 24 --voxel-res 32 --spp 4 --mode " +
                               mode + " -o " + out);
-        const bool octreeMode =
-                std::string(mode) == "vct" || std::string(mode) == "ao" || std::string(mode) == "voxels";
-        if (octreeMode) {
+        if (std::string(mode) == "voxels") {
             EXPECT_EQ(r.exitCode, 2) << r.err;
             EXPECT_NE(r.err.find("no surface inside the voxel region"), std::string::npos) << r.err;
             EXPECT_FALSE(fs::exists(out));
@@ -100,8 +99,9 @@ TEST(NumericGuards, OnlyDegenerateTrianglesRenderOrFailClearly) {
         std::string first;
         EXPECT_EQ(badPixels(*image, first), 0u) << first;
         // Nothing but sky: every pixel sees the constant 0.3 W/(m²·sr) of a bare model's sky
-        // (tolerance: float rounding of the environment lookup).
-        for (const vec3& p : image->pixels) EXPECT_NEAR(p.y, 0.3f, 1e-5f);
+        // (tolerance: float rounding of the environment lookup); AO: open, 1.
+        const float expected = std::string(mode) == "ao" ? 1.0f : 0.3f;
+        for (const vec3& p : image->pixels) EXPECT_NEAR(p.y, expected, 1e-5f);
     }
 }
 

@@ -790,5 +790,68 @@ TEST(SceneJson, BareModelDefaultsFrameTheBoundingSphere) {
     expectFloatEq(mapped.environment.radiance, vec3(0.0f), "a map is not black");
 }
 
+TEST(SceneJson, AnimationOfMeshesLightsAndCamera) {
+    const TempDir dir;
+    Result<Scene> scene = dir.parse(R"({
+        "camera": {"position": [0, 0, 5], "target": [0, 0, 0],
+                   "animation": {"keys": [{"t": 0}, {"t": 2, "position": [0, 2, 5]}]}},
+        "lights": [{"type": "point", "position": [0, 3, 0], "intensity": [1, 1, 1],
+                    "animation": {"keys": [{"t": 0, "intensity": [0, 0, 0]}, {"t": 1}], "loop": true}}],
+        "meshes": [{"file": "axes.obj", "translate": [0, 1, 0], "scale": 2, "dynamic": true,
+                    "animation": {"keys": [{"t": 0}, {"t": 1, "translate": [4, 1, 0], "rotate_deg": [0, 0, 90]}]}},
+                   {"file": "tri.obj"}]})");
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    ASSERT_EQ(scene->meshes.size(), 2u);
+    const Mesh& m = scene->meshes[0];
+    ASSERT_TRUE(m.animation);
+    EXPECT_TRUE(m.dynamic);
+    EXPECT_FALSE(scene->meshes[1].animation);
+    // At load (t = 0, the first key has no channels): the mesh's own placement.
+    expectFloatEq(transformPoint(m.worldFromObject, vec3(1, 0, 0)), vec3(2, 1, 0), "t = 0");
+    Scene at = *scene;
+    applyAnimation(*scene, 1.0f, at);
+    // t = 1: +X turned to +Y by the quarter turn about Z, scaled 2, then moved to (4, 1, 0).
+    expectNear(transformPoint(at.meshes[0].worldFromObject, vec3(1, 0, 0)), vec3(4, 3, 0),
+               kComputedTolerance * 8, "t = 1");
+    applyAnimation(*scene, 1.0f, at);
+    expectNear(at.camera.position, vec3(0, 1, 5), kComputedTolerance, "camera t = 1");
+    // The light loops over [0, 1]: t = 1.25 is t = 0.25 of its ramp from 0 to its own intensity.
+    applyAnimation(*scene, 1.25f, at);
+    expectNear(at.lights[0].intensity, vec3(0.25f), kComputedTolerance, "light t = 1.25");
+    // The voxel region's bounds cover the path (x up to 4, y up to 1 + 2).
+    const Bounds b = animatedWorldBounds(*scene);
+    EXPECT_GE(b.max.x, 4.0f);
+    EXPECT_GE(b.max.y, 3.0f - kComputedTolerance);
+}
+
+TEST(SceneJson, AnimationErrorsNameTheirPointer) {
+    const std::vector<std::pair<std::string, std::string>> cases = {
+            {R"({"meshes": [{"file": "tri.obj", "animation": {"keys": [{"t": 0}]}}]})",
+             "scene.json: /meshes/0/animation: animates a mesh that is not dynamic: add \"dynamic\": true "
+             "(dynamic meshes are voxelized every frame)"},
+            {R"({"meshes": [{"file": "tri.obj", "dynamic": true, "animation": {"keys": [{"t": 1}, {"t": 1}]}}]})",
+             "scene.json: /meshes/0/animation/keys/1/t: 1 is not after the previous key's t 1"},
+            {R"({"meshes": [{"file": "tri.obj", "dynamic": true, "animation": {"keys": []}}]})",
+             "scene.json: /meshes/0/animation/keys: has no keys"},
+            {R"({"meshes": [{"file": "tri.obj", "dynamic": true, "animation": {"keys": [{"translate": [0, 0, 0]}]}}]})",
+             "scene.json: /meshes/0/animation/keys/0: missing key \"t\" (seconds)"},
+            {R"({"meshes": [{"file": "tri.obj", "dynamic": true, "animation": {"keys": [{"t": 0, "scale": 0}]}}]})",
+             "scene.json: /meshes/0/animation/keys/0/scale: 0 is not positive"},
+            // A channel of another owner is an unknown key.
+            {withMesh(R"("lights": [{"type": "point", "position": [0, 0, 0], "intensity": [1, 1, 1],
+                                    "animation": {"keys": [{"t": 0, "direction": [0, -1, 0]}]}}])"),
+             "scene.json: /lights/0/animation/keys/0/direction: unknown key"},
+            {withMesh(R"("camera": {"position": [0, 0, 5], "target": [0, 0, 0],
+                                    "animation": {"keys": [{"t": 0}, {"t": 1, "position": [0, 0, 0]}]}})"),
+             "scene.json: /camera/animation/keys/1: puts the camera target at its position"},
+            {withMesh(R"("camera": {"position": [0, 0, 5], "target": [0, 0, 0],
+                                    "animation": {"keys": [{"t": 0, "target": [0, 9, 5]}]}})"),
+             "scene.json: /camera/animation/keys/0: makes the view direction parallel to up"},
+            {withMesh(R"("camera": {"position": [0, 0, 5], "animation": {"loop": 1, "keys": [{"t": 0}]}})"),
+             "scene.json: /camera/animation/loop: expected true or false, got a number"},
+    };
+    for (const auto& [text, expected] : cases) EXPECT_EQ(errorOf(text), expected) << text;
+}
+
 }  // namespace
 }  // namespace vct

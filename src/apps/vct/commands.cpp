@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include <fmt/format.h>
@@ -22,6 +23,35 @@ using nlohmann::json;
 int fail(const std::string& message) {
     std::fprintf(stderr, "vct: error: %s\n", message.c_str());
     return 2;
+}
+
+int usage(const std::string& message) {
+    std::fprintf(stderr, "vct: usage error: %s\n", message.c_str());
+    return 1;
+}
+
+// Written to a temporary file beside the target, then renamed: never a half-written file.
+Status writeTextFile(const std::string& path, const std::string& text) {
+    const fs::path parent = fs::path(path).parent_path();
+    std::error_code ec;
+    if (!parent.empty()) fs::create_directories(parent, ec);
+    const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
+    {
+        std::ofstream out(tmp, std::ios::binary);
+        out << text;
+        out.flush();
+        if (!out) {
+            out.close();
+            fs::remove(tmp, ec);
+            return Error{fmt::format("{}: cannot write", path)};
+        }
+    }
+    fs::rename(tmp, path, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        return Error{fmt::format("{}: cannot write ({})", path, ec.message())};
+    }
+    return Ok{};
 }
 
 std::string lowerExtension(const std::string& path) {
@@ -93,6 +123,43 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
               {"per_attribute", attributes}}},
             {"dense_bytes", dense},
             {"ms", {{"voxelize", t.voxelizeMs}, {"build", t.buildMs}, {"filter", t.filterMs}}}};
+}
+
+// The one printf-style integer conversion of an output name ("%d", "%04d"), as [begin, end) and
+// its zero-padded width; nullopt when there is none.
+struct FramePattern {
+    size_t begin = 0, end = 0;
+    int width = 0;
+};
+std::optional<FramePattern> findFramePattern(const std::string& name) {
+    for (size_t i = name.find('%'); i != std::string::npos; i = name.find('%', i + 1)) {
+        size_t j = i + 1;
+        int width = 0;
+        while (j < name.size() && std::isdigit(static_cast<unsigned char>(name[j])) && width < 100)
+            width = width * 10 + (name[j++] - '0');
+        if (j < name.size() && name[j] == 'd') return FramePattern{i, j + 1, width};
+    }
+    return std::nullopt;
+}
+
+std::string frameName(const std::string& name, const FramePattern& p, int frame) {
+    return name.substr(0, p.begin) + fmt::format("{:0{}d}", frame, p.width) + name.substr(p.end);
+}
+
+// One frame's record of --stats-json: the stages as named in the code, plus the issue's
+// aggregates: octree (voxelize + build; 0 when the frame reused the octree) and gather (the
+// per-pixel cones: diffuse + glossy, or AO).
+json frameStatsJson(int frame, const RenderStats& stats) {
+    json ms = json::object();
+    double octree = 0.0, gather = 0.0;
+    for (const auto& [stage, v] : stats.stageMs) {
+        ms[stage] = v;
+        if (stage == "voxelize" || stage == "build") octree += v;
+        if (stage == "gather_diffuse" || stage == "gather_glossy" || stage == "ao") gather += v;
+    }
+    ms["octree"] = octree;
+    ms["gather"] = gather;
+    return {{"frame", frame}, {"ms", ms}, {"total_ms", stats.seconds * 1e3}};
 }
 
 }  // namespace
@@ -168,24 +235,79 @@ int runRender(const RenderArgs& args) {
     options.seed = args.seed;
     options.timeLimitS = args.timeLimit;
     options.progress = true;
-    RenderStats stats;
-    Result<Image> image = renderImage(scene, options, &stats);
-    if (!image)
-        return fail((args.scene.empty() ? std::string("built-in scene") : args.scene) + ": " +
-                    image.error().message);
+    const std::string sceneName = args.scene.empty() ? std::string("built-in scene") : args.scene;
 
+    // Which instants: one still (t = 0, or frame K at K / fps) or a sequence.
+    const std::optional<FramePattern> pattern = findFramePattern(output);
+    if (!(args.fps > 0.0) || !std::isfinite(args.fps))
+        return fail(fmt::format("--fps {} is not positive", args.fps));
+    if (!args.frames.empty() && args.frame) return usage("--frames and --frame exclude each other");
+    FrameRange range;
+    range.fps = args.fps;
+    if (!args.frames.empty()) {
+        int a = 0, b = 0;
+        char colon = 0, rest = 0;
+        if (std::sscanf(args.frames.c_str(), "%d%c%d%c", &a, &colon, &b, &rest) != 3 || colon != ':')
+            return usage(fmt::format("--frames {}: expected A:B, two frame numbers", args.frames));
+        if (a < 0 || b < a || b - a > 1000000)
+            return usage(
+                    fmt::format("--frames {}: need 0 <= A <= B (at most a million frames)", args.frames));
+        if (!pattern)
+            return usage(
+                    fmt::format("--frames: the output name {} has no %d pattern for the frame number "
+                                "(e.g. out/frame_%04d.png)",
+                                output));
+        range.first = a;
+        range.last = b;
+    } else if (args.frame) {
+        if (*args.frame < 0) return usage(fmt::format("--frame {} is negative", *args.frame));
+        range.first = range.last = *args.frame;
+    }
+    const bool sequence = !args.frames.empty();
     const fs::path parent = fs::path(output).parent_path();
     std::error_code ec;
     if (!parent.empty()) fs::create_directories(parent, ec);
-    if (Status s = writeImage(output, *image, WriteOptions{.exposureEv = args.exposure}); !s)
-        return fail(s.error().message);
-    if (args.stats)
-        for (const auto& [stage, ms] : stats.stageMs) std::printf("vct: %-20s %9.1f ms\n", stage.c_str(), ms);
-    std::string rate;
-    if (stats.rays > 0 && stats.seconds > 0.0)
-        rate = fmt::format(", {:.2f} Mrays/s", double(stats.rays) / stats.seconds * 1e-6);
-    std::printf("vct: wrote %s (%dx%d, %s, %d spp, %.2f s%s)\n", output.c_str(), rs.width, rs.height,
-                args.mode.c_str(), stats.samplesPerPixel, stats.seconds, rate.c_str());
+
+    json frames = json::array();
+    auto writeFrame = [&](int frame, const Image& image, const RenderStats& stats) -> Status {
+        const std::string name =
+                pattern && (sequence || args.frame) ? frameName(output, *pattern, frame) : output;
+        if (Status s = writeImage(name, image, WriteOptions{.exposureEv = args.exposure}); !s) return s;
+        if (args.stats) {
+            if (sequence) std::printf("vct: frame %d\n", frame);
+            for (const auto& [stage, ms] : stats.stageMs)
+                std::printf("vct: %-20s %9.1f ms\n", stage.c_str(), ms);
+        }
+        std::string rate;
+        if (stats.rays > 0 && stats.seconds > 0.0)
+            rate = fmt::format(", {:.2f} Mrays/s", double(stats.rays) / stats.seconds * 1e-6);
+        std::printf("vct: wrote %s (%dx%d, %s, %d spp, %.2f s%s)\n", name.c_str(), rs.width, rs.height,
+                    args.mode.c_str(), stats.samplesPerPixel, stats.seconds, rate.c_str());
+        std::fflush(stdout);
+        frames.push_back(frameStatsJson(frame, stats));
+        return Ok{};
+    };
+    if (sequence) {
+        options.progress = false;
+        if (Status s = renderFrames(scene, options, range, writeFrame); !s)
+            return fail(sceneName + ": " + s.error().message);
+    } else {
+        Scene at;
+        const Scene* still = &scene;
+        if (args.frame) {
+            // From scratch, for the instant alone (a sequence's frame K gives the same image).
+            sceneAtTime(scene, double(*args.frame) / args.fps, at);
+            still = &at;
+        }
+        RenderStats stats;
+        Result<Image> image = renderImage(*still, options, &stats);
+        if (!image) return fail(sceneName + ": " + image.error().message);
+        if (Status s = writeFrame(range.first, *image, stats); !s) return fail(s.error().message);
+    }
+    if (!args.statsJson.empty()) {
+        const std::string text = json{{"frames", frames}}.dump(2) + "\n";
+        if (Status s = writeTextFile(args.statsJson, text); !s) return fail(s.error().message);
+    }
     return 0;
 }
 

@@ -28,6 +28,12 @@ struct RenderArgs {
     std::optional<int> diffuseCones;     // default: the scene's, else RenderOptions'
     std::optional<float> coneApertureDeg, stepFactor, maxDistance, aoStrength;
     bool stats = false;
+    // Animation (docs/scene-format.md): --frames A:B renders frames A..B into an output name with a
+    // %d pattern (frame K is the instant K / fps); --frame K renders frame K alone, from scratch.
+    std::string frames;
+    std::optional<int> frame;
+    double fps = 24.0;
+    std::string statsJson;  // per-frame stage times as JSON
 };
 
 struct InfoArgs {

@@ -39,6 +39,12 @@ int main(int argc, char** argv) {
     render->add_option("--ao-strength", r.aoStrength,
                        "vct: 0..1, darken indirect diffuse light by AO (default 0)");
     render->add_flag("--stats", r.stats, "Print milliseconds per stage");
+    render->add_option("--stats-json", r.statsJson, "Write per-frame milliseconds per stage as JSON");
+    render->add_option("--frames", r.frames,
+                       "A:B: render frames A..B of the animation (frame K at t = K / fps) to an output "
+                       "name with a %d pattern, e.g. out/frame_%04d.png");
+    render->add_option("--frame", r.frame, "Render frame K of the animation alone (t = K / fps)");
+    render->add_option("--fps", r.fps, "Frames per second of --frames / --frame (default 24)");
 
     vct::cli::InfoArgs ia;
     CLI::App* info = app.add_subcommand("info", "Print facts about a scene as JSON");

@@ -159,6 +159,16 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     Voxelization voxels = voxelize(scene, *grid);
     times["voxelize"] = msSince(t0);
     t0 = Clock::now();
+    if (voxels.cells.empty()) {
+        // Nothing to voxelize (no surface, or only zero-area triangles): no octree, no cones;
+        // the frame is the direct light (the sky) alone, and AO is open everywhere.
+        if (timesOut)
+            for (const auto& [stage, ms] : times) (*timesOut)[stage] += ms;
+        Octree none;
+        none.grid = *grid;
+        return VctState{
+                .options = options, .grid = *grid, .voxels = std::move(voxels), .octree = std::move(none)};
+    }
     OctreeOptions oo;
     oo.anisotropic = options.cones.anisotropic;
     oo.maxBytes = options.maxMemoryBytes;
@@ -187,7 +197,8 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
     auto t0 = Clock::now();
 
     state.refilteredNodes = 0;
-    if (!options.aoOnly && options.bounces >= 1) {
+    const bool haveOctree = !octree.nodes.empty();
+    if (haveOctree && !options.aoOnly && options.bounces >= 1) {
         t0 = Clock::now();
         InjectionOptions io;
         io.seed = options.seed;
@@ -248,8 +259,9 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                         }
                         const SurfacePoint& sp = gs.surface;
                         const vec3 p = state.grid.voxelFromWorld(sp.position);
-                        const bool diffuse = options.aoOnly || maxComponent(sp.albedo) > 0.0f ||
-                                             options.cones.aoStrength > 0.0f;
+                        const bool diffuse =
+                                haveOctree && (options.aoOnly || maxComponent(sp.albedo) > 0.0f ||
+                                               options.cones.aoStrength > 0.0f);
                         GatherResult gr;
                         if (diffuse) gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
                         const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
@@ -259,7 +271,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                         }
                         vec3 indirect =
                                 sp.albedo * gr.radiance * (1.0f + options.cones.aoStrength * (ao - 1.0f));
-                        if (maxComponent(sp.specular) > 0.0f) {
+                        if (haveOctree && maxComponent(sp.specular) > 0.0f) {
                             const auto gt = Clock::now();
                             const vec3 wo = -gs.viewDir;
                             const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);

@@ -70,7 +70,9 @@ struct VctState {
     uint32_t refilteredNodes = 0;  // inner nodes the last frame re-filtered (all nodes: a full filter)
 };
 
-/// Voxelize → octree build → leaf bricks → filter (the geometry). Errors: the voxel region, the
+/// Voxelize → octree build → leaf bricks → filter (the geometry). A scene with no surface in the
+/// voxel region (only zero-area triangles) gets an empty octree (no nodes): its frames are the
+/// direct light alone and AO 1. Errors: the voxel region, the
 /// memory limit. Adds its stage times to `times`: voxelize, build (structure, leaf bricks and the
 /// filtering of the geometry).
 Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, StageTimes* times = nullptr);

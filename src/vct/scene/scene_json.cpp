@@ -408,46 +408,75 @@ std::string resolve(const std::string& jsonPath, const std::string& file) {
     return base.empty() ? file : (base / fs::path(file)).string();
 }
 
-// ---- transforms ------------------------------------------------------------------------------
+// ---- animation -------------------------------------------------------------------------------
 
-/// sin and cos of an angle in degrees, exact at multiples of 90° so that axis-aligned rotations
-/// produce exact 0 and ±1 matrix entries.
-void sinCosDeg(double deg, double& s, double& c) {
-    const double reduced = std::fmod(deg, 360.0);
-    const double quarter = reduced / 90.0;
-    if (quarter == std::floor(quarter)) {
-        const int k = (int(quarter) % 4 + 4) % 4;
-        constexpr double kSin[4] = {0.0, 1.0, 0.0, -1.0};
-        s = kSin[k];
-        c = kSin[(k + 1) % 4];
-        return;
+enum class Animated { Mesh, Camera, DirectionalLight, PointLight, SpotLight };
+
+/// A positive scale: a number (uniform) or 3 numbers. Positive only: zero collapses the mesh (and
+/// its normal matrix), and a mirroring scale would flip the handedness of tangent frames that the
+/// loaders do not account for.
+vec3 positiveScale(const Json& v, const std::string& p) {
+    if (v.is_number()) {
+        const vec3 scale(floatNumber(v, p));
+        if (!(scale.x > 0.0f)) fail(p, fmt::format("{} is not positive", show(v)));
+        return scale;
     }
-    const double radians = reduced * (3.14159265358979323846 / 180.0);
-    s = std::sin(radians);
-    c = std::cos(radians);
+    if (!v.is_array())
+        fail(p, fmt::format("expected a number or an array of 3 numbers, got {}", typeName(v)));
+    const vec3 scale = floatVector(v, p);
+    for (size_t i = 0; i < 3; ++i)
+        if (!(scale[int(i)] > 0.0f)) fail(child(p, i), fmt::format("{} is not positive", show(v[i])));
+    return scale;
 }
 
-/// R = Rz·Ry·Rx: about the fixed X axis first, then Y, then Z (right-handed, counter-clockwise
-/// looking down the axis towards the origin).
-dmat3 rotationXyz(dvec3 deg) {
-    double sx, cx, sy, cy, sz, cz;
-    sinCosDeg(deg.x, sx, cx);
-    sinCosDeg(deg.y, sy, cy);
-    sinCosDeg(deg.z, sz, cz);
-    // glm matrices are built from columns.
-    const dmat3 rx(dvec3(1, 0, 0), dvec3(0, cx, sx), dvec3(0, -sx, cx));
-    const dmat3 ry(dvec3(cy, 0, -sy), dvec3(0, 1, 0), dvec3(sy, 0, cy));
-    const dmat3 rz(dvec3(cz, sz, 0), dvec3(-sz, cz, 0), dvec3(0, 0, 1));
-    return rz * ry * rx;
-}
-
-/// worldFromFile = T·R·S.
-mat4 worldFromFile(vec3 translate, dvec3 rotateDeg, vec3 scale) {
-    const dmat3 r = rotationXyz(rotateDeg);
-    mat4 m(1.0f);
-    for (int col = 0; col < 3; ++col) m[col] = vec4(vec3(r[col] * double(scale[col])), 0.0f);
-    m[3] = vec4(translate, 1.0f);
-    return m;
+/// {"keys": [{"t": s, channels...}, ...], "loop": false}; the channels that `what` may animate.
+std::shared_ptr<const Animation> parseAnimation(const Json& j, const std::string& pointer, Animated what) {
+    checkKeys(j, pointer, {"keys", "loop"});
+    auto a = std::make_shared<Animation>();
+    if (const Json* v = find(j, "loop")) a->loop = boolean(*v, child(pointer, "loop"));
+    const Json* keys = find(j, "keys");
+    const std::string keysPointer = child(pointer, "keys");
+    if (!keys) fail(pointer, "missing key \"keys\"");
+    if (!keys->is_array()) fail(keysPointer, fmt::format("expected an array, got {}", typeName(*keys)));
+    if (keys->empty()) fail(keysPointer, "has no keys");
+    for (size_t i = 0; i < keys->size(); ++i) {
+        const Json& k = (*keys)[i];
+        const std::string kp = child(keysPointer, i);
+        switch (what) {
+            case Animated::Mesh:
+                checkKeys(k, kp, {"t", "translate", "rotate_deg", "scale"});
+                break;
+            case Animated::Camera:
+                checkKeys(k, kp, {"t", "position", "target"});
+                break;
+            case Animated::DirectionalLight:
+                checkKeys(k, kp, {"t", "direction", "irradiance"});
+                break;
+            case Animated::PointLight:
+                checkKeys(k, kp, {"t", "position", "intensity"});
+                break;
+            case Animated::SpotLight:
+                checkKeys(k, kp, {"t", "position", "direction", "intensity"});
+                break;
+        }
+        AnimationKey key;
+        const Json* t = find(k, "t");
+        if (!t) fail(kp, "missing key \"t\" (seconds)");
+        key.t = floatNumber(*t, child(kp, "t"));
+        if (!a->keys.empty() && !(key.t > a->keys.back().t))
+            fail(child(kp, "t"),
+                 fmt::format("{} is not after the previous key's t {}", show(*t), a->keys.back().t));
+        if (const Json* v = find(k, "translate")) key.translate = floatVector(*v, child(kp, "translate"));
+        if (const Json* v = find(k, "rotate_deg")) key.rotateDeg = floatVector(*v, child(kp, "rotate_deg"));
+        if (const Json* v = find(k, "scale")) key.scale = positiveScale(*v, child(kp, "scale"));
+        if (const Json* v = find(k, "position")) key.position = floatVector(*v, child(kp, "position"));
+        if (const Json* v = find(k, "target")) key.target = floatVector(*v, child(kp, "target"));
+        if (const Json* v = find(k, "direction")) key.direction = direction(*v, child(kp, "direction"));
+        if (const Json* v = find(k, "intensity")) key.intensity = colour(*v, child(kp, "intensity"));
+        if (const Json* v = find(k, "irradiance")) key.irradiance = colour(*v, child(kp, "irradiance"));
+        a->keys.push_back(key);
+    }
+    return a;
 }
 
 /// On the +Z side of the bounds' centre, looking at it, with the bounding sphere (radius = half
@@ -479,6 +508,8 @@ struct MeshSpec {
     bool gltf = false;
     MeshImport import;
     std::optional<Material> material;
+    Placement placement;                         // translate, rotate_deg, scale
+    std::shared_ptr<const Animation> animation;  // null: static
 };
 
 struct EnvironmentSpec {
@@ -487,7 +518,7 @@ struct EnvironmentSpec {
 };
 
 Camera parseCamera(const Json& j, const std::string& pointer) {
-    checkKeys(j, pointer, {"position", "target", "up", "fov_y_deg"});
+    checkKeys(j, pointer, {"position", "target", "up", "fov_y_deg", "animation"});
     Camera camera;
     if (const Json* v = find(j, "position")) camera.position = floatVector(*v, child(pointer, "position"));
     if (const Json* v = find(j, "target")) camera.target = floatVector(*v, child(pointer, "target"));
@@ -510,6 +541,20 @@ Camera parseCamera(const Json& j, const std::string& pointer) {
         fail(child(pointer, "up"), "is parallel to the view direction (target - position)");
     }
     camera.up = vec3(glm::normalize(up));
+    if (const Json* v = find(j, "animation")) {
+        const std::string p = child(pointer, "animation");
+        camera.animation = parseAnimation(*v, p, Animated::Camera);
+        // Every key must leave the camera an orientation.
+        for (size_t i = 0; i < camera.animation->keys.size(); ++i) {
+            const AnimationKey& k = camera.animation->keys[i];
+            const dvec3 d =
+                    dvec3(k.target.value_or(camera.target)) - dvec3(k.position.value_or(camera.position));
+            const std::string kp = child(child(p, "keys"), i);
+            if (glm::length(d) == 0.0) fail(kp, "puts the camera target at its position");
+            if (glm::length(glm::cross(glm::normalize(d), up / glm::length(up))) < 1e-9)
+                fail(kp, "makes the view direction parallel to up");
+        }
+    }
     return camera;
 }
 
@@ -545,17 +590,18 @@ Light parseLight(const Json& j, const std::string& pointer) {
     };
     Light light;
     if (name == "directional") {
-        checkKeys(j, pointer, {"type", "direction", "irradiance"});
+        checkKeys(j, pointer, {"type", "direction", "irradiance", "animation"});
         light.type = LightType::Directional;
         light.direction = direction(require("direction"), child(pointer, "direction"));
         light.irradiance = colour(require("irradiance"), child(pointer, "irradiance"));
     } else if (name == "point") {
-        checkKeys(j, pointer, {"type", "position", "intensity"});
+        checkKeys(j, pointer, {"type", "position", "intensity", "animation"});
         light.type = LightType::Point;
         light.position = floatVector(require("position"), child(pointer, "position"));
         light.intensity = colour(require("intensity"), child(pointer, "intensity"));
     } else if (name == "spot") {
-        checkKeys(j, pointer, {"type", "position", "direction", "intensity", "inner_deg", "outer_deg"});
+        checkKeys(j, pointer,
+                  {"type", "position", "direction", "intensity", "inner_deg", "outer_deg", "animation"});
         light.type = LightType::Spot;
         light.position = floatVector(require("position"), child(pointer, "position"));
         light.direction = direction(require("direction"), child(pointer, "direction"));
@@ -581,6 +627,12 @@ Light parseLight(const Json& j, const std::string& pointer) {
     } else {
         fail(typePointer, fmt::format("unknown light type \"{}\" (expected directional, point or spot)",
                                       escapePointerToken(name)));
+    }
+    if (const Json* v = find(j, "animation")) {
+        const Animated what = light.type == LightType::Directional ? Animated::DirectionalLight
+                              : light.type == LightType::Point     ? Animated::PointLight
+                                                                   : Animated::SpotLight;
+        light.animation = parseAnimation(*v, child(pointer, "animation"), what);
     }
     return light;
 }
@@ -608,7 +660,7 @@ Material parseMaterial(const Json& j, const std::string& pointer, const std::str
 }
 
 MeshSpec parseMesh(const Json& j, const std::string& pointer, const std::string& jsonPath) {
-    checkKeys(j, pointer, {"file", "translate", "rotate_deg", "scale", "dynamic", "material"});
+    checkKeys(j, pointer, {"file", "translate", "rotate_deg", "scale", "dynamic", "material", "animation"});
     MeshSpec spec;
     spec.pointer = pointer;
     const Json* file = find(j, "file");
@@ -624,30 +676,24 @@ MeshSpec parseMesh(const Json& j, const std::string& pointer, const std::string&
     }
     spec.path = resolve(jsonPath, name);
 
-    vec3 translate(0.0f);
-    dvec3 rotateDeg(0.0);
-    vec3 scale(1.0f);
-    if (const Json* v = find(j, "translate")) translate = floatVector(*v, child(pointer, "translate"));
-    if (const Json* v = find(j, "rotate_deg")) rotateDeg = doubleVector(*v, child(pointer, "rotate_deg"));
-    if (const Json* v = find(j, "scale")) {
-        // Positive only: zero collapses the mesh (and its normal matrix), and a mirroring scale
-        // would flip the handedness of tangent frames that the loaders do not account for.
-        const std::string p = child(pointer, "scale");
-        if (v->is_number()) {
-            scale = vec3(floatNumber(*v, p));
-            if (!(scale.x > 0.0f)) fail(p, fmt::format("{} is not positive", show(*v)));
-        } else if (v->is_array()) {
-            scale = floatVector(*v, p);
-            for (size_t i = 0; i < 3; ++i) {
-                if (!(scale[int(i)] > 0.0f))
-                    fail(child(p, i), fmt::format("{} is not positive", show((*v)[i])));
-            }
-        } else {
-            fail(p, fmt::format("expected a number or an array of 3 numbers, got {}", typeName(*v)));
-        }
-    }
-    spec.import.worldFromFile = worldFromFile(translate, rotateDeg, scale);
+    Placement& placement = spec.placement;
+    if (const Json* v = find(j, "translate"))
+        placement.translate = floatVector(*v, child(pointer, "translate"));
+    if (const Json* v = find(j, "rotate_deg"))
+        placement.rotateDeg = floatVector(*v, child(pointer, "rotate_deg"));
+    if (const Json* v = find(j, "scale")) placement.scale = positiveScale(*v, child(pointer, "scale"));
     if (const Json* v = find(j, "dynamic")) spec.import.dynamic = boolean(*v, child(pointer, "dynamic"));
+    if (const Json* v = find(j, "animation")) {
+        const std::string p = child(pointer, "animation");
+        if (!spec.import.dynamic)
+            fail(p,
+                 "animates a mesh that is not dynamic: add \"dynamic\": true (dynamic meshes are "
+                 "voxelized every frame)");
+        spec.animation = parseAnimation(*v, p, Animated::Mesh);
+    }
+    // An animated mesh's file transforms are kept apart (placement.fileFromObject), the placement
+    // applied per instant; a static one's are folded into worldFromObject here.
+    spec.import.worldFromFile = spec.animation ? mat4(1.0f) : placementMatrix(placement);
     if (const Json* v = find(j, "material")) {
         const std::string p = child(pointer, "material");
         spec.material = parseMaterial(*v, p, jsonPath + ":" + p);
@@ -840,6 +886,14 @@ Result<Scene> parseOrThrow(const std::string& text, const std::string& path) {
                                         : loadObj(spec.path, scene, spec.import, textures);
         if (!status.ok())
             return Error{fmt::format("{}: {}/file: {}", path, spec.pointer, status.error().message)};
+        for (size_t m = firstMesh; m < scene.meshes.size(); ++m) {
+            Mesh& mesh = scene.meshes[m];
+            mesh.placement = spec.placement;
+            if (!spec.animation) continue;
+            mesh.placement.fileFromObject = mesh.worldFromObject;
+            mesh.worldFromObject = placementMatrix(mesh.placement);
+            mesh.animation = spec.animation;
+        }
         if (Status range = checkWorldRange(scene, firstMesh, fmt::format("{}: {}", path, spec.pointer));
             !range)
             return range.error();
