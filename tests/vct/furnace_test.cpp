@@ -5,14 +5,10 @@
 //       sees only the enclosure, L = Le·Σ_{k≤B+1} ρ^k with B bounces.
 // For a fixed seed the direct part (exact sampling, render/direct.h) is the same image at every B,
 // so vct(B) − vct(0) isolates exactly what the cones add.
-//
-// Tests that show a defect of src/ measure and print it, assert what holds today (so that it does
-// not get worse unnoticed), then skip with a message naming the defect while it is there.
+
 #include <gtest/gtest.h>
 
 #include <cstdio>
-
-#include <fmt/format.h>
 
 #include "support/test_scenes.h"
 #include "vct/image/image.h"
@@ -133,6 +129,9 @@ TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
                     double(m.x / expected - 1.0f), double(m.x - m0.x), double(conePart), double(coneRatio));
             // The cones never add energy that is not there: the total stays ≤ the exact (+1% noise).
             EXPECT_LT(m.x, expected * 1.01f) << "B " << bounces;
+            // The analytic value Le·Σ_{k≤B+1} ρ^k: measured −1.6 % (B 1) and −2.7 % (B 2) anisotropic,
+            // −11.9 % and −17.3 % isotropic (the part the cones miss, below). Tolerance: 4 % and 20 %.
+            EXPECT_NEAR(m.x, expected, (aniso ? 0.04f : 0.2f) * expected) << "B " << bounces;
             // The walls are one voxel thick: the wide diffuse cones see them at coarse levels
             // diluted in empty space, reach the region's border with part of their opacity and
             // lose the rest. Measured (R = 64) fraction of the exact cone part: aniso 0.887 (B 1),
@@ -180,29 +179,14 @@ TEST(VctFurnace, BounceLightDoesNotDependOnTheWinding) {
 
 TEST(VctFurnace, DirectLightOfASmallBoxIsNotSelfShadowed) {
     // B = 0 of --mode vct is the direct light of render/direct.h: Le + ρ·Le in any closed
-    // emitting box, whatever its size. 256 pixels × 64 MIS samples: 1% bound.
-    // Measured: edge 1 m 1.4612, 2 m 1.4615, 4 m 1.5001 (--mode direct and --mode reference at
-    // bounces 0 give the same: 1.4610 and 1.4614 at 2 m with 1024 samples).
-    std::string failures;
+    // emitting box, whatever its size. 256 pixels × 64 MIS samples: 1% bound. Measured: 1.5002
+    // (edges 1 and 2 m), 1.5001 (4 m); shadow rays between facing surfaces closer than about a
+    // metre used to hit the emitter's own triangle (1.4612 at 1 m).
     for (float size : {1.0f, 2.0f, 4.0f}) {
         const Scene s = makeFurnaceBox(kRho, vec3(1.0f), size);
         const float m = meanPixel(renderVct(s, 0, 64, 64)).x;
         std::printf("[measured] furnace box edge %.0f m, B0: %.4f (exact 1.5)\n", double(size), double(m));
-        if (std::abs(m - 1.5f) > 0.015f) failures += fmt::format(" edge {} m: {:.4f};", size, m);
-        // Today's values, until the defect below is fixed: never more than 3% low.
-        EXPECT_NEAR(m, 1.5f, 0.045f) << "edge " << size;
-    }
-    if (!failures.empty()) {
-        GTEST_SKIP() << "KNOWN BUG (exact 1.5):" << failures
-                     << " src/vct/render/direct.cpp visible(): the shadow ray starts "
-                        "1e-4·(1 + max|p|) m off the surface (offsetRayOrigin) but ends only 1e-4·distance "
-                        "before the light sample, so between facing surfaces closer than about 1 + max|p| "
-                        "metres it hits the emitter's own triangle and the sample counts as shadowed "
-                        "(also the Cornell box area light of tests/render: 6% too dark, 0.0976 vs 0.1037 "
-                        "with the ray shortened by 1 mm). Proposed fix: end the shadow ray at the light "
-                        "point offset towards the shading point by the same rule (offsetRayOrigin(y, ng_y, "
-                        "−wi), the emitter's normal carried in LightSample), or shorten tMax by "
-                        "2·1e-4·(1 + max(|p|, |y|)) / max(cos at y, ε).";
+        EXPECT_NEAR(m, 1.5f, 0.015f) << "edge " << size;
     }
 }
 

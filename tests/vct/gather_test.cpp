@@ -276,19 +276,12 @@ TEST(VctGlossy, GlossyReflectionFollowsTheViewAngle) {
     }
     std::printf("[measured] glossy reflection vct/reference: camera 0.6 m %.3f, 2 m %.3f\n",
                 double(ratios[0]), double(ratios[1]));
-    // Measured 0.609 (camera 0.6 m) and 0.627 (2 m): the same fraction at both view angles now that
+    // Measured 0.610 (camera 0.6 m) and 0.629 (2 m): the same fraction at both view angles now that
     // the glossy term carries the cosine (it was 1.628 and 0.928 without it). Bounds ± 20%.
     EXPECT_NEAR(ratios[0], 0.609f, 0.12f);
     EXPECT_NEAR(ratios[1], 0.627f, 0.13f);
-    if (std::abs(ratios[0] / ratios[1] - 1.0f) > 0.2f) {
-        GTEST_SKIP()
-                << "KNOWN BUG: the glossy reflection's vct/reference ratio depends on the view angle ("
-                << ratios[0] << " at cos θ 0.40, " << ratios[1]
-                << " at cos θ 0.68; ratio × cos θ is constant, 0.65): src/vct/render/vct.cpp renderVct, "
-                   "`indirect += sp.specular * cr.radiance` lacks the cosine and the lobe's normalization. "
-                   "Proposed fix: indirect += sp.specular * cr.radiance * max(0, dot(sp.n, refl)) * "
-                   "(sp.exponent + 2) / (sp.exponent + 1).";
-    }
+    // The same fraction at both view angles (20 %: the two regions differ in size and voxels).
+    EXPECT_NEAR(ratios[0] / ratios[1], 1.0f, 0.2f);
 }
 
 // ---------------------------------------------------------------------------------------------

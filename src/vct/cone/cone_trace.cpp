@@ -18,7 +18,7 @@ namespace {
 // near the surface a finer level than the cone's diameter, i.e. the cone's cross-section is
 // represented by its part away from the surface. Measured (tests/vct/furnace_test.cpp, R = 32,
 // 64): clearance 2 leaves 2 % (iso) / 10 % (aniso) self-lighting, 3 leaves < 0.5 %; the Cornell
-// box's indirect energy rises from 0.64 to 0.93 of the reference, as the cones stop mistaking
+// box's indirect energy rises from 0.64 to 0.92 of the reference, as the cones stop mistaking
 // their own surface for an occluder. This replaced a lift of the sample centres along the normal,
 // which bent the cones towards it.
 constexpr float kClearance = 3.0f;

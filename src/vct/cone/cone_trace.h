@@ -1,8 +1,9 @@
 // Voxel cone tracing (paper §5.2): a cone from a point along a direction with an aperture marches
 // the octree; the sample level follows the cone diameter (level = leaf − log2(diameter / leaf
-// spacing)), samples are quadrilinear, compositing is front to back with the opacity corrected for
-// the step length (α' = 1 − (1 − α)^(step / spacing)), and the march stops at full opacity, at the
-// maximum distance or when it leaves the voxel region (after one last sample on its border).
+// spacing); finer near the surface the cone leaves, see ConeSurface), samples are quadrilinear, compositing
+// is front to back with the opacity corrected for the step length (α' = 1 − (1 − α)^(step / spacing)), and
+// the march stops at full opacity, at the maximum distance or when it leaves the voxel region (after one last
+// sample on its border).
 //
 // Space: voxel coordinates of the R³ grid (cells); distances in cells.
 //
