@@ -1,6 +1,7 @@
 // Resource limits through the `vct` binary: the octree's pools are sized before they are
 // allocated, so a voxel resolution whose pools exceed --max-memory fails with the estimate and the
-// limit in the message, without having used that memory; the default limit is ¾ of the RAM.
+// limit in the message, without having used that memory; the voxelization counts its memory as it
+// goes and stops at the limit; the default limit is ¾ of the RAM.
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -64,21 +65,36 @@ Measured runMeasured(const std::vector<std::string>& args) {
 }
 
 TEST(ResourceLimits, TooFineAVoxelResolutionFailsBeforeAllocatingWithEstimateAndLimit) {
-    // The built-in Cornell box at R = 512 needs about 1.7 GiB of pools; the limit is 50 MiB.
+    // The built-in Cornell box at R = 512: its voxelization takes about 100 MiB of cells and keys
+    // (peak RSS 191 MiB), its octree pools about 1.7 GiB. A limit of 400 MiB lets the voxelization
+    // through and stops the pools; 50 MiB stops the voxelization itself.
     TempDir out;
-    const Measured m =
-            runMeasured({"render", "--voxel-res", "512", "--max-memory", "50", "-o", out.file("box.png")});
-    ASSERT_EQ(m.exitCode, 2) << m.err;
+    const Measured pools =
+            runMeasured({"render", "--voxel-res", "512", "--max-memory", "400", "-o", out.file("box.png")});
+    ASSERT_EQ(pools.exitCode, 2) << pools.err;
     std::smatch match;
     ASSERT_TRUE(std::regex_search(
-            m.err, match,
-            std::regex(R"(would need ([0-9.]+) MiB, over the limit of 50\.0 MiB \(--max-memory\))")))
-            << m.err;
+            pools.err, match,
+            std::regex(R"(pools would need ([0-9.]+) MiB, over the limit of 400\.0 MiB \(--max-memory\))")))
+            << pools.err;
     const double needMiB = std::stod(match[1]);
     EXPECT_GT(needMiB, 1000.0);
     // Had the pools been allocated, their resize (which value-initializes every byte) would have
     // made the process at least that large; it stays below (voxelization takes ~190 MiB, ASan more).
-    EXPECT_LT(double(m.maxRssKiB) / 1024.0, needMiB) << "peak RSS " << m.maxRssKiB << " KiB";
+    EXPECT_LT(double(pools.maxRssKiB) / 1024.0, needMiB) << "peak RSS " << pools.maxRssKiB << " KiB";
+
+    const Measured voxels =
+            runMeasured({"render", "--voxel-res", "512", "--max-memory", "50", "-o", out.file("box.png")});
+    ASSERT_EQ(voxels.exitCode, 2) << voxels.err;
+    ASSERT_TRUE(std::regex_search(
+            voxels.err, match,
+            std::regex(
+                    R"(voxelization at R = 512 would need more than ([0-9.]+) MiB, over the limit of 50\.0 MiB)")))
+            << voxels.err;
+    // It stopped at the limit: its peak is well below that of the whole voxelization (measured
+    // 92 MiB against 191 MiB; 64 MiB of margin for allocator and sanitizer differences).
+    EXPECT_LT(double(voxels.maxRssKiB), double(pools.maxRssKiB) - 64.0 * 1024.0)
+            << "peak RSS " << voxels.maxRssKiB << " KiB vs " << pools.maxRssKiB << " KiB";
     EXPECT_TRUE(std::filesystem::is_empty(out.path));
 }
 

@@ -337,7 +337,9 @@ Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const Octree
     Result<VoxelGrid> grid = makeVoxelGrid(scene, resolution);
     if (!grid) return grid.error();
     const auto t0 = Clock::now();
-    const Voxelization voxels = voxelize(scene, *grid);
+    Result<Voxelization> voxelized = voxelize(scene, *grid, options.maxBytes);
+    if (!voxelized) return voxelized.error();
+    const Voxelization& voxels = *voxelized;
     const auto t1 = Clock::now();
     Result<Octree> o = buildOctreeStructure(voxels, options);
     if (!o) return o;

@@ -156,7 +156,9 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     auto t0 = Clock::now();
     Result<VoxelGrid> grid = makeVoxelGrid(scene, options.voxelResolution);
     if (!grid) return grid.error();
-    Voxelization voxels = voxelize(scene, *grid);
+    Result<Voxelization> voxelized = voxelize(scene, *grid, options.maxMemoryBytes);
+    if (!voxelized) return voxelized.error();
+    Voxelization voxels = std::move(voxelized).value();
     times["voxelize"] = msSince(t0);
     t0 = Clock::now();
     if (voxels.cells.empty()) {

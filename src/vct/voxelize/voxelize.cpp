@@ -456,10 +456,12 @@ class CellArena {
         for (VoxelCell* chunk : chunks_) ::operator delete(chunk, std::align_val_t(kHugePageBytes));
     }
 
-    /// Room for `count` cells (at most a brick's worth), contiguous.
-    VoxelCell* allocate(size_t count) {
+    /// Room for `count` cells (at most a brick's worth), contiguous; a new chunk's bytes are added
+    /// to `total`.
+    VoxelCell* allocate(size_t count, std::atomic<uint64_t>& total) {
         VCT_CHECK_LE(count, kChunkCells);
         if (chunks_.empty() || used_ + count > kChunkCells) {
+            total += kChunkCells * sizeof(VoxelCell);
             void* memory = ::operator new(kChunkCells * sizeof(VoxelCell), std::align_val_t(kHugePageBytes));
             adviseHugePages(memory, kChunkCells * sizeof(VoxelCell));
             chunks_.push_back(static_cast<VoxelCell*>(memory));
@@ -479,7 +481,8 @@ class CellArena {
 
 class Voxelizer {
   public:
-    Voxelizer(const Scene& scene, const VoxelGrid& grid) : scene_(scene), grid_(grid) {
+    Voxelizer(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes)
+        : scene_(scene), grid_(grid), maxBytes_(maxBytes) {
         brickLog2_ = std::min(kBrickLog2, std::countr_zero(unsigned(grid.resolution)));
         brickSide_ = 1 << brickLog2_;
         firstTriangle_.push_back(0);
@@ -501,10 +504,15 @@ class Voxelizer {
         });
     }
 
-    Voxelization run() {
+    Result<Voxelization> run() {
         Voxelization result;
         result.grid = grid_;
         const std::vector<uint64_t> keys = binTriangles();
+        // The memory limit: the binning keys, the cells in the threads' arenas, then the result
+        // (a copy of the cells); checked as the arenas grow, so that the pass stops at the limit.
+        std::atomic<uint64_t> bytes{keys.size() * sizeof(uint64_t)};
+        auto over = [&](uint64_t need) { return maxBytes_ > 0 && need > maxBytes_; };
+        if (over(bytes)) return limitError(bytes);
 
         struct Brick {
             uint32_t morton;
@@ -533,21 +541,25 @@ class Voxelizer {
             BrickAccumulator& acc = accumulators.local();
             CellArena& arena = arenas.local();
             for (size_t b = r.begin(); b < r.end(); ++b) {
+                if (over(bytes)) return;  // the error below; the rest is not worth computing
                 const Brick& brick = bricks[b];
                 uint64_t count = 0;
                 for (size_t k = brick.begin; k < brick.end; ++k) {
                     count += voxelizeInBrick(triangle(uint32_t(keys[k])), brick.morton, acc);
                 }
                 outputs[b].count = occupiedCount(acc);
-                outputs[b].cells = arena.allocate(outputs[b].count);
+                outputs[b].cells = arena.allocate(outputs[b].count, bytes);
                 emit(brick.morton, acc, outputs[b].cells);
                 fragments += count;
             }
         });
         result.fragments = fragments;
 
+        if (over(bytes)) return limitError(bytes);
         std::vector<size_t> offsets(bricks.size() + 1, 0);
         for (size_t b = 0; b < bricks.size(); ++b) offsets[b + 1] = offsets[b] + outputs[b].count;
+        if (over(bytes + offsets.back() * sizeof(VoxelCell)))
+            return limitError(bytes + offsets.back() * sizeof(VoxelCell));
         result.cells.reserve(offsets.back());
         adviseHugePages(result.cells.data(), offsets.back() * sizeof(VoxelCell));
         result.cells.resize(offsets.back());
@@ -559,6 +571,13 @@ class Voxelizer {
     }
 
   private:
+    Error limitError(uint64_t need) const {
+        return Error{
+                fmt::format("voxelization at R = {} would need more than {:.1f} MiB, over the limit of "
+                            "{:.1f} MiB (--max-memory); lower the voxel resolution",
+                            grid_.resolution, double(need) / 1048576.0, double(maxBytes_) / 1048576.0)};
+    }
+
     SceneTriangle triangle(uint32_t global) const {
         const auto it = std::upper_bound(firstTriangle_.begin(), firstTriangle_.end(), uint64_t(global));
         const auto mesh = uint32_t(it - firstTriangle_.begin() - 1);
@@ -740,6 +759,7 @@ class Voxelizer {
 
     const Scene& scene_;
     const VoxelGrid& grid_;
+    uint64_t maxBytes_ = 0;  // 0 = no limit
     int brickLog2_ = kBrickLog2;
     int brickSide_ = 1 << kBrickLog2;
     std::vector<uint64_t> firstTriangle_;  // global index of each mesh's first triangle, + total
@@ -819,11 +839,17 @@ float clippedArea(const vec3 tri[3], ivec3 cell) {
     return float(polygonArea(box));
 }
 
-Voxelization voxelize(const Scene& scene, const VoxelGrid& grid) {
+Result<Voxelization> voxelize(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes) {
     VCT_CHECK(grid.resolution >= kMinResolution && grid.resolution <= kMaxResolution &&
               std::has_single_bit(unsigned(grid.resolution)));
     VCT_CHECK(std::isfinite(grid.size) && grid.size > 0.0f && isFinite(grid.origin));
-    return Voxelizer(scene, grid).run();
+    return Voxelizer(scene, grid, maxBytes).run();
+}
+
+Voxelization voxelize(const Scene& scene, const VoxelGrid& grid) {
+    Result<Voxelization> v = voxelize(scene, grid, 0);
+    VCT_CHECK(v.ok());  // no limit, no error
+    return std::move(v).value();
 }
 
 }  // namespace vct

@@ -63,6 +63,11 @@ struct Voxelization {
 /// schedule.
 Voxelization voxelize(const Scene& scene, const VoxelGrid& grid);
 
+/// The same within a memory limit (bytes; 0 = none): the binning keys, the cells as they are
+/// produced and the result together; the pass stops and errors (with the resolution, what it
+/// would need at least and the limit) as soon as they would exceed it.
+Result<Voxelization> voxelize(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes);
+
 /// The exact overlap test, exposed for tests: triangle (voxel coordinates) against the half-open
 /// unit cell at integer coordinates `cell`.
 bool triangleOverlapsCell(const vec3 tri[3], ivec3 cell);
