@@ -61,6 +61,10 @@ for r in 256 512; do
     compare "$out/s_v.exr" "$out/s_truth.exr" --direct "$out/s_direct.exr" "$out/s_truth0.exr" --block 4
   done
 done
+echo "-- vct R=256 bounces=2 against the path tracer's bounces=2 (512 spp)"
+"$vct" render bench/sponza-sun.json "${small[@]}" --mode reference --spp 512 --bounces 2 -o "$out/s_truth2.exr"
+stats bench/sponza-sun.json "${small[@]}" --aa 4 --voxel-res 256 --bounces 2 -o "$out/s_v2.exr"
+compare "$out/s_v2.exr" "$out/s_truth2.exr" --direct "$out/s_direct.exr" "$out/s_truth0.exr" --block 4
 for spp in 1 2 4 8 16 32 64; do
   echo "-- reference $spp spp"
   "$vct" render bench/sponza-sun.json "${small[@]}" --mode reference --spp $spp --bounces 1 --seed 77 -o "$out/s_r.exr" 2>&1 | grep wrote

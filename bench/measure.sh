@@ -35,8 +35,10 @@ echo "== vct, Sponza + sun + sky, 1280x720, R=256, bounces 1"
 /usr/bin/time -f "peak RSS %M KiB" $vct render bench/sponza-sun.json --voxel-res 256 --stats -o "$out/sv2.png"
 echo "== equal error, Cornell box 128x128, 1 bounce: vct vs the path tracer at increasing spp, against 4096 spp"
 $vct render --width 128 --height 128 --mode reference --bounces 1 --spp 4096 -o "$out/truth.exr"
-$vct render --width 128 --height 128 --voxel-res 128 -o "$out/v.exr"
-$vct compare "$out/v.exr" "$out/truth.exr"
+for r in 128 64; do
+  $vct render --width 128 --height 128 --voxel-res $r -o "$out/v.exr"
+  $vct compare "$out/v.exr" "$out/truth.exr"
+done
 for spp in 8 16 32 64 128 256 512; do
   $vct render --width 128 --height 128 --mode reference --bounces 1 --spp $spp --seed 77 -o "$out/r.exr"
   $vct compare "$out/r.exr" "$out/truth.exr"

@@ -393,19 +393,6 @@ std::vector<CellLight> randomLight(const Voxelization& v, uint64_t seed, float s
     return light;
 }
 
-void expectSamePools(const Octree& a, const Octree& b) {
-    EXPECT_EQ(a.bricks.opacity, b.bricks.opacity);
-    EXPECT_EQ(a.bricks.color, b.bricks.color);
-    EXPECT_EQ(a.bricks.normal, b.bricks.normal);
-    EXPECT_EQ(a.bricks.emission, b.bricks.emission);
-    EXPECT_EQ(a.bricks.radiance, b.bricks.radiance);
-    EXPECT_EQ(a.bricks.lightDir, b.bricks.lightDir);
-    EXPECT_EQ(a.directional.opacity, b.directional.opacity);
-    EXPECT_EQ(a.directional.color, b.directional.color);
-    EXPECT_EQ(a.directional.emission, b.directional.emission);
-    EXPECT_EQ(a.directional.radiance, b.directional.radiance);
-}
-
 // After light injection only the light needs filtering: the light-only pass gives the same bits
 // as filtering everything (the same sums in the same order; exact comparison), and leaves the
 // geometry alone.
@@ -419,7 +406,7 @@ TEST(OctreeFilter, LightOnlyFilterEqualsTheFullFilter) {
         filterOctree(full);
         writeLeafRadiance(light, v, l);
         filterOctree(light, FilterAttributes::Light);
-        expectSamePools(full, light);
+        test::expectSamePools(full, light);
     }
 }
 
@@ -452,7 +439,7 @@ TEST(OctreeFilter, RefilteringTheChangedNodesEqualsFilteringEverything) {
         Octree scratch = test::buildTestOctree(v, aniso);
         writeLeafRadiance(scratch, v, after);
         filterOctree(scratch, FilterAttributes::Light);
-        expectSamePools(o, scratch);
+        test::expectSamePools(o, scratch);
 
         uint32_t innerBricks = 0, leafBricks = 0;
         for (int level = 0; level <= o.leafLevel; ++level)

@@ -283,11 +283,7 @@ TEST(OctreeStructure, BuildIsDeterministic) {
     }
     EXPECT_EQ(a.nodeKey, b.nodeKey);
     EXPECT_EQ(a.neighbors, b.neighbors);
-    EXPECT_EQ(a.bricks.opacity, b.bricks.opacity);
-    EXPECT_EQ(a.bricks.color, b.bricks.color);
-    EXPECT_EQ(a.bricks.normal, b.bricks.normal);
-    EXPECT_EQ(a.directional.opacity, b.directional.opacity);
-    EXPECT_EQ(a.directional.color, b.directional.color);
+    test::expectSamePools(a, b);
 }
 
 TEST(OctreeLimits, NoCellsIsAnError) {

@@ -295,6 +295,19 @@ bool isZero(const Attributes& a) {
            a.lightDir == z;
 }
 
+void expectSamePools(const Octree& a, const Octree& b) {
+    EXPECT_EQ(a.bricks.opacity, b.bricks.opacity);
+    EXPECT_EQ(a.bricks.color, b.bricks.color);
+    EXPECT_EQ(a.bricks.normal, b.bricks.normal);
+    EXPECT_EQ(a.bricks.emission, b.bricks.emission);
+    EXPECT_EQ(a.bricks.radiance, b.bricks.radiance);
+    EXPECT_EQ(a.bricks.lightDir, b.bricks.lightDir);
+    EXPECT_EQ(a.directional.opacity, b.directional.opacity);
+    EXPECT_EQ(a.directional.color, b.directional.color);
+    EXPECT_EQ(a.directional.emission, b.directional.emission);
+    EXPECT_EQ(a.directional.radiance, b.directional.radiance);
+}
+
 Octree buildTestOctree(const Voxelization& v, bool anisotropic) {
     OctreeOptions options;
     options.anisotropic = anisotropic;

@@ -23,6 +23,10 @@ Voxelization makeVoxelization(int resolution, std::vector<VoxelCell> cells);
 /// buildOctree with the given filtering; a failed build fails the calling test.
 Octree buildTestOctree(const Voxelization& v, bool anisotropic = true);
 
+/// Every attribute of both brick pools and of both directional pools is equal (exact): for builds
+/// and filters that must give the same bits.
+void expectSamePools(const Octree& a, const Octree& b);
+
 /// Each of the R³ cells present with probability `density` (fixed seed), random opacity, albedo,
 /// unit normal and (for some) emission; plus the 8 corner cells of the region, so that the
 /// region's borders are always exercised.

@@ -2,8 +2,8 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <map>
+#include <span>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -28,30 +28,6 @@ int fail(const std::string& message) {
 int usage(const std::string& message) {
     std::fprintf(stderr, "vct: usage error: %s\n", message.c_str());
     return 1;
-}
-
-// Written to a temporary file beside the target, then renamed: never a half-written file.
-Status writeTextFile(const std::string& path, const std::string& text) {
-    const fs::path parent = fs::path(path).parent_path();
-    std::error_code ec;
-    if (!parent.empty()) fs::create_directories(parent, ec);
-    const std::string tmp = path + ".tmp-" + std::to_string(::getpid());
-    {
-        std::ofstream out(tmp, std::ios::binary);
-        out << text;
-        out.flush();
-        if (!out) {
-            out.close();
-            fs::remove(tmp, ec);
-            return Error{fmt::format("{}: cannot write", path)};
-        }
-    }
-    fs::rename(tmp, path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        return Error{fmt::format("{}: cannot write ({})", path, ec.message())};
-    }
-    return Ok{};
 }
 
 std::string lowerExtension(const std::string& path) {
@@ -306,7 +282,10 @@ int runRender(const RenderArgs& args) {
     }
     if (!args.statsJson.empty()) {
         const std::string text = json{{"frames", frames}}.dump(2) + "\n";
-        if (Status s = writeTextFile(args.statsJson, text); !s) return fail(s.error().message);
+        if (const fs::path dir = fs::path(args.statsJson).parent_path(); !dir.empty())
+            fs::create_directories(dir, ec);
+        const std::span bytes(reinterpret_cast<const unsigned char*>(text.data()), text.size());
+        if (Status s = writeFileAtomically(args.statsJson, bytes); !s) return fail(s.error().message);
     }
     return 0;
 }

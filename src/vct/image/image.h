@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -36,6 +37,11 @@ struct ReadOptions {
     /// the largest image vct writes (16384², the limit of the scene's render block): 3 GiB of floats.
     int64_t maxPixels = int64_t(1) << 28;
 };
+
+/// Writes bytes to a temporary file beside `path` and renames it onto `path`: a failure leaves no
+/// file and an existing one untouched (writeImage's path, for other outputs too). Errors name
+/// the file.
+Status writeFileAtomically(const std::string& path, std::span<const unsigned char> bytes);
 
 /// Reads an .exr (linear) or an 8-bit image (.png/.jpg/.tga/.bmp/.hdr; 8-bit ones are linearized
 /// from sRGB). Errors name the file.

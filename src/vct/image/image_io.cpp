@@ -12,6 +12,7 @@
 #include <exception>
 #include <filesystem>
 #include <limits>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -145,32 +146,6 @@ Result<Bytes> encodeExr(const Image& image) {
 
 std::string errnoMessage(int error) {
     return std::strerror(error);
-}
-
-// Writes bytes to a temporary beside path and renames it onto path; the temporary never outlives
-// a failure.
-Status writeFileAtomically(const std::string& path, const Bytes& bytes) {
-    const std::string temporary = fmt::format("{}.tmp-{}", path, static_cast<long>(::getpid()));
-    const auto fail = [&](const std::string& reason) -> Status {
-        std::error_code ignored;
-        std::filesystem::remove(temporary, ignored);
-        return writeError(path, reason);
-    };
-
-    std::FILE* file = std::fopen(temporary.c_str(), "wb");
-    if (file == nullptr) return writeError(path, errnoMessage(errno));  // nothing was created
-    const size_t written = std::fwrite(bytes.data(), 1, bytes.size(), file);
-    const int writeErrno = errno;
-    if (written != bytes.size()) {
-        std::fclose(file);
-        return fail(errnoMessage(writeErrno));
-    }
-    if (std::fclose(file) != 0) return fail(errnoMessage(errno));  // delayed write errors (ENOSPC)
-
-    std::error_code ec;
-    std::filesystem::rename(temporary, path, ec);
-    if (ec) return fail(ec.message());
-    return Ok{};
 }
 
 Result<Bytes> readFile(const std::string& path) {
@@ -420,6 +395,30 @@ Result<Image> decodeStb(const std::string& path, const Bytes& bytes, int64_t max
 }
 
 }  // namespace
+
+Status writeFileAtomically(const std::string& path, std::span<const unsigned char> bytes) {
+    const std::string temporary = fmt::format("{}.tmp-{}", path, static_cast<long>(::getpid()));
+    const auto fail = [&](const std::string& reason) -> Status {
+        std::error_code ignored;
+        std::filesystem::remove(temporary, ignored);
+        return writeError(path, reason);
+    };
+
+    std::FILE* file = std::fopen(temporary.c_str(), "wb");
+    if (file == nullptr) return writeError(path, errnoMessage(errno));  // nothing was created
+    const size_t written = std::fwrite(bytes.data(), 1, bytes.size(), file);
+    const int writeErrno = errno;
+    if (written != bytes.size()) {
+        std::fclose(file);
+        return fail(errnoMessage(writeErrno));
+    }
+    if (std::fclose(file) != 0) return fail(errnoMessage(errno));  // delayed write errors (ENOSPC)
+
+    std::error_code ec;
+    std::filesystem::rename(temporary, path, ec);
+    if (ec) return fail(ec.message());
+    return Ok{};
+}
 
 Status writeImage(const std::string& path, const Image& image, const WriteOptions& options) {
     VCT_CHECK_GE(image.width, 0);

@@ -2,6 +2,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <optional>
 
 #include <tbb/blocked_range2d.h>
@@ -124,8 +125,12 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
     // One octree for the whole sequence while the geometry holds still.
     const bool shareOctree =
             (options.mode == RenderMode::Vct || options.mode == RenderMode::Ao) && !dynamicMeshes;
-    Scene now = scene;
+    Scene now = scene;  // the instant's scene, updated in place (its address stays: rays refers to it)
     std::optional<VctState> state;
+    // While the geometry holds still, so do the BVH and the emitter tables: built once. Delta
+    // lights are read from `now` when sampled, so their animation shows.
+    std::unique_ptr<const RayScene> rays;
+    std::unique_ptr<const LightSampler> lights;
     for (int frame = range.first; frame <= range.last; ++frame) {
         const auto start = std::chrono::steady_clock::now();
         applyAnimation(scene, float(double(frame) / range.fps), now);
@@ -140,16 +145,18 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
             if (!camera) return Error{fmt::format("frame {}: {}", frame, camera.error().message)};
             StageTimes times;
             auto t0 = std::chrono::steady_clock::now();
-            const RayScene rays(now);
-            const LightSampler lights(rays);
-            const GBuffer g = renderGBuffer(rays, *camera, options.aa, options.seed);
+            if (!rays) {
+                rays = std::make_unique<const RayScene>(now);
+                lights = std::make_unique<const LightSampler>(*rays);
+            }
+            const GBuffer g = renderGBuffer(*rays, *camera, options.aa, options.seed);
             times["gbuffer"] = msSince(t0);
             if (!state) {
                 Result<VctState> built = buildVctState(now, vctOptions(options), &times);
                 if (!built) return built.error();
                 state = std::move(built).value();
             }
-            Result<Image> img = renderVctFrame(*state, rays, lights, g, &times);
+            Result<Image> img = renderVctFrame(*state, *rays, *lights, g, &times);
             if (!img) return Error{fmt::format("frame {}: {}", frame, img.error().message)};
             image = std::move(img).value();
             stats.samplesPerPixel = options.aa;

@@ -105,6 +105,11 @@ void addCellLight(const Voxelization& voxels, const std::vector<CellLight>& adde
     }
 }
 
+void addStageTimes(const StageTimes& from, StageTimes* to) {
+    if (to)
+        for (const auto& [stage, ms] : from) (*to)[stage] += ms;
+}
+
 // Cone options in cells from the metric options.
 ConeOptions coneOptions(const VctOptions& options, const VoxelGrid& grid) {
     const float cellsPerMetre = float(grid.resolution) / grid.size;
@@ -164,8 +169,7 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     if (voxels.cells.empty()) {
         // Nothing to voxelize (no surface, or only zero-area triangles): no octree, no cones;
         // the frame is the direct light (the sky) alone, and AO is open everywhere.
-        if (timesOut)
-            for (const auto& [stage, ms] : times) (*timesOut)[stage] += ms;
+        addStageTimes(times, timesOut);
         Octree none;
         none.grid = *grid;
         return VctState{
@@ -179,8 +183,7 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     writeLeafBricks(*built, voxels);
     filterOctree(*built);  // the geometry (and emission) on every level; no light yet
     times["build"] = msSince(t0);
-    if (timesOut)
-        for (const auto& [stage, ms] : times) (*timesOut)[stage] += ms;
+    addStageTimes(times, timesOut);
     return VctState{
             .options = options, .grid = *grid, .voxels = std::move(voxels), .octree = std::move(*built)};
 }
@@ -302,8 +305,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         times[options.aoOnly ? "ao" : "gather_diffuse"] = total - glossyMs;
         if (!options.aoOnly) times["gather_glossy"] = glossyMs;
     }
-    if (timesOut)
-        for (const auto& [stage, ms] : times) (*timesOut)[stage] += ms;
+    addStageTimes(times, timesOut);
     return image;
 }
 

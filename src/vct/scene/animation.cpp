@@ -119,9 +119,9 @@ vec3 animatedValue(const Animation& a, std::optional<vec3> AnimationKey::*channe
     const vec3 a0 = glm::normalize(v0), a1 = glm::normalize(v1);
     const float cosAngle = std::clamp(glm::dot(a0, a1), -1.0f, 1.0f);
     const float angle = std::acos(cosAngle);
-    if (angle < 1e-4f) return glm::normalize(glm::mix(a0, a1, s.f));
     const float sinAngle = std::sin(angle);
-    if (sinAngle < 1e-4f) return glm::normalize(glm::mix(a0, a1, s.f));  // opposite: no unique arc
+    // Nearly equal (or opposite: no unique arc): a normalized lerp.
+    if (sinAngle < 1e-4f) return glm::normalize(glm::mix(a0, a1, s.f));
     return glm::normalize(std::sin((1.0f - s.f) * angle) / sinAngle * a0 +
                           std::sin(s.f * angle) / sinAngle * a1);
 }

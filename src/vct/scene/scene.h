@@ -59,11 +59,14 @@ struct Mesh {
     std::vector<vec3> positions;
     std::vector<vec3> normals;
     std::vector<vec2> uvs;
-    std::vector<vec3> colors;                    // linear vertex colours, multiply albedo
-    std::vector<uint32_t> indices;               // 3 per triangle
-    std::vector<uint32_t> materialIds;           // 1 per triangle, into Scene::materials
-    mat4 worldFromObject{1.0f};                  // = placementMatrix(placement) (animation.h)
-    Placement placement;                         // its parts, which an animation replaces over time
+    std::vector<vec3> colors;           // linear vertex colours, multiply albedo
+    std::vector<uint32_t> indices;      // 3 per triangle
+    std::vector<uint32_t> materialIds;  // 1 per triangle, into Scene::materials
+    // An animated mesh's worldFromObject is placementMatrix of its placement at each instant
+    // (animation.h), placement.fileFromObject holding its model file's own transforms; a static
+    // mesh's placement holds only the scene file's translate, rotate_deg and scale.
+    mat4 worldFromObject{1.0f};
+    Placement placement;
     bool dynamic = false;                        // moves: voxelized every frame
     std::shared_ptr<const Animation> animation;  // null: static (shared by the meshes of one file)
 
