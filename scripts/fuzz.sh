@@ -8,6 +8,10 @@
 # timeout (an input that takes over 10 s) or an out-of-memory (over 4 GiB), whose input is then in
 # build/fuzz/artifacts/ (reproduce: build/fuzz/fuzz/<target> <file>). New inputs that reach new
 # code accumulate in build/fuzz/corpus/<target>, so a later run continues where this one stopped.
+#
+# FUZZ_SEED=N fixes libFuzzer's random seed (default: a new one each run). CI sets it, so that a
+# fresh clone replays the same inputs in the same order and a submission does not pass or fail by
+# chance; the exploring is done by runs without it, whose finds go into tests/data/malformed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds="${1:-60}"
@@ -45,7 +49,7 @@ for t in "${targets[@]}"; do
   set +e
   start=$SECONDS
   "$out/fuzz/$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=4096 -malloc_limit_mb=4096 \
-    -max_len=65536 -close_fd_mask=2 -print_final_stats=1 -artifact_prefix="$out/artifacts/$t-" \
+    -max_len=65536 -seed="${FUZZ_SEED:-0}" -close_fd_mask=2 -print_final_stats=1 -artifact_prefix="$out/artifacts/$t-" \
     "$corpus" ${seeds[$t]} >"$log" 2>&1  # (the seed folders are split on purpose)
   rc=$?
   elapsed=$((SECONDS - start))

@@ -33,8 +33,6 @@ std::string caseName(const Case& c) {
     return "R=" + std::to_string(c.resolution) + " seed=" + std::to_string(c.seed);
 }
 
-const ivec3 kFaceOffset[svo::kFaces] = {ivec3(-1, 0, 0), ivec3(1, 0, 0),  ivec3(0, -1, 0),
-                                        ivec3(0, 1, 0),  ivec3(0, 0, -1), ivec3(0, 0, 1)};
 
 TEST(OctreeKeys, MortonLowBitsAreTheChildIndex) {
     // Exact: node keys extend their parent's by the child index c = x + 2y + 4z (layout.h), which
@@ -60,7 +58,6 @@ TEST(OctreeStructure, MatchesTheCellSet) {
         EXPECT_EQ(o.levelStart[1], 1u);
         EXPECT_EQ(o.levelStart.back(), o.nodes.size());
         EXPECT_EQ(o.nodeKey.size(), o.nodes.size());
-        EXPECT_EQ(o.neighbors.size(), o.nodes.size());
         EXPECT_EQ(o.levelBrickStart[0], 0u);
         EXPECT_EQ(o.levelBrickStart.back(), o.bricks.count);
 
@@ -146,9 +143,6 @@ TEST(OctreeStructure, FindNodeAndNeighbourLinks) {
             for (uint32_t i = 0; i < hood.size(); ++i) {
                 const uint32_t node = begin + i;
                 const ivec3 c = nodeCoords(o, node);
-                for (uint32_t f = 0; f < svo::kFaces; ++f)
-                    ASSERT_EQ(o.neighbors[node][f], o.findNode(level, c + kFaceOffset[f]))
-                            << "node " << node << " face " << f;
                 for (int k = 0; k < 27; ++k) {
                     const ivec3 off(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
                     ASSERT_EQ(hood[i][size_t(k)], o.findNode(level, c + off))
@@ -238,9 +232,9 @@ TEST(OctreeSharedSamples, AreBitwiseEqualInEveryBrickAtEveryLevel) {
 TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 5, 0.02f));
     const Octree full = test::buildTestOctree(v);
-    // The build's own accounting (build.cpp): per node its word pair, key and 6 neighbour links;
-    // per brick 27 samples × 64 B; per inner brick 27 × 6 × 40 B of directional values.
-    const uint64_t nodeRecord = sizeof(svo::Node) + 4 + 6 * 4;
+    // The build's own accounting (build.cpp): per node its word pair and key; per brick 27
+    // samples × 64 B; per inner brick 27 × 6 × 40 B of directional values.
+    const uint64_t nodeRecord = sizeof(svo::Node) + 4;
     const uint64_t need = uint64_t(full.nodes.size()) * nodeRecord + uint64_t(full.bricks.count) * 27 * 64 +
                           uint64_t(full.directional.count) * 27 * 6 * 40;
     EXPECT_EQ(need, full.nodes.size() * nodeRecord + full.bricks.bytes() + full.directional.bytes());
@@ -282,7 +276,6 @@ TEST(OctreeStructure, BuildIsDeterministic) {
         ASSERT_EQ(a.nodes[i].brick, b.nodes[i].brick);
     }
     EXPECT_EQ(a.nodeKey, b.nodeKey);
-    EXPECT_EQ(a.neighbors, b.neighbors);
     test::expectSamePools(a, b);
 }
 

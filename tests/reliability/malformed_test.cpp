@@ -64,6 +64,8 @@ const std::vector<BadFile> kBadScenes = {
         // Found by fuzz_obj: skin weight joints that tinyobjloader converts to int unchecked.
         {"obj/fuzz_vw_joint.obj", {"fuzz_vw_joint.obj:2:", "vw value 1"}},
         {"obj/vw_joint_overflow.obj", {"vw_joint_overflow.obj:4:", "vw joint 1 is not an index"}},
+        {"obj/vw_joint_nan.obj", {"vw_joint_nan.obj:4:", "vw joint 1 is not an index", "0e999"}},
+        {"obj/vw_joint_long_mantissa.obj", {"vw_joint_long_mantissa.obj:4:", "vw joint 1 is not an index"}},
         // glTF / GLB: accessor, node, mesh primitive, buffer uri, GLB chunk, JSON line.
         {"gltf/index_out_of_range.gltf", {"accessor 1 (indices of mesh 0 primitive 0)", "index 7"}},
         {"gltf/wrong_accessor_type.gltf", {"accessor 0 (POSITION of mesh 0 primitive 0)", "got FLOAT VEC2"}},

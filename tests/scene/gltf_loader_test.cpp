@@ -1,7 +1,7 @@
 // Tests of the glTF loader (scene/load_gltf.cpp): small files written by the tests into a temporary
 // directory (.gltf with a data-URI or separate .bin buffer, .glb), checking geometry, node
-// transforms, accessor encodings, materials, lights, camera, embedded textures, and that malformed
-// files are Errors naming the file and the place.
+// transforms, accessor encodings, materials, lights, camera, embedded textures, node animations, and
+// that malformed files are Errors naming the file and the place.
 #include <stb/stb_image_write.h>
 
 #include <gtest/gtest.h>
@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "vct/core/log.h"
+#include "vct/scene/animation.h"
 #include "vct/scene/load.h"
 
 namespace vct {
@@ -116,6 +117,27 @@ class GltfBuilder {
         return addMesh(prim);
     }
     static std::vector<vec3> quadPositions() { return {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}}; }
+
+    /// Tightly packed floats as an accessor of `type` (SCALAR, VEC3, VEC4).
+    int addFloats(const std::vector<float>& v, const std::string& type) {
+        const size_t n = type == "SCALAR" ? 1 : type == "VEC3" ? 3 : 4;
+        return addAccessor(addView(v.data(), v.size() * sizeof(float)), kFloat, v.size() / n, type);
+    }
+    /// A sampler (times → values) and a channel targeting node.path in animation `animation`.
+    void animate(int node, const std::string& path, const std::vector<float>& times,
+                 const std::vector<float>& values, const std::string& interpolation = "LINEAR",
+                 size_t animation = 0) {
+        const int input = addFloats(times, "SCALAR");
+        const int output = addFloats(values, path == "rotation"  ? "VEC4"
+                                             : path == "weights" ? "SCALAR"
+                                                                 : "VEC3");
+        while (doc["animations"].size() <= animation)
+            doc["animations"].push_back({{"channels", json::array()}, {"samplers", json::array()}});
+        json& a = doc["animations"][animation];
+        a["samplers"].push_back({{"input", input}, {"output", output}, {"interpolation", interpolation}});
+        a["channels"].push_back(
+                {{"sampler", a["samplers"].size() - 1}, {"target", {{"node", node}, {"path", path}}}});
+    }
 
     /// .gltf with the buffer as a base64 data URI.
     std::string writeEmbedded(const fs::path& dir, const std::string& name) {
@@ -693,6 +715,389 @@ TEST_F(GltfLoader, NodeCycleAndDepth) {
     }
     const std::string message2 = loadError(deep.writeEmbedded(dir_, "deep.gltf"));
     EXPECT_NE(message2.find("node 1001"), std::string::npos) << message2;
+}
+
+// ---- animations ---------------------------------------------------------------------------------
+
+/// Where object point p of an animated mesh is at time t.
+vec3 worldAt(const Mesh& mesh, float t, vec3 p) {
+    return vec3(animatedWorldFromObject(mesh.placement, *mesh.animation, t) * vec4(p, 1.0f));
+}
+
+// A quaternion (x, y, z, w) for a rotation of `deg` about +Y.
+std::vector<float> yRotation(float deg) {
+    const float h = glm::radians(deg) / 2.0f;
+    return {0.0f, std::sin(h), 0.0f, std::cos(h)};
+}
+
+// p rotated by `deg` about +Y (right-handed: +X towards −Z), in double precision.
+glm::dvec3 rotateY(double deg, glm::dvec3 p) {
+    const double r = glm::radians(deg), c = std::cos(r), s = std::sin(r);
+    return {c * p.x + s * p.z, p.y, -s * p.x + c * p.z};
+}
+
+TEST_F(GltfLoader, TranslationIsPlayedLinearlyAndClamped) {
+    GltfBuilder b;
+    const int node = b.addNode({{"mesh", b.addQuadMesh()}, {"translation", {9, 9, 9}}});
+    // Keys at 1 s and 3 s: (0, 0, 0) → (4, 2, −2).
+    b.animate(node, "translation", {1.0f, 3.0f}, {0, 0, 0, 4, 2, -2});
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "move.gltf")).ok());
+    ASSERT_EQ(scene_.meshes.size(), 1u);
+    const Mesh& mesh = scene_.meshes[0];
+    EXPECT_TRUE(mesh.dynamic);
+    ASSERT_NE(mesh.animation, nullptr);
+    EXPECT_FALSE(mesh.animation->loop) << "glTF animations do not loop";
+    // A linear translation of one node is reproduced by its two keyframes alone.
+    EXPECT_EQ(mesh.animation->keys.size(), 2u);
+    const vec3 corner(1, 1, 0);
+    // At the key times exactly the keyframe values (small integers: exact in float).
+    EXPECT_EQ(worldAt(mesh, 1.0f, corner), vec3(1, 1, 0));
+    EXPECT_EQ(worldAt(mesh, 3.0f, corner), vec3(5, 3, -2));
+    // In between the lerp; 1e-5 m: float rounding of the interpolation at magnitudes ≤ 5.
+    EXPECT_VEC3_NEAR(worldAt(mesh, 2.0f, corner), vec3(3, 2, -1), 1e-5f);
+    EXPECT_VEC3_NEAR(worldAt(mesh, 1.5f, corner), vec3(2, 1.5f, -0.5f), 1e-5f);
+    // Clamped outside the keys (the node's own translation is replaced by the channel).
+    EXPECT_EQ(worldAt(mesh, 0.0f, corner), vec3(1, 1, 0));
+    EXPECT_EQ(worldAt(mesh, 10.0f, corner), vec3(5, 3, -2));
+    // Loaded at its pose at t = 0, as a single frame is rendered.
+    EXPECT_EQ(vec3(mesh.worldFromObject * vec4(corner, 1.0f)), vec3(1, 1, 0));
+    EXPECT_TRUE(takeWarnings().empty());
+}
+
+TEST_F(GltfLoader, RotationIsSlerpedTheShortWay) {
+    GltfBuilder b;
+    const int node = b.addNode({{"mesh", b.addQuadMesh()}});
+    std::vector<float> q = yRotation(0.0f);
+    for (float v : yRotation(90.0f)) q.push_back(v);
+    b.animate(node, "rotation", {0.0f, 1.0f}, q);
+    // The same two orientations with the second quaternion negated (dot < 0): the spec's slerp
+    // still takes the 90° arc, not the 270° one.
+    const int flipped = b.addNode({{"mesh", b.addQuadMesh()}});
+    std::vector<float> qn = yRotation(0.0f);
+    for (float v : yRotation(90.0f)) qn.push_back(-v);
+    b.animate(flipped, "rotation", {0.0f, 1.0f}, qn);
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "spin.gltf")).ok());
+    ASSERT_EQ(scene_.meshes.size(), 2u);
+    for (const Mesh& mesh : scene_.meshes) {
+        ASSERT_NE(mesh.animation, nullptr);
+        // 1e-4: float sines and cosines, the quaternion ↔ matrix conversions and the polar split
+        // of the interpolation, at unit magnitude.
+        for (const float t : {0.0f, 0.25f, 0.5f, 0.8f, 1.0f})
+            EXPECT_VEC3_NEAR(worldAt(mesh, t, vec3(1, 0, 0)), vec3(rotateY(90.0 * t, glm::dvec3(1, 0, 0))),
+                             1e-4f);
+        // A rotation of one node is reproduced by its keyframes alone.
+        EXPECT_EQ(mesh.animation->keys.size(), 2u);
+    }
+}
+
+TEST_F(GltfLoader, ParentRotationMovesTheOffsetChild) {
+    GltfBuilder b;
+    // Child: 2 m along +X from its parent, scaled by ½, holding the unit quad.
+    const int child = b.addNode(
+            {{"mesh", b.addQuadMesh()}, {"translation", {2, 0, 0}}, {"scale", {0.5, 0.5, 0.5}}}, false);
+    // Parent: turns about +Y by 90° per second for 2 s (3 keys) while rising 1 m.
+    const int parent = b.addNode({{"children", {child}}});
+    std::vector<float> q;
+    for (const float deg : {0.0f, 90.0f, 180.0f})
+        for (float v : yRotation(deg)) q.push_back(v);
+    b.animate(parent, "rotation", {0.0f, 1.0f, 2.0f}, q);
+    b.animate(parent, "translation", {0.0f, 2.0f}, {0, 0, 0, 0, 1, 0});
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "orbit.gltf")).ok());
+    ASSERT_EQ(scene_.meshes.size(), 1u);
+    const Mesh& mesh = scene_.meshes[0];
+    EXPECT_TRUE(mesh.dynamic);
+    ASSERT_NE(mesh.animation, nullptr);
+    // The child's corners move on circles: resampled, yet far from one key per frame of 240 Hz.
+    EXPECT_GT(mesh.animation->keys.size(), 3u);
+    EXPECT_LT(mesh.animation->keys.size(), 481u);
+    // Exact: parent T(t)·R(t) applied to the child's T·S, in double precision. The loader
+    // resamples until the chord error is below 1e-4 of the reach (≤ 2.6 m here) at ¼, ½, ¾ of
+    // every interval; 1e-3 m leaves room for the error between those points.
+    auto exact = [](double t, vec3 p) {
+        const double c = std::clamp(t, 0.0, 2.0);
+        const glm::dvec3 local = glm::dvec3(2, 0, 0) + 0.5 * glm::dvec3(p);
+        return vec3(rotateY(90.0 * c, local) + glm::dvec3(0, c / 2.0, 0));
+    };
+    double worst = 0.0;
+    for (int i = -2; i <= 90; ++i) {
+        const float t = float(i) / 40.0f;
+        for (const vec3 p : GltfBuilder::quadPositions()) {
+            const vec3 got = worldAt(mesh, t, p);
+            EXPECT_VEC3_NEAR(got, exact(t, p), 1e-3f);
+            worst = std::max(worst, double(glm::length(got - exact(t, p))));
+        }
+    }
+    // At the keyframe times exactly the product of the key values (1e-5: float rounding).
+    for (const float t : {0.0f, 1.0f, 2.0f})
+        for (const vec3 p : GltfBuilder::quadPositions())
+            EXPECT_VEC3_NEAR(worldAt(mesh, t, p), exact(t, p), 1e-5f);
+    RecordProperty("worst_error_m", std::to_string(worst));
+    RecordProperty("keys", int(mesh.animation->keys.size()));
+
+    // The voxel region's bounds cover every instant (to the same tolerance).
+    Scene scene;
+    scene.meshes = scene_.meshes;
+    const Bounds all = animatedWorldBounds(scene);
+    for (int i = 0; i <= 200; ++i)
+        for (const vec3 p : GltfBuilder::quadPositions()) {
+            const vec3 e = exact(i / 100.0, p);
+            for (int a = 0; a < 3; ++a) {
+                EXPECT_GE(e[a], all.min[a] - 1e-3f);
+                EXPECT_LE(e[a], all.max[a] + 1e-3f);
+            }
+        }
+}
+
+TEST_F(GltfLoader, StepHoldsEachValueUntilTheNextKey) {
+    GltfBuilder b;
+    const int node = b.addNode({{"mesh", b.addQuadMesh()}});
+    b.animate(node, "translation", {0.0f, 1.0f, 2.0f}, {0, 0, 0, 1, 0, 0, 3, 0, 0}, "STEP");
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "step.gltf")).ok());
+    const Mesh& mesh = scene_.meshes.at(0);
+    ASSERT_NE(mesh.animation, nullptr);
+    // Exact: a held value is a key's matrix (or the same matrix twice, interpolated).
+    EXPECT_EQ(worldAt(mesh, 0.0f, vec3(0)), vec3(0, 0, 0));
+    EXPECT_EQ(worldAt(mesh, 0.5f, vec3(0)), vec3(0, 0, 0));
+    EXPECT_EQ(worldAt(mesh, 0.999f, vec3(0)), vec3(0, 0, 0));
+    EXPECT_EQ(worldAt(mesh, 1.0f, vec3(0)), vec3(1, 0, 0));
+    EXPECT_EQ(worldAt(mesh, 1.7f, vec3(0)), vec3(1, 0, 0));
+    EXPECT_EQ(worldAt(mesh, 2.0f, vec3(0)), vec3(3, 0, 0));
+    EXPECT_EQ(worldAt(mesh, 5.0f, vec3(0)), vec3(3, 0, 0));
+}
+
+TEST_F(GltfLoader, CubicSplineFollowsTheHermiteCurve) {
+    GltfBuilder b;
+    // Keys (0, 0, 0) at 0 s and (1, 2, 0) at 2 s; per key: in-tangent, value, out-tangent.
+    const int flat = b.addNode({{"mesh", b.addQuadMesh()}});
+    b.animate(flat, "translation", {0.0f, 2.0f}, {0, 0, 0, 0, 0, 0, 0, 0, 0, /**/ 0, 0, 0, 1, 2, 0, 0, 0, 0},
+              "CUBICSPLINE");
+    // The same with an out-tangent of (1, 0, 0) m/s at the first key.
+    const int bent = b.addNode({{"mesh", b.addQuadMesh()}});
+    b.animate(bent, "translation", {0.0f, 2.0f}, {9, 9, 9, 0, 0, 0, 1, 0, 0, /**/ 0, 0, 0, 1, 2, 0, 9, 9, 9},
+              "CUBICSPLINE");
+    // A rotation spline from 0° to 90° about +Y with zero tangents, normalized after interpolating.
+    const int turn = b.addNode({{"mesh", b.addQuadMesh()}});
+    std::vector<float> q(4, 0.0f);
+    for (float v : yRotation(0.0f)) q.push_back(v);
+    q.insert(q.end(), 8, 0.0f);
+    for (float v : yRotation(90.0f)) q.push_back(v);
+    q.insert(q.end(), 4, 0.0f);
+    b.animate(turn, "rotation", {0.0f, 1.0f}, q, "CUBICSPLINE");
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "spline.gltf")).ok());
+    ASSERT_EQ(scene_.meshes.size(), 3u);
+    const Mesh &m0 = scene_.meshes[0], &m1 = scene_.meshes[1], &m2 = scene_.meshes[2];
+    // Hermite: p(s) = h00·v0 + td·h10·b0 + h01·v1 + td·h11·a1, s = t / td, td = 2 s.
+    auto hermite = [](double s, glm::dvec3 b0) {
+        const double h10 = s * s * s - 2 * s * s + s, h01 = -2 * s * s * s + 3 * s * s;
+        return vec3(2.0 * h10 * b0 + h01 * glm::dvec3(1, 2, 0));
+    };
+    // The middle (t = 1 s) is where the resampling bisects first: a key, exact to float rounding
+    // (1e-5 m). Zero tangents there give ½(v0 + v1).
+    EXPECT_VEC3_NEAR(worldAt(m0, 1.0f, vec3(0)), vec3(0.5f, 1.0f, 0.0f), 1e-5f);
+    EXPECT_VEC3_NEAR(worldAt(m1, 1.0f, vec3(0)), hermite(0.5, glm::dvec3(1, 0, 0)), 1e-5f);
+    // Elsewhere the resampled curve: within 1e-4 of the reach (≤ 3.2 m) at the points the loader
+    // checks, 1e-3 m in between.
+    for (int i = 0; i <= 40; ++i) {
+        const double t = i / 20.0;
+        EXPECT_VEC3_NEAR(worldAt(m0, float(t), vec3(0)), hermite(t / 2.0, glm::dvec3(0)), 1e-3f);
+        EXPECT_VEC3_NEAR(worldAt(m1, float(t), vec3(0)), hermite(t / 2.0, glm::dvec3(1, 0, 0)), 1e-3f);
+    }
+    EXPECT_EQ(worldAt(m1, 2.0f, vec3(0)), vec3(1, 2, 0)) << "the last key's value as is";
+    // Rotation: at s = ½ the spline is ½(q0 + q1), normalized: the 45° orientation (1e-4: float
+    // trigonometry and the polar split at unit magnitude), and the matrix stays a rotation.
+    EXPECT_VEC3_NEAR(worldAt(m2, 0.5f, vec3(1, 0, 0)), vec3(rotateY(45.0, glm::dvec3(1, 0, 0))), 1e-4f);
+    const mat4 w = animatedWorldFromObject(m2.placement, *m2.animation, 0.3f);
+    for (int c = 0; c < 3; ++c) EXPECT_NEAR(glm::length(vec3(w[c])), 1.0f, 1e-4f);
+}
+
+TEST_F(GltfLoader, NormalizedIntegerRotations) {
+    GltfBuilder b;
+    const int node = b.addNode({{"mesh", b.addQuadMesh()}});
+    // BYTE normalized: (0, 0, 0, 127) = identity, (0, 127, 0, 0) = 180° about +Y.
+    const std::vector<int8_t> q{0, 0, 0, 127, 0, 127, 0, 0};
+    const int output = b.addAccessor(b.addView(q.data(), q.size()), 5120, 2, "VEC4", 0, true);
+    const int input = b.addFloats({0.0f, 1.0f}, "SCALAR");
+    b.doc["animations"] = json::array(
+            {{{"samplers", {{{"input", input}, {"output", output}, {"interpolation", "STEP"}}}},
+              {"channels", {{{"sampler", 0}, {"target", {{"node", node}, {"path", "rotation"}}}}}}}});
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "bytes.gltf")).ok());
+    // 1e-6: 127/127 is exactly 1; the rest is float rounding of the matrix.
+    EXPECT_VEC3_NEAR(worldAt(scene_.meshes.at(0), 1.0f, vec3(1, 0, 0)), vec3(-1, 0, 0), 1e-6f);
+    EXPECT_VEC3_NEAR(worldAt(scene_.meshes.at(0), 0.5f, vec3(1, 0, 0)), vec3(1, 0, 0), 1e-6f);
+}
+
+TEST_F(GltfLoader, SceneFileTransformAppliesOnTopOfTheAnimation) {
+    GltfBuilder b;
+    const int node = b.addNode({{"mesh", b.addQuadMesh()}});
+    b.animate(node, "translation", {0.0f, 1.0f}, {0, 0, 0, 2, 0, 0});
+    // A sibling without channels stays static.
+    b.addNode({{"mesh", b.addQuadMesh()}, {"translation", {0, 5, 0}}});
+    b.writeEmbedded(dir_, "anim.gltf");
+    // A scene file: 90° about +Y, then up 1 m.
+    const fs::path scenePath = dir_ / "scene.json";
+    const std::string text =
+            R"({"meshes": [{"file": "anim.gltf", "translate": [0, 1, 0], "rotate_deg": [0, 90, 0]}]})";
+    GltfBuilder::writeText(scenePath, text);
+    Result<Scene> scene = parseSceneJson(text, scenePath.string());
+    ASSERT_TRUE(scene.ok()) << scene.error().message;
+    ASSERT_EQ(scene->meshes.size(), 2u);
+    const Mesh& moving = scene->meshes[0];
+    const Mesh& still = scene->meshes[1];
+    EXPECT_TRUE(moving.dynamic) << "animated by its file: dynamic without \"dynamic\": true";
+    EXPECT_FALSE(still.dynamic);
+    EXPECT_EQ(still.animation, nullptr);
+    // world = sceneTRS · glTF(t): the file's +X motion becomes −Z. Exact in float: quarter turns
+    // and small integers.
+    for (const float t : {0.0f, 0.5f, 1.0f}) {
+        const vec3 p = worldAt(moving, t, vec3(1, 0, 0));
+        EXPECT_VEC3_NEAR(p, vec3(0, 1, -(1.0f + 2.0f * t)), 1e-6f);
+    }
+    Scene now = *scene;
+    applyAnimation(*scene, 0.5f, now);
+    EXPECT_VEC3_NEAR(vec3(now.meshes[0].worldFromObject * vec4(1, 0, 0, 1)), vec3(0, 1, -2), 1e-6f);
+    EXPECT_VEC3_NEAR(vec3(still.worldFromObject * vec4(1, 0, 0, 1)), vec3(0, 6, -1), 1e-6f);
+
+    // A scene-file animation replaces the file's: the file is posed at t = 0 (here the origin),
+    // and the JSON keys move it (exact: small integers).
+    const std::string keyed = R"({"meshes": [{"file": "anim.gltf", "dynamic": true, "animation":
+        {"keys": [{"t": 0, "translate": [0, 0, 0]}, {"t": 1, "translate": [0, 3, 0]}]}}]})";
+    Result<Scene> withKeys = parseSceneJson(keyed, scenePath.string());
+    ASSERT_TRUE(withKeys.ok()) << withKeys.error().message;
+    EXPECT_EQ(worldAt(withKeys->meshes.at(0), 1.0f, vec3(0)), vec3(0, 3, 0));
+
+    // Loaded directly with an import transform, it applies on top the same way.
+    MeshImport import;
+    import.worldFromFile = glm::translate(mat4(1.0f), vec3(0, 0, 10));
+    ASSERT_TRUE(load((dir_ / "anim.gltf").string(), import).ok());
+    EXPECT_EQ(worldAt(scene_.meshes.at(0), 1.0f, vec3(0)), vec3(2, 0, 10));
+}
+
+TEST_F(GltfLoader, AFileWithoutAnimationsIsStatic) {
+    GltfBuilder b;
+    b.addNode({{"mesh", b.addQuadMesh()}, {"translation", {1, 2, 3}}});
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "still.gltf")).ok());
+    ASSERT_EQ(scene_.meshes.size(), 1u);
+    EXPECT_FALSE(scene_.meshes[0].dynamic);
+    EXPECT_EQ(scene_.meshes[0].animation, nullptr);
+    EXPECT_EQ(scene_.meshes[0].worldFromObject, glm::translate(mat4(1.0f), vec3(1, 2, 3)));
+    EXPECT_FALSE(hasAnimation(scene_));
+    EXPECT_TRUE(takeWarnings().empty());
+}
+
+TEST_F(GltfLoader, WeightsAndFurtherAnimationsAreIgnoredWithAWarning) {
+    GltfBuilder b;
+    const int node = b.addNode({{"mesh", b.addQuadMesh()}});
+    b.animate(node, "weights", {0.0f, 1.0f}, {0.0f, 1.0f});
+    // Animation 1 moves the node and is malformed (time decreases): neither is looked at.
+    b.animate(node, "translation", {1.0f, 0.0f}, {0, 0, 0, 1, 0, 0}, "LINEAR", 1);
+    b.animate(node, "scale", {0.0f, 1.0f}, {1, 1, 1, 2, 2, 2}, "LINEAR", 2);
+    b.doc["animations"][0]["name"] = "wave";
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "weights.gltf")).ok());
+    EXPECT_FALSE(scene_.meshes.at(0).dynamic) << "only weights in animation 0: nothing moves";
+    const std::vector<std::string> warnings = takeWarnings();
+    ASSERT_EQ(warnings.size(), 2u);
+    EXPECT_NE(warnings[0].find("3 animations; only animation 0 'wave' is played, the other 2 are ignored"),
+              std::string::npos)
+            << warnings[0];
+    EXPECT_NE(warnings[1].find("morph target weights"), std::string::npos) << warnings[1];
+}
+
+TEST_F(GltfLoader, LightsUnderAnimatedNodesTakeTheirPoseAtZero) {
+    GltfBuilder b;
+    b.doc["extensionsUsed"] = {"KHR_lights_punctual"};
+    b.doc["extensions"]["KHR_lights_punctual"]["lights"] = {{{"type", "point"}, {"intensity", 683.0}}};
+    const int lamp = b.addNode({{"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}}, false);
+    const int node = b.addNode({{"mesh", b.addQuadMesh()}, {"children", {lamp}}, {"translation", {7, 7, 7}}});
+    b.animate(node, "translation", {0.0f, 1.0f}, {1, 0, 0, 2, 0, 0});
+    ASSERT_TRUE(load(b.writeEmbedded(dir_, "lamp.gltf")).ok());
+    ASSERT_EQ(scene_.lights.size(), 1u);
+    EXPECT_EQ(scene_.lights[0].position, vec3(1, 0, 0)) << "the animation at t = 0, not the node's (7, 7, 7)";
+    const std::vector<std::string> warnings = takeWarnings();
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("not animated"), std::string::npos) << warnings[0];
+}
+
+/// A quad on node 0 with one channel (translation unless `path` says otherwise).
+std::string animatedFile(const fs::path& dir, const std::string& name, const std::vector<float>& times,
+                         const std::vector<float>& values, const std::string& interpolation = "LINEAR",
+                         const std::string& path = "translation") {
+    GltfBuilder b;
+    const int node = b.addNode({{"mesh", b.addQuadMesh()}});
+    b.animate(node, path, times, values, interpolation);
+    return b.writeEmbedded(dir, name);
+}
+
+TEST_F(GltfLoader, MalformedAnimationsAreErrorsNamingThePlace) {
+    auto expectError = [&](const std::string& path, const std::string& expected) {
+        const std::string message = loadError(path);
+        EXPECT_NE(message.find(expected), std::string::npos)
+                << "expected \"" << expected << "\" in: " << message;
+    };
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    // Accessors: 0 POSITION, 1 indices, 2 input, 3 output.
+    expectError(animatedFile(dir_, "repeat.gltf", {0, 1, 1}, std::vector<float>(9, 0.0f)),
+                "accessor 2 (input of animation 0 sampler 0): time 2 (1 s) is not greater than time 1 (1 s)");
+    expectError(animatedFile(dir_, "back.gltf", {0, 2, 1}, std::vector<float>(9, 0.0f)),
+                "accessor 2 (input of animation 0 sampler 0): time 2 (1 s) is not greater than time 1 (2 s)");
+    expectError(animatedFile(dir_, "nantime.gltf", {0, nan}, std::vector<float>(6, 0.0f)),
+                "accessor 2 (input of animation 0 sampler 0): time 1 is not finite");
+    expectError(animatedFile(dir_, "negative.gltf", {-1, 1}, std::vector<float>(6, 0.0f)),
+                "accessor 2 (input of animation 0 sampler 0): time 0 is -1 s, before 0");
+    expectError(animatedFile(dir_, "count.gltf", {0, 1}, std::vector<float>(9, 0.0f)),
+                "accessor 3 (output of animation 0 sampler 0 (translation)): count 3 does not match the 2 "
+                "keyframes of accessor 2");
+    expectError(animatedFile(dir_, "cubiccount.gltf", {0, 1}, std::vector<float>(6, 0.0f), "CUBICSPLINE"),
+                "accessor 3 (output of animation 0 sampler 0 (translation)): count 2 does not match the 2 "
+                "keyframes of accessor 2 (3 values each: in-tangent, value, out-tangent for CUBICSPLINE)");
+    expectError(animatedFile(dir_, "nanvalue.gltf", {0, 1}, {0, 0, 0, 1, nan, 0}),
+                "accessor 3 (output of animation 0 sampler 0 (translation)): element 1 is not finite");
+    expectError(
+            animatedFile(dir_, "zeroquat.gltf", {0, 1}, {0, 0, 0, 1, 0, 0, 0, 0}, "LINEAR", "rotation"),
+            "accessor 3 (output of animation 0 sampler 0 (rotation)): keyframe 1: the rotation quaternion "
+            "has zero length");
+    expectError(animatedFile(dir_, "interp.gltf", {0, 1}, std::vector<float>(6, 0.0f), "SMOOTH"),
+                "animation 0 sampler 0: unknown interpolation 'SMOOTH'");
+
+    // Wrong accessor types: a VEC4 translation, a VEC3 rotation, VEC3 times.
+    {
+        GltfBuilder b;
+        const int node = b.addNode({{"mesh", b.addQuadMesh()}});
+        b.animate(node, "translation", {0, 1}, std::vector<float>(6, 0.0f));
+        b.doc["accessors"][3]["type"] = "VEC4";
+        b.doc["accessors"][3]["count"] = 1;
+        expectError(b.writeEmbedded(dir_, "vec4.gltf"),
+                    "accessor 3 (output of animation 0 sampler 0 (translation)): expected FLOAT VEC3, got "
+                    "FLOAT VEC4");
+        b.doc["accessors"][3]["type"] = "VEC3";
+        b.doc["accessors"][3]["count"] = 2;
+        b.doc["animations"][0]["channels"][0]["target"]["path"] = "rotation";
+        expectError(b.writeEmbedded(dir_, "vec3rot.gltf"),
+                    "accessor 3 (output of animation 0 sampler 0 (rotation)): expected FLOAT or normalized "
+                    "BYTE/UNSIGNED_BYTE/SHORT/UNSIGNED_SHORT VEC4, got FLOAT VEC3");
+        b.doc["animations"][0]["channels"][0]["target"]["path"] = "translation";
+        b.doc["animations"][0]["samplers"][0]["input"] = 3;
+        expectError(b.writeEmbedded(dir_, "vec3time.gltf"),
+                    "accessor 3 (input of animation 0 sampler 0): expected FLOAT SCALAR, got FLOAT VEC3");
+        // A channel targeting a node that does not exist, or a sampler that does not.
+        b.doc["animations"][0]["samplers"][0]["input"] = 2;
+        b.doc["animations"][0]["channels"][0]["target"]["node"] = 7;
+        expectError(b.writeEmbedded(dir_, "nonode.gltf"),
+                    "animation 0 channel 0: target node 7 does not exist");
+        b.doc["animations"][0]["channels"][0]["target"]["node"] = 0;
+        b.doc["animations"][0]["channels"][0]["sampler"] = 3;
+        expectError(b.writeEmbedded(dir_, "nosampler.gltf"),
+                    "animation 0 channel 0: sampler 3 does not exist");
+        // The same property animated twice.
+        b.doc["animations"][0]["channels"][0]["sampler"] = 0;
+        b.doc["animations"][0]["channels"].push_back(b.doc["animations"][0]["channels"][0]);
+        expectError(b.writeEmbedded(dir_, "twice.gltf"),
+                    "animation 0 channel 1: the translation of node 0 is animated by an earlier channel too");
+        // An animated node with a matrix.
+        b.doc["animations"][0]["channels"].erase(1);
+        b.doc["nodes"][0]["matrix"] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+        expectError(b.writeEmbedded(dir_, "matrix.gltf"),
+                    "animation 0 channel 0: target node 0 has a matrix");
+    }
 }
 
 TEST_F(GltfLoader, NoTriangles) {

@@ -65,13 +65,23 @@ TEST(VctFrames, AFrameEqualsTheSameInstantFromScratchAndRefiltersOnlyWhatChanged
     EXPECT_EQ(state->refilteredNodes, 0u);
     expectSameImage(again, first);
 
-    // The light moves: the frame equals a render of the moved light from scratch.
+    // The light moves: the frame equals a render of the moved light from scratch, and every
+    // node and brick of the static octree is re-used as it is (none allocated, none moved).
     Scene b = a;
     ASSERT_FALSE(b.lights.empty());
     b.lights[0].position += vec3(0.15f, -0.1f, 0.1f);
+    const std::vector<svo::Node> nodesBefore = state->octree.nodes;
+    const uint32_t bricksBefore = state->octree.bricks.count;
     const Image moved = frame(*state, b);
-    std::printf("[measured] moved light: %u of %zu nodes re-filtered\n", state->refilteredNodes,
-                state->octree.nodes.size());
+    size_t reused = 0;
+    ASSERT_EQ(state->octree.nodes.size(), nodesBefore.size());
+    for (size_t n = 0; n < nodesBefore.size(); ++n)
+        reused += state->octree.nodes[n].children == nodesBefore[n].children &&
+                  state->octree.nodes[n].brick == nodesBefore[n].brick;
+    EXPECT_EQ(reused, nodesBefore.size());
+    EXPECT_EQ(state->octree.bricks.count, bricksBefore);
+    std::printf("[measured] moved light: %zu of %zu nodes re-used, %u re-filtered\n", reused,
+                nodesBefore.size(), state->refilteredNodes);
     EXPECT_GT(state->refilteredNodes, 0u);
     expectSameImage(moved, fromScratch(b));
     // And back.
@@ -116,6 +126,76 @@ TEST(VctFrames, ASequencesFrameEqualsThatFrameAlone) {
             moved += frames[0].pixels[i] != frames[2].pixels[i];
         EXPECT_GT(moved, frames[0].pixels.size() / 2);
     }
+}
+
+// A cube (6 quads, one mesh each) of half-size `half` about `centre`, dynamic, translated by
+// `offset` over one second.
+void addMovingCube(Scene& s, vec3 centre, float half, vec3 offset) {
+    auto animation = std::make_shared<Animation>();
+    animation->keys = {{.t = 0.0f, .translate = centre}, {.t = 1.0f, .translate = centre + offset}};
+    const size_t first = s.meshes.size();
+    const float h = half;
+    const vec3 p[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
+                       {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
+    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}};
+    for (const auto& f : faces) test::addQuad(s, p[f[0]], p[f[1]], p[f[2]], p[f[3]], 0);
+    for (size_t m = first; m < s.meshes.size(); ++m) {
+        s.meshes[m].dynamic = true;
+        s.meshes[m].placement.translate = centre;
+        s.meshes[m].animation = animation;
+        s.meshes[m].worldFromObject = placementMatrix(s.meshes[m].placement);
+    }
+}
+
+// A moving object: the sequence updates the octree's dynamic part every frame (and keeps the
+// static part), yet each frame equals that instant rendered alone — bit for bit, as the merged
+// cells, the leaf bricks and the re-filtered samples are the same sums in the same order. Moving
+// it back gives back the first image.
+TEST(VctFrames, AMovingObjectsFramesEqualThoseInstantsAlone) {
+    Scene s = makeCornellBox();
+    addMovingCube(s, vec3(0.2f, 0.06f, 0.25f), 0.06f, vec3(0.15f, 0.1f, 0.1f));
+    RenderOptions o;
+    o.width = o.height = kSize;
+    o.voxelResolution = 64;
+    std::vector<Image> frames;
+    const Status st = renderFrames(s, o, FrameRange{.first = 0, .last = 3, .fps = 3.0},
+                                   [&](int, const Image& image, const RenderStats&) -> Status {
+                                       frames.push_back(image);
+                                       return Ok{};
+                                   });
+    ASSERT_TRUE(st.ok()) << st.error().message;
+    ASSERT_EQ(frames.size(), 4u);
+    for (int k = 0; k <= 3; ++k) {
+        Scene at;
+        sceneAtTime(s, double(k) / 3.0, at);
+        Result<Image> alone = renderImage(at, o);
+        ASSERT_TRUE(alone.ok()) << alone.error().message;
+        SCOPED_TRACE("frame " + std::to_string(k));
+        expectSameImage(frames[size_t(k)], *alone);
+    }
+    size_t moved = 0;
+    for (size_t i = 0; i < frames[0].pixels.size(); ++i) moved += frames[0].pixels[i] != frames[3].pixels[i];
+    EXPECT_GT(moved, 20u);  // the cube covers some 5 % of the image and moves by twice its size
+
+    // Through the state: away and back.
+    Scene at0, at1;
+    sceneAtTime(s, 0.0, at0);
+    sceneAtTime(s, 1.0, at1);
+    Result<VctState> state = buildVctState(at0, options());
+    ASSERT_TRUE(state.ok()) << state.error().message;
+    EXPECT_TRUE(state->dynamicGeometry);
+    const Image first = frame(*state, at0);
+    ASSERT_TRUE(updateVctState(*state, at1).ok());
+    EXPECT_GT(state->lastUpdate.leavesRewritten, 0u);
+    const Image away = frame(*state, at1);
+    ASSERT_TRUE(updateVctState(*state, at0).ok());
+    expectSameImage(frame(*state, at0), first);
+    EXPECT_EQ(state->rebuilds, 0u);
+    std::printf("[measured] moving cube: %u dynamic nodes, %u dynamic bricks, %u static nodes borrowed, "
+                "%u leaves rewritten, %u of %zu nodes re-filtered\n",
+                state->lastUpdate.dynamicNodes, state->lastUpdate.dynamicBricks, state->lastUpdate.borrowed,
+                state->lastUpdate.leavesRewritten, state->refilteredNodes, state->octree.nodes.size());
+    (void)away;
 }
 
 }  // namespace

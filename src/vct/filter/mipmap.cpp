@@ -228,6 +228,8 @@ uint32_t refilterChanged(Octree& o, std::vector<uint8_t>& changed, FilterAttribu
         // A parent sample filters the child lattice within one child spacing, which reaches into
         // the children of its face, edge and corner neighbours: flag a node when a child of its
         // 27-neighbourhood changed.
+        // A node flagged by the caller (octree/dynamic.h flags the nodes around moved geometry)
+        // stays flagged.
         const uint32_t start = o.levelStart[size_t(level)];
         const auto& hood = hoods[size_t(level)];
         tbb::parallel_for(tbb::blocked_range<uint32_t>(0, o.levelNodeCount(level), 256),
@@ -235,7 +237,7 @@ uint32_t refilterChanged(Octree& o, std::vector<uint8_t>& changed, FilterAttribu
                               uint32_t count = 0;
                               for (uint32_t i = r.begin(); i < r.end(); ++i) {
                                   if (o.nodes[start + i].brick == kNull) continue;
-                                  bool dirty = false;
+                                  bool dirty = changed[start + i] != 0;
                                   for (int k = 0; k < 27 && !dirty; ++k) {
                                       const uint32_t p = hood[i][size_t(k)];
                                       if (p == kNull || o.nodes[p].children == kNull) continue;

@@ -1,1 +1,1 @@
-target_sources(vct_lib PRIVATE build.cpp sample.cpp)
+target_sources(vct_lib PRIVATE build.cpp dynamic.cpp sample.cpp)

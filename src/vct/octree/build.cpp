@@ -39,23 +39,35 @@ size_t DirectionalPool::bytes() const {
 
 size_t Octree::nodeBytes() const {
     return nodes.size() * sizeof(svo::Node) + nodeKey.size() * sizeof(uint32_t) +
-           neighbors.size() * sizeof(neighbors[0]) + levelStart.size() * sizeof(uint32_t);
+           levelStart.size() * sizeof(uint32_t);
+}
+
+uint32_t Octree::findNodeByKey(int level, uint32_t key) const {
+    if (level < 0 || level > leafLevel) return kNull;
+    // Two sorted runs: the static nodes, then the dynamic ones.
+    const uint32_t runs[2][2] = {
+            {levelStart[size_t(level)], levelStaticEnd(level)},
+            {levelStaticEnd(level),
+             levelStaticEnd(level) +
+                     (dynamic.levelDynamic.empty() ? 0 : dynamic.levelDynamic[size_t(level)])}};
+    for (const auto& run : runs) {
+        const auto begin = nodeKey.begin() + run[0], end = nodeKey.begin() + run[1];
+        const auto it = std::lower_bound(begin, end, key);
+        if (it != end && *it == key) return uint32_t(it - nodeKey.begin());
+    }
+    return kNull;
 }
 
 uint32_t Octree::findNode(int level, ivec3 c) const {
     if (level < 0 || level > leafLevel) return kNull;
     const int n = 1 << level;
     if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= n || c.y >= n || c.z >= n) return kNull;
-    const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
-    const auto begin = nodeKey.begin() + levelStart[size_t(level)];
-    const auto end = nodeKey.begin() + levelStart[size_t(level) + 1];
-    const auto it = std::lower_bound(begin, end, key);
-    return (it != end && *it == key) ? uint32_t(it - nodeKey.begin()) : kNull;
+    return findNodeByKey(level, mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z)));
 }
 
 namespace {
 
-constexpr size_t kNodeRecordBytes = sizeof(svo::Node) + sizeof(uint32_t) + svo::kFaces * sizeof(uint32_t);
+constexpr size_t kNodeRecordBytes = sizeof(svo::Node) + sizeof(uint32_t);
 constexpr size_t kBrickBytes = svo::kBrickSamples * sizeof(svo::SampleAttributes);
 constexpr size_t kDirectionalBrickBytes =
         svo::kBrickSamples * svo::kFaces * sizeof(svo::DirectionalAttributes);
@@ -121,20 +133,29 @@ std::vector<std::array<uint32_t, 27>> levelNeighborhood(
 Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOptions& options) {
     const int resolution = voxels.grid.resolution;
     VCT_CHECK(resolution >= 2 && std::has_single_bit(unsigned(resolution)));
-    if (voxels.cells.empty()) return Error{"octree: the scene has no surface inside the voxel region"};
+    const OctreeReserve& reserve = options.reserve;
+    const bool dynamic = !reserve.tiles.empty();
+    if (voxels.cells.empty() && !dynamic)
+        return Error{"octree: the scene has no surface inside the voxel region"};
     Octree o;
     o.grid = voxels.grid;
     o.leafLevel = std::countr_zero(unsigned(resolution)) - 1;
     o.fragments = voxels.fragments;
     o.anisotropic = options.anisotropic;
     const int cellLevel = o.leafLevel + 1;
+    if (dynamic) {
+        VCT_CHECK_EQ(reserve.tiles.size(), size_t(o.levels()));
+        o.dynamic.levelStaticEnd.assign(size_t(o.levels()), 0);
+        o.dynamic.levelDynamic.assign(size_t(o.levels()), 0);
+        o.dynamic.levelStaticEnd[0] = 1;
+    }
 
     o.nodes.push_back(svo::Node{});
     o.nodeKey.push_back(0);
     o.levelStart = {0, 1};
     std::vector<uint8_t> holdsData = {1};  // per node: contains voxel cells
     for (int level = 0; level <= o.leafLevel; ++level) {
-        const uint32_t begin = o.levelStart[size_t(level)], end = o.levelStart[size_t(level) + 1];
+        const uint32_t begin = o.levelStart[size_t(level)], end = o.levelStaticEnd(level);
         const int shift = 3 * (cellLevel - level);
         // Flag: a node holds data if some cell's key has its key as prefix.
         tbb::parallel_for(
@@ -146,20 +167,24 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
                     }
                 });
         if (level == o.leafLevel) break;
+        // The level's reserve (free null nodes) follows its static nodes.
+        const uint32_t levelEnd = o.levelStart[size_t(level) + 1];
         // Allocate: an exclusive prefix sum over the flags numbers the child tiles.
         uint32_t tiles = 0;
         for (uint32_t n = begin; n < end; ++n) {
             if (!holdsData[n]) continue;
-            o.nodes[n].children = end + svo::kTileNodes * tiles++;
+            o.nodes[n].children = levelEnd + svo::kTileNodes * tiles++;
         }
-        const uint64_t nodeCount = uint64_t(end) + uint64_t(svo::kTileNodes) * tiles;
+        const uint64_t staticEnd = uint64_t(levelEnd) + uint64_t(svo::kTileNodes) * tiles;
+        const uint64_t nodeCount =
+                staticEnd + (dynamic ? uint64_t(svo::kTileNodes) * reserve.tiles[size_t(level) + 1] : 0);
         if (nodeCount >= kNull)
             return Error{fmt::format("octree: {} nodes exceed the node pool's 32-bit index", nodeCount)};
         if (options.maxBytes && nodeCount * kNodeRecordBytes > options.maxBytes)
             return limitError("node pool", nodeCount * kNodeRecordBytes, options.maxBytes);
         // Initialise the new tiles: empty nodes whose keys extend their parent's.
         o.nodes.resize(nodeCount);
-        o.nodeKey.resize(nodeCount);
+        o.nodeKey.resize(nodeCount, kNull);
         holdsData.resize(nodeCount, 0);
         tbb::parallel_for(tbb::blocked_range<uint32_t>(begin, end, 1024),
                           [&](const tbb::blocked_range<uint32_t>& r) {
@@ -169,37 +194,37 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
                                   for (uint32_t c = 0; c < 8; ++c) o.nodeKey[t + c] = (o.nodeKey[n] << 3) | c;
                               }
                           });
+        if (dynamic) o.dynamic.levelStaticEnd[size_t(level) + 1] = uint32_t(staticEnd);
         o.levelStart.push_back(uint32_t(nodeCount));
     }
 
-    // Bricks: one per node that holds data, numbered in node order (so by level, root first).
+    // Bricks: one per node that holds data, numbered in node order (so by level, root first),
+    // each reserve after the static bricks it extends.
     o.levelBrickStart.assign(size_t(o.levels()) + 1, 0);
-    uint32_t bricks = 0;
+    uint64_t bricks = 0;
     for (int level = 0; level <= o.leafLevel; ++level) {
-        o.levelBrickStart[size_t(level)] = bricks;
-        for (uint32_t n = o.levelStart[size_t(level)]; n < o.levelStart[size_t(level) + 1]; ++n)
-            if (holdsData[n]) o.nodes[n].brick = bricks++;
+        if (level == o.leafLevel && dynamic) {
+            o.dynamic.innerBrickEnd = uint32_t(bricks);
+            bricks += reserve.innerBricks;
+        }
+        o.levelBrickStart[size_t(level)] = uint32_t(bricks);
+        for (uint32_t n = o.levelStart[size_t(level)]; n < o.levelStaticEnd(level); ++n)
+            if (holdsData[n]) o.nodes[n].brick = uint32_t(bricks++);
     }
-    o.levelBrickStart[size_t(o.levels())] = bricks;
+    o.levelBrickStart[size_t(o.levels())] = uint32_t(bricks);
+    if (dynamic) {
+        o.dynamic.leafBrickEnd = uint32_t(bricks);
+        bricks += reserve.leafBricks;
+    }
+    if (bricks >= kNull)
+        return Error{fmt::format("octree: {} bricks exceed the brick pool's 32-bit index", bricks)};
     const uint32_t innerBricks = o.levelBrickStart[size_t(o.leafLevel)];
     const uint64_t total = uint64_t(o.nodes.size()) * kNodeRecordBytes + uint64_t(bricks) * kBrickBytes +
                            (options.anisotropic ? uint64_t(innerBricks) * kDirectionalBrickBytes : 0);
     if (options.maxBytes && total > options.maxBytes)
         return limitError("node and brick pools", total, options.maxBytes);
-    o.bricks.resize(bricks);
+    o.bricks.resize(uint32_t(bricks));
     if (options.anisotropic) o.directional.resize(innerBricks);
-
-    // Face neighbour links, from the 26-neighbourhoods computed top-down.
-    o.neighbors.assign(o.nodes.size(), {kNull, kNull, kNull, kNull, kNull, kNull});
-    std::vector<std::array<uint32_t, 27>> hood;
-    for (int level = 0; level <= o.leafLevel; ++level) {
-        hood = levelNeighborhood(o, level, hood);
-        const uint32_t start = o.levelStart[size_t(level)];
-        for (uint32_t i = 0; i < hood.size(); ++i) {
-            const auto& h = hood[i];
-            o.neighbors[start + i] = {h[12], h[14], h[10], h[16], h[4], h[22]};
-        }
-    }
     return o;
 }
 
@@ -257,6 +282,36 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
             });
 }
 
+// The same for the listed leaves only (nodes of the leaf level; those without a brick are
+// skipped), each block's cells found by their Morton codes: the same indices as forEachLeafBlock.
+template <typename Fn>
+void forListedLeafBlocks(const Octree& o, const Voxelization& voxels, const std::vector<uint32_t>& leaves,
+                         Fn&& fn) {
+    const int n = voxels.grid.resolution;
+    tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, leaves.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+                std::array<uint32_t, 64> block;
+                for (size_t i = r.begin(); i < r.end(); ++i) {
+                    const uint32_t node = leaves[i];
+                    const uint32_t brick = o.nodes[node].brick;
+                    if (brick == kNull) continue;
+                    const ivec3 base = 2 * mortonDecode(o.nodeKey[node]) - 1;
+                    for (int k = 0; k < 64; ++k) {
+                        const ivec3 c = base + ivec3(k & 3, (k >> 2) & 3, k >> 4);
+                        block[size_t(k)] = kNull;
+                        if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= n || c.y >= n || c.z >= n) continue;
+                        const uint32_t m = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
+                        const auto it = std::lower_bound(
+                                voxels.cells.begin(), voxels.cells.end(), m,
+                                [](const VoxelCell& cell, uint32_t key) { return cell.morton < key; });
+                        if (it != voxels.cells.end() && it->morton == m)
+                            block[size_t(k)] = uint32_t(it - voxels.cells.begin());
+                    }
+                    fn(node, brick, block);
+                }
+            });
+}
+
 // The 8 cells around corner (sx, sy, sz) of the leaf are block cells (s + {0,1})³, summed in this
 // fixed order so that every brick sharing the corner gets the same bits.
 template <typename Fn>
@@ -271,28 +326,43 @@ void forCornerCells(const std::array<uint32_t, 64>& block, uint32_t sx, uint32_t
 
 }  // namespace
 
+namespace {
+
+void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, uint32_t brick,
+                       const std::array<uint32_t, 64>& block) {
+    for (uint32_t sz = 0; sz < 3; ++sz)
+        for (uint32_t sy = 0; sy < 3; ++sy)
+            for (uint32_t sx = 0; sx < 3; ++sx) {
+                float a = 0.0f;
+                vec3 col(0.0f), nrm(0.0f), em(0.0f);
+                forCornerCells(block, sx, sy, sz, [&](uint32_t c) {
+                    const VoxelCell& cell = voxels.cells[c];
+                    a += cell.opacity;
+                    col += cell.color;
+                    nrm += cell.normal;
+                    em += cell.emission;
+                });
+                const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
+                b.opacity[s] = a * 0.125f;
+                b.color[s] = col * 0.125f;
+                b.normal[s] = nrm * 0.125f;
+                b.emission[s] = em * 0.125f;
+            }
+}
+
+}  // namespace
+
 void writeLeafBricks(Octree& o, const Voxelization& voxels) {
-    BrickPool& b = o.bricks;
     forEachLeafBlock(o, voxels, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-        for (uint32_t sz = 0; sz < 3; ++sz)
-            for (uint32_t sy = 0; sy < 3; ++sy)
-                for (uint32_t sx = 0; sx < 3; ++sx) {
-                    float a = 0.0f;
-                    vec3 col(0.0f), nrm(0.0f), em(0.0f);
-                    forCornerCells(block, sx, sy, sz, [&](uint32_t c) {
-                        const VoxelCell& cell = voxels.cells[c];
-                        a += cell.opacity;
-                        col += cell.color;
-                        nrm += cell.normal;
-                        em += cell.emission;
-                    });
-                    const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
-                    b.opacity[s] = a * 0.125f;
-                    b.color[s] = col * 0.125f;
-                    b.normal[s] = nrm * 0.125f;
-                    b.emission[s] = em * 0.125f;
-                }
+        writeLeafGeometry(o.bricks, voxels, brick, block);
     });
+}
+
+void writeLeafBricks(Octree& o, const Voxelization& voxels, const std::vector<uint32_t>& leaves) {
+    forListedLeafBlocks(o, voxels, leaves,
+                        [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
+                            writeLeafGeometry(o.bricks, voxels, brick, block);
+                        });
 }
 
 void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<CellLight>& light,
@@ -302,7 +372,7 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     if (changed) VCT_CHECK_EQ(changed->size(), o.nodes.size());
     BrickPool& b = o.bricks;
     forEachLeafBlock(o, voxels, [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
-        if (previous) {
+        if (previous && !(changed && (*changed)[node])) {
             bool differs = false;
             for (const uint32_t c : block)
                 if (c != kNull && (light[c].radiance != (*previous)[c].radiance ||

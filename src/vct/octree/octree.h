@@ -25,9 +25,18 @@
 
 namespace vct {
 
+/// Room kept free for dynamic geometry (octree/dynamic.h): per level, node tiles after the static
+/// ones; bricks after the static inner bricks and after the static leaf bricks.
+struct OctreeReserve {
+    std::vector<uint32_t> tiles;  // per level (index = level, 0 unused: the root is never dynamic)
+    uint32_t innerBricks = 0;
+    uint32_t leafBricks = 0;
+};
+
 struct OctreeOptions {
     bool anisotropic = true;  // 6 directional values per sample on inner levels
     uint64_t maxBytes = 0;    // 0 = no limit; else the build fails before allocating more
+    OctreeReserve reserve;    // none by default: a static octree
 };
 
 /// Flat arrays, one per attribute, indexed by brickSampleIndex (layout.h).
@@ -49,14 +58,29 @@ struct DirectionalPool {
     size_t bytes() const;
 };
 
+/// The dynamic part of an octree (octree/dynamic.h): what the last update allocated in the
+/// reserves and which static nodes it gave children or a brick (to be given back next update).
+struct DynamicPart {
+    std::vector<uint32_t> levelStaticEnd;  // static nodes of L: [levelStart[L], levelStaticEnd[L])
+    std::vector<uint32_t> levelDynamic;    // dynamic nodes of L: levelDynamic[L] after levelStaticEnd[L]
+    uint32_t innerBrickEnd = 0, innerDynamic = 0;  // inner reserve: [innerBrickEnd, +innerDynamic)
+    uint32_t leafBrickEnd = 0, leafDynamic = 0;    // leaf reserve: [leafBrickEnd, +leafDynamic)
+    std::vector<uint32_t> borrowed;   // static nodes given children or a brick, by level, key order
+    std::vector<uint32_t> cells;      // Morton codes of the dynamic cells inserted
+};
+
 struct Octree {
     VoxelGrid grid;
     int leafLevel = 0;  // log2(R) − 1; levels 0..leafLevel
     std::vector<svo::Node> nodes;
-    std::vector<uint32_t> nodeKey;     // Morton key of the node's coordinates at its level
-    std::vector<uint32_t> levelStart;  // nodes of level L are [levelStart[L], levelStart[L+1]), sorted by key
-    std::vector<std::array<uint32_t, svo::kFaces>> neighbors;  // face neighbours at the same level, or kNull
-    std::vector<uint32_t> levelBrickStart;  // bricks of level L: [levelBrickStart[L], levelBrickStart[L+1])
+    std::vector<uint32_t> nodeKey;  // Morton key of the node's coordinates at its level
+    // Nodes of level L are [levelStart[L], levelStart[L+1]): the static ones sorted by key, then
+    // (with a reserve) the dynamic ones sorted by key, then free slots (null nodes).
+    std::vector<uint32_t> levelStart;
+    // Static bricks of level L: [levelBrickStart[L], levelBrickStart[L+1]); the reserves sit after
+    // the static inner bricks (before levelBrickStart[leafLevel]) and after the static leaf bricks.
+    std::vector<uint32_t> levelBrickStart;
+    DynamicPart dynamic;  // levelStaticEnd empty: no reserve (a static octree)
     BrickPool bricks;
     DirectionalPool directional;  // empty unless anisotropic
     bool anisotropic = false;
@@ -68,6 +92,12 @@ struct Octree {
     }
     /// Node at `level` with integer coordinates c, or kNull if the octree has none there.
     uint32_t findNode(int level, ivec3 c) const;
+    uint32_t findNodeByKey(int level, uint32_t key) const;
+    /// End of the static nodes of `level` (levelStart[level + 1] without a reserve).
+    uint32_t levelStaticEnd(int level) const {
+        return dynamic.levelStaticEnd.empty() ? levelStart[size_t(level) + 1]
+                                              : dynamic.levelStaticEnd[size_t(level)];
+    }
     size_t nodeBytes() const;
 };
 
@@ -75,12 +105,17 @@ struct Octree {
 /// that contain voxel cells, give each flagged node a 2×2×2 child tile, initialise, repeat to the
 /// leaves; then one brick per node that holds data. Allocation uses an exclusive prefix sum over
 /// the flags — the deterministic equivalent of the paper's atomic counter: the same tiles, in key
-/// order whatever the thread schedule. Errors when options.maxBytes would be exceeded.
+/// order whatever the thread schedule. With options.reserve, free room for dynamic nodes and
+/// bricks follows the static ones (and no cells is no error: the root alone). Errors when
+/// options.maxBytes would be exceeded.
 Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOptions& options);
 
 /// Fills the leaf bricks' opacity, colour, normal and emission from the voxel cells (see the top
 /// comment).
 void writeLeafBricks(Octree& octree, const Voxelization& voxels);
+/// The same for the listed leaf nodes only (those without a brick are skipped): the same bits as
+/// the full pass gives them.
+void writeLeafBricks(Octree& octree, const Voxelization& voxels, const std::vector<uint32_t>& leaves);
 
 /// Light of one voxel cell (light injection), premultiplied like VoxelCell.
 struct CellLight {
@@ -93,7 +128,8 @@ struct CellLight {
 /// last time, same cells), only the leaves whose 4×4×4 cell neighbourhood holds a cell whose light
 /// differs are rewritten — this is how a frame finds what its light injection changed, exactly
 /// (finer than the paper's light-view map) — and, with `changed` (one flag per node), they are
-/// flagged for refilterChanged (filter/mipmap.h).
+/// flagged for refilterChanged (filter/mipmap.h). Leaves already flagged in `changed` (their
+/// geometry was rewritten: octree/dynamic.h) are rewritten whatever `previous` says.
 void writeLeafRadiance(Octree& octree, const Voxelization& voxels, const std::vector<CellLight>& light,
                        const std::vector<CellLight>* previous = nullptr,
                        std::vector<uint8_t>* changed = nullptr);

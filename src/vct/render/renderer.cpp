@@ -122,9 +122,8 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
                 fmt::format("--frames {}:{}: the last frame is before the first", range.first, range.last)};
     bool dynamicMeshes = false;
     for (const Mesh& m : scene.meshes) dynamicMeshes |= m.dynamic;
-    // One octree for the whole sequence while the geometry holds still.
-    const bool shareOctree =
-            (options.mode == RenderMode::Vct || options.mode == RenderMode::Ao) && !dynamicMeshes;
+    // One octree for the whole sequence: static, or with a dynamic part updated every frame.
+    const bool shareOctree = options.mode == RenderMode::Vct || options.mode == RenderMode::Ao;
     Scene now = scene;  // the instant's scene, updated in place (its address stays: rays refers to it)
     std::optional<VctState> state;
     // While the geometry holds still, so do the BVH and the emitter tables: built once. Delta
@@ -145,9 +144,13 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
             if (!camera) return Error{fmt::format("frame {}: {}", frame, camera.error().message)};
             StageTimes times;
             auto t0 = std::chrono::steady_clock::now();
-            if (!rays) {
+            if (!rays || dynamicMeshes) {
+                // Moving meshes: the BVH and the emitter tables of this instant.
+                lights.reset();
                 rays = std::make_unique<const RayScene>(now);
                 lights = std::make_unique<const LightSampler>(*rays);
+                times["rays"] = msSince(t0);
+                t0 = std::chrono::steady_clock::now();
             }
             const GBuffer g = renderGBuffer(*rays, *camera, options.aa, options.seed);
             times["gbuffer"] = msSince(t0);
@@ -155,6 +158,8 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
                 Result<VctState> built = buildVctState(now, vctOptions(options), &times);
                 if (!built) return built.error();
                 state = std::move(built).value();
+            } else if (Status s = updateVctState(*state, now, &times); !s) {
+                return Error{fmt::format("frame {}: {}", frame, s.error().message)};
             }
             Result<Image> img = renderVctFrame(*state, *rays, *lights, g, &times);
             if (!img) return Error{fmt::format("frame {}: {}", frame, img.error().message)};

@@ -60,12 +60,12 @@ struct FrameRange {
 /// Receives each finished frame in order; an error stops the sequence.
 using FrameSink = std::function<Status(int frame, const Image& image, const RenderStats& stats)>;
 
-/// Renders the frames in order. In --mode vct and ao, while no mesh is dynamic, one octree
-/// serves the whole sequence: each frame re-injects the light and re-filters only what changed
-/// (render/vct.h VctState), so moving lights and a moving camera cost a frame's light and gather
-/// only. With dynamic meshes every frame still builds its octree from scratch (the incremental
-/// octree update is not built yet). Other modes render each instant on its own. A frame equals
-/// renderImage of sceneAtTime at its instant.
+/// Renders the frames in order. In --mode vct and ao one octree serves the whole sequence: each
+/// frame re-injects the light and re-filters only what changed (render/vct.h VctState), so moving
+/// lights and a moving camera cost a frame's light and gather only; dynamic meshes are voxelized
+/// again and replace the octree's dynamic part (octree/dynamic.h), and the BVH is rebuilt for
+/// them. Other modes render each instant on its own. A frame equals renderImage of sceneAtTime at
+/// its instant (within float rounding where dynamic and static geometry share voxel cells).
 Status renderFrames(const Scene& scene, const RenderOptions& options, const FrameRange& range,
                     const FrameSink& sink);
 

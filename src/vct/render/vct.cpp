@@ -1,6 +1,7 @@
 #include "vct/render/vct.h"
 
 #include <atomic>
+#include <bit>
 #include <chrono>
 
 #include <tbb/blocked_range2d.h>
@@ -121,6 +122,26 @@ ConeOptions coneOptions(const VctOptions& options, const VoxelGrid& grid) {
     return co;
 }
 
+// The light of the cells of `from` moved onto the cells of `to` (both sorted by Morton code);
+// cells new in `to` get none.
+std::vector<CellLight> alignLight(const Voxelization& from, const std::vector<CellLight>& light,
+                                  const Voxelization& to) {
+    VCT_CHECK_EQ(from.cells.size(), light.size());
+    std::vector<CellLight> out(to.cells.size());
+    size_t i = 0;
+    for (size_t j = 0; j < to.cells.size(); ++j) {
+        while (i < from.cells.size() && from.cells[i].morton < to.cells[j].morton) ++i;
+        if (i < from.cells.size() && from.cells[i].morton == to.cells[j].morton) out[j] = light[i];
+    }
+    return out;
+}
+
+bool hasDynamicMeshes(const Scene& scene) {
+    for (const Mesh& m : scene.meshes)
+        if (m.dynamic) return true;
+    return false;
+}
+
 float diffuseTanHalf(const VctOptions& options) {
     return std::tan(glm::radians(std::clamp(options.cones.apertureDeg, 1.0f, 179.0f) * 0.5f));
 }
@@ -161,6 +182,29 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     auto t0 = Clock::now();
     Result<VoxelGrid> grid = makeVoxelGrid(scene, options.voxelResolution);
     if (!grid) return grid.error();
+    OctreeOptions oo;
+    oo.anisotropic = options.cones.anisotropic;
+    oo.maxBytes = options.maxMemoryBytes;
+    if (hasDynamicMeshes(scene)) {
+        VctState state{.options = options, .grid = *grid};
+        state.dynamicGeometry = true;
+        Result<Voxelization> fixed = voxelize(scene, *grid, options.maxMemoryBytes, MeshSet::Static);
+        if (!fixed) return fixed.error();
+        Result<Voxelization> moving = voxelize(scene, *grid, options.maxMemoryBytes, MeshSet::Dynamic);
+        if (!moving) return moving.error();
+        state.staticVoxels = std::move(fixed).value();
+        state.voxels = mergeVoxelizations(state.staticVoxels, *moving);
+        times["voxelize"] = msSince(t0);
+        t0 = Clock::now();
+        const int leafLevel = std::countr_zero(unsigned(options.voxelResolution)) - 1;
+        oo.reserve = dynamicReserve(*moving, leafLevel, state.reserveGrowth);
+        Result<Octree> built = buildDynamicOctree(state.staticVoxels, *moving, state.voxels, oo);
+        if (!built) return built.error();
+        state.octree = std::move(built).value();
+        times["build"] = msSince(t0);
+        addStageTimes(times, timesOut);
+        return state;
+    }
     Result<Voxelization> voxelized = voxelize(scene, *grid, options.maxMemoryBytes);
     if (!voxelized) return voxelized.error();
     Voxelization voxels = std::move(voxelized).value();
@@ -175,9 +219,6 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
         return VctState{
                 .options = options, .grid = *grid, .voxels = std::move(voxels), .octree = std::move(none)};
     }
-    OctreeOptions oo;
-    oo.anisotropic = options.cones.anisotropic;
-    oo.maxBytes = options.maxMemoryBytes;
     Result<Octree> built = buildOctreeStructure(voxels, oo);
     if (!built) return built.error();
     writeLeafBricks(*built, voxels);
@@ -186,6 +227,48 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     addStageTimes(times, timesOut);
     return VctState{
             .options = options, .grid = *grid, .voxels = std::move(voxels), .octree = std::move(*built)};
+}
+
+Status updateVctState(VctState& state, const Scene& now, StageTimes* timesOut) {
+    if (!state.dynamicGeometry) return Ok{};
+    StageTimes times;
+    auto t0 = Clock::now();
+    Result<Voxelization> moving = voxelize(now, state.grid, state.options.maxMemoryBytes, MeshSet::Dynamic);
+    if (!moving) return moving.error();
+    Voxelization merged = mergeVoxelizations(state.staticVoxels, *moving);
+    times["voxelize"] = msSince(t0);
+    t0 = Clock::now();
+    std::vector<uint8_t> changed(state.octree.nodes.size(), 0);
+    Result<DynamicUpdateStats> updated = updateDynamicOctree(state.octree, merged, *moving, changed);
+    if (updated) {
+        if (!state.lastLight.empty()) state.lastLight = alignLight(state.voxels, state.lastLight, merged);
+        // geometryChanged accumulates until a frame filters it.
+        if (state.geometryChanged.empty()) {
+            state.geometryChanged = std::move(changed);
+        } else {
+            for (size_t n = 0; n < changed.size(); ++n) state.geometryChanged[n] |= changed[n];
+        }
+        state.lastUpdate = *updated;
+    } else {
+        // A reserve ran out (the object grew or reached more nodes): rebuild with twice the room.
+        state.reserveGrowth *= 2.0f;
+        OctreeOptions oo;
+        oo.anisotropic = state.options.cones.anisotropic;
+        oo.maxBytes = state.options.maxMemoryBytes;
+        oo.reserve = dynamicReserve(*moving, state.octree.leafLevel, state.reserveGrowth);
+        Result<Octree> rebuilt = buildDynamicOctree(state.staticVoxels, *moving, merged, oo);
+        if (!rebuilt) return rebuilt.error();
+        state.octree = std::move(rebuilt).value();
+        state.lastLight.clear();
+        state.geometryChanged.clear();
+        state.lastUpdate = DynamicUpdateStats{};
+        ++state.rebuilds;
+    }
+    state.voxels = std::move(merged);
+    state.emitterLight.clear();  // the geometry that emitters and sky light has moved
+    times["build"] = msSince(t0);
+    addStageTimes(times, timesOut);
+    return Ok{};
 }
 
 Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightSampler& lights,
@@ -203,6 +286,18 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
 
     state.refilteredNodes = 0;
     const bool haveOctree = !octree.nodes.empty();
+    // The geometry of an update (updateVctState) is filtered together with the light where
+    // nothing reads the octree before; a voxel gather needs it filtered first.
+    std::vector<uint8_t> changed = std::move(state.geometryChanged);
+    state.geometryChanged.clear();
+    bool geometryPending = !changed.empty();
+    auto filterGeometry = [&] {
+        if (!geometryPending) return;
+        const auto tf = Clock::now();
+        state.refilteredNodes += refilterChanged(octree, changed, FilterAttributes::All);
+        times["filter"] += msSince(tf);
+        geometryPending = false;
+    };
     if (haveOctree && !options.aoOnly && options.bounces >= 1) {
         t0 = Clock::now();
         InjectionOptions io;
@@ -212,6 +307,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         if (lights.hasEmitters() || lights.hasEnvironment()) {
             // Emitters and sky light the static voxels the same way every frame: gathered once.
             if (state.emitterLight.empty()) {
+                filterGeometry();
                 t0 = Clock::now();
                 state.emitterLight = voxelBounce(octree, voxels, cones, tanHalf, co, lights, true);
                 times["inject_emitters_sky"] = msSince(t0);
@@ -220,6 +316,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         }
         for (int b = 2; b <= options.bounces; ++b) {
             // The light so far must be in the octree for the next bounce's voxel gather.
+            filterGeometry();
             t0 = Clock::now();
             writeLeafRadiance(octree, voxels, light);
             filterOctree(octree, FilterAttributes::Light);
@@ -228,19 +325,23 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             state.lastLight.clear();  // the octree no longer holds the last frame's light
         }
         t0 = Clock::now();
+        const FilterAttributes what = geometryPending ? FilterAttributes::All : FilterAttributes::Light;
         if (state.lastLight.empty()) {
             writeLeafRadiance(octree, voxels, light);
-            filterOctree(octree, FilterAttributes::Light);
+            filterOctree(octree, what);
             state.refilteredNodes = uint32_t(octree.nodes.size());
         } else {
-            // Only what this frame's light changed (octree.h writeLeafRadiance, mipmap.h).
-            std::vector<uint8_t> changed(octree.nodes.size(), 0);
+            // Only what this frame's light (or geometry) changed (octree.h writeLeafRadiance,
+            // mipmap.h): the leaves flagged by the update are rewritten whatever their light.
+            if (changed.empty()) changed.assign(octree.nodes.size(), 0);
             writeLeafRadiance(octree, voxels, light, &state.lastLight, &changed);
-            state.refilteredNodes = refilterChanged(octree, changed, FilterAttributes::Light);
+            state.refilteredNodes += refilterChanged(octree, changed, what);
         }
+        geometryPending = false;
         state.lastLight = std::move(light);
         times["filter"] += msSince(t0);
     }
+    filterGeometry();  // AO, or no light to inject
 
     Image image(g.width, g.height);
     if (!options.aoOnly) {

@@ -21,6 +21,7 @@
 #include <string>
 
 #include "vct/image/image.h"
+#include "vct/octree/dynamic.h"
 #include "vct/octree/octree.h"
 #include "vct/render/gbuffer.h"
 #include "vct/render/lights.h"
@@ -60,6 +61,10 @@ float glossyConeTanHalf(float exponent);
 /// voxels (static while the geometry and the environment are; empty until a frame needs it), and
 /// the light written to the leaves by the last frame (empty: none), from which a frame finds what
 /// its injection changed.
+///
+/// With dynamic meshes (Mesh::dynamic) the static cells are kept apart, `voxels` is their merge
+/// with this frame's dynamic cells, and the octree has a dynamic part (octree/dynamic.h) that
+/// updateVctState replaces every frame; the emitter and sky light is then gathered every frame.
 struct VctState {
     VctOptions options;
     VoxelGrid grid;
@@ -68,6 +73,12 @@ struct VctState {
     std::vector<CellLight> emitterLight;
     std::vector<CellLight> lastLight;
     uint32_t refilteredNodes = 0;  // inner nodes the last frame re-filtered (all nodes: a full filter)
+    bool dynamicGeometry = false;
+    Voxelization staticVoxels;
+    float reserveGrowth = 2.0f;            // dynamicReserve's growth; doubled when a reserve runs out
+    std::vector<uint8_t> geometryChanged;  // the last update's flags, to be filtered (empty: none)
+    DynamicUpdateStats lastUpdate;
+    uint32_t rebuilds = 0;  // full rebuilds after the first frame (a reserve ran out)
 };
 
 /// Voxelize → octree build → leaf bricks → filter (the geometry). A scene with no surface in the
@@ -76,6 +87,12 @@ struct VctState {
 /// memory limit. Adds its stage times to `times`: voxelize, build (structure, leaf bricks and the
 /// filtering of the geometry).
 Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, StageTimes* times = nullptr);
+
+/// Brings a dynamic state to the scene `now` (the same scene at another instant): voxelizes its
+/// dynamic meshes, merges them with the static cells and updates the octree's dynamic part
+/// (rebuilding it with a larger reserve when one runs out). Adds voxelize (the dynamic meshes and
+/// the merge) and build (the update) to `times`. Does nothing for a state without dynamic meshes.
+Status updateVctState(VctState& state, const Scene& now, StageTimes* times = nullptr);
 
 /// One frame with the state's octree: light injection, [emitter/sky gather, once], [bounces],
 /// leaf radiance of what changed + re-filter of its dependants, direct light, per-pixel cones.

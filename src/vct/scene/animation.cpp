@@ -97,7 +97,7 @@ mat4 animatedWorldFromObject(const Placement& base, const Animation& a, float t)
     p.translate = channelAt(k0, &AnimationKey::translate, base.translate);
     p.scale = channelAt(k0, &AnimationKey::scale, base.scale);
     p.rotateDeg = channelAt(k0, &AnimationKey::rotateDeg, base.rotateDeg);
-    if (s.f == 0.0f) return placementMatrix(p);
+    if (s.f == 0.0f) return k0.matrix ? placementMatrix(p) * *k0.matrix : placementMatrix(p);
     const AnimationKey& k1 = a.keys[s.i + 1];
     p.translate = glm::mix(p.translate, channelAt(k1, &AnimationKey::translate, base.translate), s.f);
     p.scale = glm::mix(p.scale, channelAt(k1, &AnimationKey::scale, base.scale), s.f);
@@ -106,7 +106,60 @@ mat4 animatedWorldFromObject(const Placement& base, const Animation& a, float t)
             r1 == p.rotateDeg
                     ? rotationFromEulerDeg(r1)
                     : glm::mat3_cast(glm::slerp(quatFromEulerDeg(p.rotateDeg), quatFromEulerDeg(r1), s.f));
-    return trsMatrix(p.translate, r, p.scale) * p.fileFromObject;
+    const mat4 placed = trsMatrix(p.translate, r, p.scale) * p.fileFromObject;
+    if (!k0.matrix && !k1.matrix) return placed;
+    return placed * interpolateAffine(k0.matrix.value_or(mat4(1.0f)), k1.matrix.value_or(mat4(1.0f)), s.f);
+}
+
+namespace {
+
+double frobenius(const glm::dmat3& m) {
+    double sum = 0.0;
+    for (int c = 0; c < 3; ++c) sum += glm::dot(m[c], m[c]);
+    return std::sqrt(sum);
+}
+
+// A = U·P with U a rotation and P symmetric, for det A > 0: the scaled Newton iteration
+// U ← (γU + U⁻ᵀ/γ)/2, γ = (‖U⁻¹‖/‖U‖)^½ (Higham 1986), which converges quadratically. False
+// for a (nearly) singular A.
+bool polarDecompose(const glm::dmat3& a, glm::dmat3& u, glm::dmat3& p) {
+    const double norm = frobenius(a);
+    const double det = glm::determinant(a);
+    if (!std::isfinite(norm) || !(norm > 0.0) || !(det > 1e-12 * norm * norm * norm)) return false;
+    u = a;
+    for (int i = 0; i < 64; ++i) {
+        const glm::dmat3 inverse = glm::inverse(u);
+        const double gamma = std::sqrt(frobenius(inverse) / frobenius(u));
+        const glm::dmat3 next = 0.5 * (gamma * u + glm::transpose(inverse) / gamma);
+        const double change = frobenius(next - u);
+        u = next;
+        if (!(change > 1e-15)) break;
+    }
+    p = glm::transpose(u) * a;
+    p = 0.5 * (p + glm::transpose(p));
+    return true;
+}
+
+}  // namespace
+
+mat4 interpolateAffine(const mat4& a, const mat4& b, float f) {
+    if (!(f > 0.0f)) return a;
+    if (f >= 1.0f) return b;
+    const double w = f;
+    mat4 out;
+    for (int c = 0; c < 4; ++c) out[c] = vec4(glm::mix(glm::dvec4(a[c]), glm::dvec4(b[c]), w));
+    const glm::dmat3 a3(a), b3(b);
+    const double detA = glm::determinant(a3), detB = glm::determinant(b3);
+    // A mirroring part (det < 0): −A = U·P with U a rotation, so A = U·(−P).
+    const double sign = detA < 0.0 ? -1.0 : 1.0;
+    if (!(detA * detB > 0.0)) return out;
+    glm::dmat3 ua, pa, ub, pb;
+    if (!polarDecompose(sign * a3, ua, pa) || !polarDecompose(sign * b3, ub, pb)) return out;
+    const glm::dquat q =
+            glm::slerp(glm::normalize(glm::quat_cast(ua)), glm::normalize(glm::quat_cast(ub)), w);
+    const glm::dmat3 m = glm::mat3_cast(q) * (sign * ((1.0 - w) * pa + w * pb));
+    for (int c = 0; c < 3; ++c) out[c] = vec4(vec3(m[c]), out[c].w);
+    return out;
 }
 
 vec3 animatedValue(const Animation& a, std::optional<vec3> AnimationKey::*channel, vec3 base, float t,

@@ -8,6 +8,10 @@
 // `target` (m). A key that lacks a channel holds the object's own value there. Between two keys:
 // linear, rotations by slerp of their quaternions, directions by slerp; before the first and after
 // the last key the end key's value, unless `loop`: then t is taken modulo the keys' span.
+//
+// Meshes may also carry a full `matrix` per key, applied after the placement (T·R·S·
+// placement.fileFromObject·matrix): glTF node animations (load_gltf.cpp) resample each animated
+// node's transform in its file into these keys. Between keys it follows interpolateAffine.
 #pragma once
 
 #include <memory>
@@ -23,6 +27,9 @@ struct AnimationKey {
     std::optional<vec3> translate, rotateDeg, scale;  // meshes
     std::optional<vec3> position, direction, intensity, irradiance;  // lights (position: camera too)
     std::optional<vec3> target;                                      // camera
+    // Meshes: an affine transform applied after the placement's fileFromObject (the glTF node's
+    // world transform in its file at t); a key without it holds the identity there.
+    std::optional<mat4> matrix;
 };
 
 struct Animation {
@@ -48,8 +55,16 @@ mat3 rotationFromEulerDeg(vec3 deg);
 mat4 placementMatrix(const Placement& placement);
 
 /// worldFromObject at time t: the animation's translate/rotate/scale channels over `base`
-/// (rotations slerped between keys; exactly placementMatrix of a key's values at its time).
+/// (rotations slerped between keys; exactly placementMatrix of a key's values at its time),
+/// times the keys' `matrix` channel where they have one (interpolateAffine between keys).
 mat4 animatedWorldFromObject(const Placement& base, const Animation& animation, float t);
+
+/// Between two affine transforms: a at f ≤ 0 and b at f ≥ 1, exactly. The translations are
+/// interpolated linearly; the 3×3 parts are split into rotation·stretch (polar decomposition
+/// A = U·P, P symmetric), the rotations slerped (the shorter way) and the stretches interpolated
+/// linearly, so that a pure rotation is a rotation at every f. Where the split does not apply (a
+/// singular 3×3 part, or a and b of opposite handedness) the matrices are interpolated linearly.
+mat4 interpolateAffine(const mat4& a, const mat4& b, float f);
 
 /// A vector channel (position, direction, intensity, irradiance, target) at time t; `base` where
 /// keys lack it. Directions are interpolated on the sphere and returned unit length.

@@ -1,7 +1,8 @@
 // glTF 2.0 loader (.gltf / .glb through tinygltf): the default scene's node hierarchy, triangle
 // primitives (lists, strips, fans), pbrMetallicRoughness materials with their textures, emissive
 // (+ KHR_materials_emissive_strength), alpha MASK, normal maps, vertex colours, the first
-// perspective camera and KHR_lights_punctual lights. Every accessor is validated against its
+// perspective camera, KHR_lights_punctual lights and the node animations (translation, rotation,
+// scale) of the first animation. Every accessor is validated against its
 // buffer before it is read, so a malformed file is an Error, never a crash. The scene is only
 // modified once the whole file has been validated.
 #include <stb/stb_image.h>
@@ -15,6 +16,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -40,6 +42,15 @@ constexpr int kMaxNodeDepth = 1000;
 constexpr size_t kMaxNodeInstances = size_t{1} << 20;
 // Without a bufferView an accessor is all zeros; its count is then not bounded by any buffer.
 constexpr size_t kMaxZeroAccessorCount = size_t{1} << 24;
+// Animated meshes: their transform is resampled between the keyframes until interpolateAffine
+// follows it within this fraction of the meshes' reach (the farthest corner of their box from the
+// file's origin) at ¼, ½ and ¾ of every interval, down to intervals of kMinResampleStep.
+constexpr double kResampleTolerance = 1e-4;
+constexpr double kMinResampleStep = 1.0 / 240.0;  // s
+// Keys added by that resampling in a file; beyond, meshes follow the keyframes alone.
+constexpr size_t kMaxResampledKeys = size_t{1} << 20;
+// All animation keys of a file (keyframes of instanced animated nodes multiply).
+constexpr size_t kMaxAnimationKeys = size_t{1} << 21;  // 200 bytes each
 
 const std::set<std::string> kSupportedExtensions = {"KHR_lights_punctual", "KHR_materials_emissive_strength"};
 
@@ -128,7 +139,7 @@ size_t componentCount(int type) {
 
 /// What an attribute accepts: the accessor types and the component encodings.
 struct AccessorRule {
-    enum class Components { Float, FloatOrNormalized, UnsignedInt };
+    enum class Components { Float, FloatOrNormalized, FloatOrAnyNormalized, UnsignedInt };
     const char* expected;  // for messages
     std::vector<int> types;
     Components components;
@@ -143,6 +154,11 @@ struct AccessorRule {
                 return c == TINYGLTF_COMPONENT_TYPE_FLOAT ||
                        (a.normalized && (c == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
                                          c == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT));
+            case Components::FloatOrAnyNormalized:
+                return c == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+                       (a.normalized &&
+                        (c == TINYGLTF_COMPONENT_TYPE_BYTE || c == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                         c == TINYGLTF_COMPONENT_TYPE_SHORT || c == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT));
             case Components::UnsignedInt:
                 return !a.normalized && (c == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
                                          c == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ||
@@ -160,6 +176,13 @@ const AccessorRule kUvRule{"FLOAT or normalized UNSIGNED_BYTE/UNSIGNED_SHORT VEC
 const AccessorRule kColorRule{"FLOAT or normalized UNSIGNED_BYTE/UNSIGNED_SHORT VEC3/VEC4",
                               {TINYGLTF_TYPE_VEC3, TINYGLTF_TYPE_VEC4},
                               AccessorRule::Components::FloatOrNormalized};
+// Animations (glTF 2.0 §3.11): times, translations and scales are floats; rotations may also be
+// normalized integers.
+const AccessorRule kTimeRule{"FLOAT SCALAR", {TINYGLTF_TYPE_SCALAR}, AccessorRule::Components::Float};
+const AccessorRule kTranslationScaleRule{"FLOAT VEC3", {TINYGLTF_TYPE_VEC3}, AccessorRule::Components::Float};
+const AccessorRule kRotationRule{"FLOAT or normalized BYTE/UNSIGNED_BYTE/SHORT/UNSIGNED_SHORT VEC4",
+                                 {TINYGLTF_TYPE_VEC4},
+                                 AccessorRule::Components::FloatOrAnyNormalized};
 const AccessorRule kIndexRule{"UNSIGNED_BYTE/UNSIGNED_SHORT/UNSIGNED_INT SCALAR",
                               {TINYGLTF_TYPE_SCALAR},
                               AccessorRule::Components::UnsignedInt};
@@ -183,6 +206,24 @@ float readFloatComponent(const uint8_t* p, int componentType, bool normalized) {
         default:
             VCT_CHECK(false);
             return 0.0f;
+    }
+}
+
+// readFloatComponent plus the signed normalized encodings of rotations: f = max(c / (2^(n−1) − 1), −1).
+float readAnimationComponent(const uint8_t* p, int componentType, bool normalized) {
+    switch (componentType) {
+        case TINYGLTF_COMPONENT_TYPE_BYTE: {
+            int8_t v;
+            std::memcpy(&v, p, sizeof v);
+            return std::max(v / 127.0f, -1.0f);
+        }
+        case TINYGLTF_COMPONENT_TYPE_SHORT: {
+            int16_t v;
+            std::memcpy(&v, p, sizeof v);
+            return std::max(v / 32767.0f, -1.0f);
+        }
+        default:
+            return readFloatComponent(p, componentType, normalized);
     }
 }
 
@@ -318,6 +359,109 @@ mat4 localTransform(const tg::Node& node) {
     return t * r * s;
 }
 
+// ---- animations ---------------------------------------------------------------------------------
+
+enum class Interpolation { Linear, Step, CubicSpline };
+
+/// One sampler as one channel reads it: keyframe times and values, `components` per value (3 for
+/// translation and scale, 4 for a rotation x, y, z, w). CUBICSPLINE stores an in-tangent, the value
+/// and an out-tangent per keyframe. LINEAR and STEP rotations are normalized when read.
+struct KeyframeTrack {
+    std::vector<float> times;  // finite, ≥ 0, strictly increasing
+    std::vector<double> values;
+    size_t components = 3;
+    Interpolation interpolation = Interpolation::Linear;
+    bool rotation = false;
+
+    const double* value(size_t k) const {
+        return values.data() + (interpolation == Interpolation::CubicSpline ? 3 * k + 1 : k) * components;
+    }
+
+    /// The channel at time t (glTF 2.0, appendix C), clamped to the end values outside the
+    /// keyframes, a keyframe's value as is at its time. `fromLeft`: at a keyframe time, STEP's
+    /// value of the segment that ends there (the limit from the left; the others are continuous).
+    void evaluate(double t, bool fromLeft, double* out) const {
+        const size_t n = times.size(), c = components;
+        auto copy = [&](const double* v) {
+            std::copy(v, v + c, out);
+            if (rotation && interpolation == Interpolation::CubicSpline) normalizeRotation(out, v);
+        };
+        if (interpolation != Interpolation::Step) fromLeft = false;
+        if (n == 1 || t <= double(times[0])) return copy(value(0));
+        const double last = times[n - 1];
+        if (t > last || (t == last && !fromLeft)) return copy(value(n - 1));
+        // Segment k: times[k] ≤ t < times[k+1], or times[k] < t ≤ times[k+1] from the left.
+        const auto it = fromLeft ? std::lower_bound(times.begin(), times.end(), t,
+                                                    [](float a, double b) { return double(a) < b; })
+                                 : std::upper_bound(times.begin(), times.end(), t,
+                                                    [](double a, float b) { return a < double(b); });
+        const size_t k = size_t(it - times.begin()) - 1;
+        if (t == double(times[k])) return copy(value(k));
+        const double t0 = times[k], td = double(times[k + 1]) - t0, u = (t - t0) / td;
+        const double *v0 = value(k), *v1 = value(k + 1);
+        switch (interpolation) {
+            case Interpolation::Step:
+                return copy(v0);
+            case Interpolation::Linear:
+                if (!rotation) {
+                    for (size_t i = 0; i < c; ++i) out[i] = (1.0 - u) * v0[i] + u * v1[i];
+                    return;
+                }
+                slerp(v0, v1, u, out);
+                return;
+            case Interpolation::CubicSpline: {
+                const double* b0 = v0 + c;  // out-tangent of keyframe k
+                const double* a1 = v1 - c;  // in-tangent of keyframe k + 1
+                const double u2 = u * u, u3 = u2 * u;
+                const double h00 = 2 * u3 - 3 * u2 + 1, h10 = td * (u3 - 2 * u2 + u), h01 = -2 * u3 + 3 * u2,
+                             h11 = td * (u3 - u2);
+                for (size_t i = 0; i < c; ++i) out[i] = h00 * v0[i] + h10 * b0[i] + h01 * v1[i] + h11 * a1[i];
+                if (rotation) normalizeRotation(out, u < 0.5 ? v0 : v1);
+                return;
+            }
+        }
+    }
+
+    // The spec's slerp: the shorter arc (v1 negated when v0·v1 < 0), a normalized lerp when the two
+    // are (nearly) the same orientation.
+    static void slerp(const double* v0, const double* v1, double u, double* out) {
+        const double d = v0[0] * v1[0] + v0[1] * v1[1] + v0[2] * v1[2] + v0[3] * v1[3];
+        const double s = d < 0.0 ? -1.0 : 1.0;
+        const double cosine = std::min(std::abs(d), 1.0);
+        const double angle = std::acos(cosine);
+        const double sine = std::sin(angle);
+        if (sine < 1e-9) {
+            for (int i = 0; i < 4; ++i) out[i] = (1.0 - u) * v0[i] + s * u * v1[i];
+            normalizeRotation(out, v0);
+            return;
+        }
+        const double w0 = std::sin(angle * (1.0 - u)) / sine, w1 = s * std::sin(angle * u) / sine;
+        for (int i = 0; i < 4; ++i) out[i] = w0 * v0[i] + w1 * v1[i];
+    }
+
+    // Unit length; a spline that passes through zero (exporters are told to avoid it) takes the
+    // nearer keyframe's orientation.
+    static void normalizeRotation(double* q, const double* fallback) {
+        double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+        if (!(norm > 1e-12)) {
+            std::copy(fallback, fallback + 4, q);
+            norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+        }
+        for (int i = 0; i < 4; ++i) q[i] /= norm;
+    }
+};
+
+/// T·R·S in double precision; q = (x, y, z, w) of unit length.
+glm::dmat4 trsMatrix(const double* t, const double* q, const double* s) {
+    const double x = q[0], y = q[1], z = q[2], w = q[3];
+    glm::dmat4 m(1.0);
+    m[0] = glm::dvec4(1 - 2 * (y * y + z * z), 2 * (x * y + z * w), 2 * (x * z - y * w), 0) * s[0];
+    m[1] = glm::dvec4(2 * (x * y - z * w), 1 - 2 * (x * x + z * z), 2 * (y * z + x * w), 0) * s[1];
+    m[2] = glm::dvec4(2 * (x * z + y * w), 2 * (y * z - x * w), 1 - 2 * (x * x + y * y), 0) * s[2];
+    m[3] = glm::dvec4(t[0], t[1], t[2], 1);
+    return m;
+}
+
 std::string stripTrailingNewlines(std::string s) {
     while (!s.empty() && (s.back() == '\n' || s.back() == '\r')) s.pop_back();
     return s;
@@ -349,6 +493,7 @@ class GltfLoader {
     Status load() {
         if (auto s = parse(); !s) return s;
         if (auto s = checkExtensions(); !s) return s;
+        if (auto s = readAnimations(); !s) return s;
         materialBase_ = scene_.materials.size();
         defaultMaterial_ = materialBase_ + model_.materials.size();
         if (auto s = traverseScene(); !s) return s;
@@ -375,6 +520,18 @@ class GltfLoader {
         int light;
         int node;
         mat4 world;
+    };
+    /// A node's animated properties in the played animation: indices into tracks_.
+    struct NodeChannels {
+        int translation = -1, rotation = -1, scale = -1;
+        bool any() const { return translation >= 0 || rotation >= 0 || scale >= 0; }
+    };
+    /// The nodes of nodePath_ as one transform: the static ones above the first animated node
+    /// multiplied out, and the object-space box of the meshes at its end.
+    struct Chain {
+        size_t firstAnimated = 0;
+        glm::dmat4 prefix{1.0};
+        std::vector<glm::dvec4> corners;
     };
 
     // -- parsing --
@@ -515,6 +672,14 @@ class GltfLoader {
         if (skippedLinesOrPoints_) warn(fmt::format("{}: POINTS/LINES primitives are skipped", path_));
         if (ignoredSkins_)
             warn(fmt::format("{}: skins are ignored; skinned meshes are drawn in their node pose", path_));
+        if (posedLightsOrCamera_)
+            warn(
+                    fmt::format("{}: cameras and lights under animated nodes are not animated; they keep "
+                                "their pose at t = 0",
+                                path_));
+        if (resampledKeys_ >= kMaxResampledKeys)
+            warn(fmt::format("{}: animations resampled to {} keys; the rest follow the keyframes only", path_,
+                             kMaxResampledKeys));
         return Ok{};
     }
 
@@ -533,6 +698,17 @@ class GltfLoader {
         const mat4 world = parentWorld * localTransform(node);
         if (!isFiniteMatrix(world))
             return Error{fmt::format("{}: node {}: transform is not finite", path_, index)};
+        nodePath_.push_back(index);
+        const bool animated = isAnimated(index);
+        animatedOnPath_ += animated ? 1 : 0;
+        // Cameras and lights are not animated: under an animated node, their pose at t = 0.
+        const auto posed = [&] {
+            if (animatedOnPath_ == 0) return world;
+            posedLightsOrCamera_ = true;
+            glm::dmat4 w(1.0);
+            for (int n : nodePath_) w = w * localAt(n, 0.0, false);
+            return import_.worldFromFile * mat4(w);
+        };
 
         if (node.mesh >= 0) {
             if (size_t(node.mesh) >= model_.meshes.size())
@@ -543,7 +719,7 @@ class GltfLoader {
         if (node.camera >= 0 && !cameraNode_) {
             if (size_t(node.camera) >= model_.cameras.size())
                 return Error{fmt::format("{}: node {}: camera {} does not exist", path_, index, node.camera)};
-            if (model_.cameras[size_t(node.camera)].type == "perspective") cameraNode_ = {index, world};
+            if (model_.cameras[size_t(node.camera)].type == "perspective") cameraNode_ = {index, posed()};
         }
         if (auto it = node.extensions.find("KHR_lights_punctual"); it != node.extensions.end()) {
             const tg::Value& ext = it->second;
@@ -554,7 +730,7 @@ class GltfLoader {
             const double light = ext.Get("light").GetNumberAsDouble();
             if (!(light >= 0.0 && light < double(model_.lights.size())))
                 return Error{fmt::format("{}: node {}: light {} does not exist", path_, index, light)};
-            lightNodes_.push_back({int(light), index, world});
+            lightNodes_.push_back({int(light), index, posed()});
         }
 
         onPath_[size_t(index)] = 1;
@@ -564,6 +740,8 @@ class GltfLoader {
             if (auto s = visitNode(child, world, depth + 1); !s) return s;
         }
         onPath_[size_t(index)] = 0;
+        nodePath_.pop_back();
+        animatedOnPath_ -= animated ? 1 : 0;
         return Ok{};
     }
 
@@ -573,6 +751,7 @@ class GltfLoader {
         const std::string meshName =
                 gltfMesh.name.empty() ? fmt::format("mesh {}", meshIndex) : gltfMesh.name;
         const std::string nodeName = node.name.empty() ? fmt::format("node {}", nodeIndex) : node.name;
+        const size_t first = meshes_.size();
         for (size_t p = 0; p < gltfMesh.primitives.size(); ++p) {
             const auto key = std::make_pair(meshIndex, int(p));
             auto it = primitives_.find(key);
@@ -588,7 +767,296 @@ class GltfLoader {
             mesh.worldFromObject = world;
             mesh.dynamic = import_.dynamic;
         }
+        if (animatedOnPath_ == 0 || meshes_.size() == first) return Ok{};
+
+        // Under an animated node: dynamic, the file's transform in the animation's keys, the
+        // import's own transform in the placement (a scene file replaces it by its translate,
+        // rotate_deg and scale, which worldFromFile is).
+        Bounds box;
+        for (size_t m = first; m < meshes_.size(); ++m)
+            for (const vec3 p : meshes_[m].positions) box.extend(p);
+        auto animation = animateChain(nodeIndex, box);
+        if (!animation) return animation.error();
+        for (size_t m = first; m < meshes_.size(); ++m) {
+            Mesh& mesh = meshes_[m];
+            mesh.placement = Placement{};
+            mesh.placement.fileFromObject = import_.worldFromFile;
+            mesh.animation = *animation;
+            mesh.dynamic = true;
+            mesh.worldFromObject = animatedWorldFromObject(mesh.placement, **animation, 0.0f);
+        }
         return Ok{};
+    }
+
+    // -- animations --
+
+    /// The node animations of animation 0 (the others are ignored, with a warning): each
+    /// translation, rotation or scale channel validated and read into tracks_.
+    Status readAnimations() {
+        if (model_.animations.empty()) return Ok{};
+        const tg::Animation& animation = model_.animations[0];
+        if (model_.animations.size() > 1)
+            warn(fmt::format("{}: {} animations; only animation 0{} is played, the other {} are ignored",
+                             path_, model_.animations.size(),
+                             animation.name.empty() ? "" : fmt::format(" '{}'", animation.name),
+                             model_.animations.size() - 1));
+        nodeChannels_.assign(model_.nodes.size(), NodeChannels{});
+        bool weights = false, untargeted = false;
+        std::set<std::string> otherPaths;
+        for (size_t c = 0; c < animation.channels.size(); ++c) {
+            const tg::AnimationChannel& channel = animation.channels[c];
+            const std::string where = fmt::format("animation 0 channel {}", c);
+            const std::string& target = channel.target_path;
+            if (target == "weights") {
+                weights = true;
+                continue;
+            }
+            if (channel.target_node < 0 && target.empty()) {
+                untargeted = true;
+                continue;
+            }
+            int NodeChannels::*slot = target == "translation" ? &NodeChannels::translation
+                                      : target == "rotation"  ? &NodeChannels::rotation
+                                      : target == "scale"     ? &NodeChannels::scale
+                                                              : nullptr;
+            if (slot == nullptr) {
+                otherPaths.insert(target);
+                continue;
+            }
+            if (channel.target_node < 0 || size_t(channel.target_node) >= model_.nodes.size())
+                return Error{fmt::format("{}: {}: target node {} does not exist", path_, where,
+                                         channel.target_node)};
+            if (model_.nodes[size_t(channel.target_node)].matrix.size() == 16)
+                return Error{
+                        fmt::format("{}: {}: target node {} has a matrix; an animated node must have "
+                                    "translation, rotation and scale instead",
+                                    path_, where, channel.target_node)};
+            if (channel.sampler < 0 || size_t(channel.sampler) >= animation.samplers.size())
+                return Error{fmt::format("{}: {}: sampler {} does not exist", path_, where, channel.sampler)};
+            int& track = nodeChannels_[size_t(channel.target_node)].*slot;
+            if (track >= 0)
+                return Error{fmt::format("{}: {}: the {} of node {} is animated by an earlier channel too",
+                                         path_, where, target, channel.target_node)};
+            KeyframeTrack read;
+            if (auto s = readTrack(animation, channel.sampler, target, read); !s) return s;
+            track = int(tracks_.size());
+            tracks_.push_back(std::move(read));
+        }
+        if (weights)
+            warn(fmt::format(
+                    "{}: morph target weights animations are ignored (morph targets are not supported)",
+                    path_));
+        if (untargeted) warn(fmt::format("{}: animation channels without a target node are ignored", path_));
+        if (!otherPaths.empty()) {
+            std::string list;
+            for (const std::string& p : otherPaths) list += (list.empty() ? "'" : ", '") + p + "'";
+            warn(fmt::format("{}: animation channels of path {} are ignored", path_, list));
+        }
+        if (tracks_.empty()) nodeChannels_.clear();
+        return Ok{};
+    }
+
+    /// Sampler `samplerIndex` of `animation` as a channel of `target` (translation, rotation,
+    /// scale) reads it: times finite, ≥ 0 and strictly increasing; one value per time (three, with
+    /// the tangents, for CUBICSPLINE), finite; rotations of non-zero length.
+    Status readTrack(const tg::Animation& animation, int samplerIndex, const std::string& target,
+                     KeyframeTrack& track) const {
+        const tg::AnimationSampler& sampler = animation.samplers[size_t(samplerIndex)];
+        const std::string place = fmt::format("animation 0 sampler {}", samplerIndex);
+        if (sampler.interpolation == "LINEAR")
+            track.interpolation = Interpolation::Linear;
+        else if (sampler.interpolation == "STEP")
+            track.interpolation = Interpolation::Step;
+        else if (sampler.interpolation == "CUBICSPLINE")
+            track.interpolation = Interpolation::CubicSpline;
+        else
+            return Error{
+                    fmt::format("{}: {}: unknown interpolation '{}'", path_, place, sampler.interpolation)};
+        const bool cubic = track.interpolation == Interpolation::CubicSpline;
+
+        size_t components = 0;
+        const std::string inputUse = "input of " + place;
+        if (auto s = readFloats(sampler.input, inputUse, kTimeRule, track.times, components); !s) return s;
+        const std::vector<float>& times = track.times;
+        if (times.empty())
+            return Error{fmt::format("{}: accessor {} ({}): no keyframes", path_, sampler.input, inputUse)};
+        for (size_t k = 0; k < times.size(); ++k) {
+            if (!std::isfinite(times[k]))
+                return Error{fmt::format("{}: accessor {} ({}): time {} is not finite", path_, sampler.input,
+                                         inputUse, k)};
+            if (k == 0 && times[0] < 0.0f)
+                return Error{fmt::format("{}: accessor {} ({}): time 0 is {} s, before 0", path_,
+                                         sampler.input, inputUse, times[0])};
+            if (k > 0 && !(times[k] > times[k - 1]))
+                return Error{
+                        fmt::format("{}: accessor {} ({}): time {} ({} s) is not greater than time {} ({} s)",
+                                    path_, sampler.input, inputUse, k, times[k], k - 1, times[k - 1])};
+        }
+
+        track.rotation = target == "rotation";
+        const std::string outputUse = fmt::format("output of {} ({})", place, target);
+        std::vector<float> values;
+        if (auto s = readAccessor(sampler.output, outputUse,
+                                  track.rotation ? kRotationRule : kTranslationScaleRule,
+                                  &readAnimationComponent, values, components);
+            !s)
+            return s;
+        track.components = components;
+        const size_t count = values.size() / components;
+        const size_t expected = times.size() * (cubic ? 3 : 1);
+        if (count != expected)
+            return Error{fmt::format(
+                    "{}: accessor {} ({}): count {} does not match the {} keyframes of accessor "
+                    "{}{}",
+                    path_, sampler.output, outputUse, count, times.size(), sampler.input,
+                    cubic ? " (3 values each: in-tangent, value, out-tangent for CUBICSPLINE)" : "")};
+        for (size_t i = 0; i < values.size(); ++i)
+            if (!std::isfinite(values[i]))
+                return Error{fmt::format("{}: accessor {} ({}): element {} is not finite", path_,
+                                         sampler.output, outputUse, i / components)};
+        track.values.assign(values.begin(), values.end());
+        if (track.rotation) {
+            for (size_t k = 0; k < times.size(); ++k) {
+                double* q = track.values.data() + (cubic ? 3 * k + 1 : k) * 4;
+                const double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+                if (!(norm > 0.0))
+                    return Error{
+                            fmt::format("{}: accessor {} ({}): keyframe {}: the rotation quaternion has "
+                                        "zero length",
+                                        path_, sampler.output, outputUse, k)};
+                // A spline's values are its control points, normalized only after interpolating.
+                if (!cubic)
+                    for (int i = 0; i < 4; ++i) q[i] /= norm;
+            }
+        }
+        return Ok{};
+    }
+
+    bool isAnimated(int node) const { return !nodeChannels_.empty() && nodeChannels_[size_t(node)].any(); }
+
+    /// The node's local transform at time t (its own translation, rotation and scale where a
+    /// property is not animated); `fromLeft`: see KeyframeTrack::evaluate.
+    glm::dmat4 localAt(int index, double t, bool fromLeft) const {
+        const tg::Node& node = model_.nodes[size_t(index)];
+        if (!isAnimated(index)) return glm::dmat4(localTransform(node));
+        const NodeChannels& channels = nodeChannels_[size_t(index)];
+        double translation[3] = {0, 0, 0}, rotation[4] = {0, 0, 0, 1}, scale[3] = {1, 1, 1};
+        if (node.translation.size() == 3)
+            std::copy(node.translation.begin(), node.translation.end(), translation);
+        if (node.scale.size() == 3) std::copy(node.scale.begin(), node.scale.end(), scale);
+        if (node.rotation.size() == 4) {
+            std::copy(node.rotation.begin(), node.rotation.end(), rotation);
+            KeyframeTrack::normalizeRotation(rotation, rotation);
+        }
+        if (channels.translation >= 0)
+            tracks_[size_t(channels.translation)].evaluate(t, fromLeft, translation);
+        if (channels.rotation >= 0) tracks_[size_t(channels.rotation)].evaluate(t, fromLeft, rotation);
+        if (channels.scale >= 0) tracks_[size_t(channels.scale)].evaluate(t, fromLeft, scale);
+        return trsMatrix(translation, rotation, scale);
+    }
+
+    /// nodePath_'s transform in the file at time t.
+    glm::dmat4 chainWorld(const Chain& chain, double t, bool fromLeft = false) const {
+        glm::dmat4 w = chain.prefix;
+        for (size_t i = chain.firstAnimated; i < nodePath_.size(); ++i)
+            w = w * localAt(nodePath_[i], t, fromLeft);
+        return w;
+    }
+
+    /// Whether interpolateAffine from ma (at a) to mb (at b) strays from the exact transform by
+    /// more than the tolerance at ¼, ½ or ¾ of the interval. The error of an affine map is
+    /// largest at a corner of the box, so the corners bound it for every vertex.
+    bool strays(const Chain& chain, float a, const mat4& ma, float b, const mat4& mb) const {
+        for (const float f : {0.25f, 0.5f, 0.75f}) {
+            const glm::dmat4 exact = chainWorld(chain, double(a) + double(f) * (double(b) - double(a)));
+            const glm::dmat4 approx(interpolateAffine(ma, mb, f));
+            double error = 0.0, reach = 0.0;
+            for (const glm::dvec4& c : chain.corners) {
+                const glm::dvec4 e = exact * c;
+                error = std::max(error, glm::length(glm::dvec3(approx * c - e)));
+                reach = std::max(reach, glm::length(glm::dvec3(e)));
+            }
+            if (error > kResampleTolerance * std::max(reach, 1e-6)) return true;
+        }
+        return false;
+    }
+
+    /// Keys strictly inside (a, b), in order, where the interpolation strays (bisection).
+    void resample(const Chain& chain, float a, const mat4& ma, float b, const mat4& mb, int depth,
+                  std::vector<AnimationKey>& keys) {
+        if (depth >= 48 || resampledKeys_ >= kMaxResampledKeys) return;
+        if (!(double(b) - double(a) > kMinResampleStep)) return;
+        const float mid = a + 0.5f * (b - a);
+        if (!(mid > a && mid < b) || !strays(chain, a, ma, b, mb)) return;
+        const mat4 mm(chainWorld(chain, mid));
+        resample(chain, a, ma, mid, mm, depth + 1, keys);
+        keys.push_back({.t = mid, .matrix = mm});
+        ++resampledKeys_;
+        resample(chain, mid, mm, b, mb, depth + 1, keys);
+    }
+
+    /// The animation of the meshes at the end of nodePath_ (`box`: their object-space bounds): the
+    /// file's transform of the chain of nodes, exact at every keyframe time of its channels and
+    /// resampled between them. A STEP jump at a keyframe time t gets a key at the float just
+    /// before t holding the old value.
+    Result<std::shared_ptr<const Animation>> animateChain(int nodeIndex, const Bounds& box) {
+        Chain chain;
+        while (!isAnimated(nodePath_[chain.firstAnimated])) {
+            chain.prefix = chain.prefix *
+                           glm::dmat4(localTransform(model_.nodes[size_t(nodePath_[chain.firstAnimated])]));
+            ++chain.firstAnimated;
+        }
+        for (int c = 0; c < 8; ++c)
+            chain.corners.emplace_back((c & 1) ? box.max.x : box.min.x, (c & 2) ? box.max.y : box.min.y,
+                                       (c & 4) ? box.max.z : box.min.z, 1.0);
+        std::vector<float> times;
+        for (size_t i = chain.firstAnimated; i < nodePath_.size(); ++i) {
+            if (!isAnimated(nodePath_[i])) continue;
+            const NodeChannels& ch = nodeChannels_[size_t(nodePath_[i])];
+            for (const int track : {ch.translation, ch.rotation, ch.scale})
+                if (track >= 0)
+                    times.insert(times.end(), tracks_[size_t(track)].times.begin(),
+                                 tracks_[size_t(track)].times.end());
+        }
+        std::sort(times.begin(), times.end());
+        times.erase(std::unique(times.begin(), times.end()), times.end());
+        if (times.size() > kMaxAnimationKeys - animationKeys_)
+            return Error{
+                    fmt::format("{}: node {}: more than {} animation keys in all (animated nodes instanced "
+                                "too often?)",
+                                path_, nodeIndex, kMaxAnimationKeys)};
+
+        auto animation = std::make_shared<Animation>();
+        std::vector<AnimationKey>& keys = animation->keys;
+        mat4 previous(chainWorld(chain, times[0]));
+        keys.push_back({.t = times[0], .matrix = previous});
+        for (size_t i = 1; i < times.size(); ++i) {
+            const float a = times[i - 1], b = times[i];
+            const mat4 atB(chainWorld(chain, b));
+            if (mat4(chainWorld(chain, b, true)) != atB) {
+                const float before = std::nextafter(b, a);
+                if (before > a) {
+                    const mat4 held(chainWorld(chain, before));
+                    resample(chain, a, previous, before, held, 0, keys);
+                    keys.push_back({.t = before, .matrix = held});
+                }
+            } else {
+                resample(chain, a, previous, b, atB, 0, keys);
+            }
+            keys.push_back({.t = b, .matrix = atB});
+            previous = atB;
+        }
+        for (const AnimationKey& key : keys)
+            if (!isFiniteMatrix(*key.matrix))
+                return Error{fmt::format("{}: node {}: the animated transform is not finite at t = {} s",
+                                         path_, nodeIndex, key.t)};
+        animationKeys_ += keys.size();
+        if (animationKeys_ > kMaxAnimationKeys)
+            return Error{
+                    fmt::format("{}: node {}: more than {} animation keys in all (animated nodes instanced "
+                                "too often?)",
+                                path_, nodeIndex, kMaxAnimationKeys)};
+        return std::shared_ptr<const Animation>(std::move(animation));
     }
 
     // -- accessors --
@@ -1106,6 +1574,13 @@ class GltfLoader {
     std::optional<std::pair<int, mat4>> cameraNode_;  // first perspective camera: node, world
     std::vector<LightNode> lightNodes_;
     std::vector<Light> lights_;
+    std::vector<KeyframeTrack> tracks_;       // the channels of the played animation
+    std::vector<NodeChannels> nodeChannels_;  // per node; empty when no node is animated
+    std::vector<int> nodePath_;               // the nodes from the root to the one being visited
+    size_t animatedOnPath_ = 0;               // how many of them are animated
+    size_t animationKeys_ = 0;
+    size_t resampledKeys_ = 0;
+    bool posedLightsOrCamera_ = false;
     std::vector<PendingMaterial> pendingMaterials_;
     std::map<std::pair<int, bool>, int> textureIds_;  // (image, srgb) → Scene::textures index
 };

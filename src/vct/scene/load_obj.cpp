@@ -159,18 +159,24 @@ Status prescanObj(const std::string& path, GreyColours& greys) {
             ++nn;
         } else if (p[0] == 'v' && p[1] == 'w' && (p[2] == ' ' || p[2] == '\t')) {
             // Skin weights "vw vertex joint weight ...", unused by vct: tinyobjloader converts each
-            // joint to int unchecked (undefined beyond the int range; found by fuzz_obj).
+            // joint to int unchecked, undefined beyond the int range or for NaN. Its own number
+            // parser makes NaN of "0e999" and infinity of "1000…0e-400" (digits before the scale),
+            // so a joint must be a plain whole number of at most 9 digits (found by fuzz_obj).
             p += 3;
             for (int k = 0;; ++k) {  // k = 0: the vertex; then joint, weight pairs
                 while (p < end && (*p == ' ' || *p == '\t' || *p == '\r')) ++p;
                 if (p >= end) break;
+                const char* token = p;
                 float x = 0.0f;
                 if (!parseFloatToken(p, end, x) || !std::isfinite(x))
                     return Error{
                             fmt::format("{}:{}: vw value {} is not a finite number", path, lineNo, k + 1)};
-                if (k % 2 == 1 && !(x < 2147483648.0f))
-                    return Error{
-                            fmt::format("{}:{}: vw joint {} is not an index", path, lineNo, (k + 1) / 2)};
+                const std::string_view digits(token, size_t(p - token));
+                if (k % 2 == 1 && (digits.empty() || digits.size() > 9 ||
+                                   digits.find_first_not_of("0123456789") != std::string_view::npos))
+                    return Error{fmt::format("{}:{}: vw joint {} is not an index (a whole number of at "
+                                             "most 9 digits): {}",
+                                             path, lineNo, (k + 1) / 2, digits)};
             }
         } else if (std::string_view(p, size_t(end - p)).starts_with("mtllib") && end - p > 6 &&
                    (p[6] == ' ' || p[6] == '\t')) {

@@ -1,1 +1,1 @@
-target_sources(vct_lib PRIVATE voxelize.cpp)
+target_sources(vct_lib PRIVATE voxelize.cpp merge.cpp)

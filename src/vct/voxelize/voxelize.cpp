@@ -481,8 +481,11 @@ class CellArena {
 
 class Voxelizer {
   public:
-    Voxelizer(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes)
+    Voxelizer(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes, MeshSet meshes)
         : scene_(scene), grid_(grid), maxBytes_(maxBytes) {
+        selected_.resize(scene.meshes.size());
+        for (size_t m = 0; m < scene.meshes.size(); ++m)
+            selected_[m] = meshes == MeshSet::All || (meshes == MeshSet::Dynamic) == scene.meshes[m].dynamic;
         brickLog2_ = std::min(kBrickLog2, std::countr_zero(unsigned(grid.resolution)));
         brickSide_ = 1 << brickLog2_;
         firstTriangle_.push_back(0);
@@ -492,6 +495,7 @@ class Voxelizer {
         VCT_CHECK_LE(firstTriangle_.back(), uint64_t(std::numeric_limits<uint32_t>::max()));
         voxelPositions_.resize(scene.meshes.size());
         tbb::parallel_for(size_t(0), scene.meshes.size(), [&](size_t m) {
+            if (!selected_[m]) return;
             const Mesh& mesh = scene.meshes[m];
             std::vector<vec3>& out = voxelPositions_[m];
             out.resize(mesh.positions.size());
@@ -626,6 +630,7 @@ class Voxelizer {
     std::vector<uint64_t> binTriangles() const {
         tbb::enumerable_thread_specific<std::vector<uint64_t>> found;
         tbb::parallel_for(size_t(0), scene_.meshes.size(), [&](size_t m) {
+            if (!selected_[m]) return;
             const tbb::blocked_range<size_t> all(0, scene_.meshes[m].triangleCount(), 1024);
             tbb::parallel_for(all, [&](const tbb::blocked_range<size_t>& range) {
                 std::vector<uint64_t>& keys = found.local();
@@ -764,6 +769,7 @@ class Voxelizer {
     int brickSide_ = 1 << kBrickLog2;
     std::vector<uint64_t> firstTriangle_;  // global index of each mesh's first triangle, + total
     std::vector<std::vector<vec3>> voxelPositions_;
+    std::vector<uint8_t> selected_;  // per mesh: voxelized (MeshSet)
 };
 
 }  // namespace
@@ -839,11 +845,11 @@ float clippedArea(const vec3 tri[3], ivec3 cell) {
     return float(polygonArea(box));
 }
 
-Result<Voxelization> voxelize(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes) {
+Result<Voxelization> voxelize(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes, MeshSet meshes) {
     VCT_CHECK(grid.resolution >= kMinResolution && grid.resolution <= kMaxResolution &&
               std::has_single_bit(unsigned(grid.resolution)));
     VCT_CHECK(std::isfinite(grid.size) && grid.size > 0.0f && isFinite(grid.origin));
-    return Voxelizer(scene, grid, maxBytes).run();
+    return Voxelizer(scene, grid, maxBytes, meshes).run();
 }
 
 Voxelization voxelize(const Scene& scene, const VoxelGrid& grid) {

@@ -58,6 +58,10 @@ struct Voxelization {
     uint64_t fragments = 0;        // (triangle, cell) pairs with positive coverage
 };
 
+/// Which meshes a voxelization takes: all, the static ones (voxelized once for a sequence) or the
+/// dynamic ones (Mesh::dynamic: voxelized every frame, octree/dynamic.h).
+enum class MeshSet { All, Static, Dynamic };
+
 /// Multi-threaded (triangles are binned to bricks of 32³ cells, which are voxelized in parallel,
 /// each summing its fragments in triangle order); the result does not depend on the thread
 /// schedule.
@@ -66,7 +70,14 @@ Voxelization voxelize(const Scene& scene, const VoxelGrid& grid);
 /// The same within a memory limit (bytes; 0 = none): the binning keys, the cells as they are
 /// produced and the result together; the pass stops and errors (with the resolution, what it
 /// would need at least and the limit) as soon as they would exceed it.
-Result<Voxelization> voxelize(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes);
+Result<Voxelization> voxelize(const Scene& scene, const VoxelGrid& grid, uint64_t maxBytes,
+                              MeshSet meshes = MeshSet::All);
+
+/// The cells of two voxelizations of one grid as one (voxelize/merge.cpp): a cell in both gets
+/// their summed area and the area-weighted means of its attributes, as if its fragments had been
+/// voxelized together (equal up to float rounding: the sums are taken in another order). Cells in
+/// one only are copied bit for bit.
+Voxelization mergeVoxelizations(const Voxelization& a, const Voxelization& b);
 
 /// The exact overlap test, exposed for tests: triangle (voxel coordinates) against the half-open
 /// unit cell at integer coordinates `cell`.

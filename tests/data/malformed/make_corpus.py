@@ -82,6 +82,10 @@ write("obj/fuzz_vw_joint.obj", base64.b64decode(
     "IDB2doIKdncgn3cgMXZnMiCfIDAgMCAwIDAwJDAgMCAwIDAyMCR2doIKdncgn3cgMXaCdiA1IDMzMzMzMzMzNjY2NjY2NjY2NjAg"
     "MCAxIDAKbCEyCiAwCiAgbDEyMCR2doIKdncgn3cgMXZnMiCfIDAgMCAwIDAwJDAgMCAwIDAgMDAkMCAwMCD//10wIDAg//9dMCA="))
 write("obj/vw_joint_overflow.obj", TRI + "vw 1 1e30 1\nf 1 2 3\n")
+# tinyobjloader's number parser makes NaN of 0e999 and infinity of 1 followed by 400 zeros and
+# e-400; both then reach the unchecked int conversion (a crash of fuzz_obj in CI).
+write("obj/vw_joint_nan.obj", TRI + "vw 1 0e999 1\nf 1 2 3\n")
+write("obj/vw_joint_long_mantissa.obj", TRI + "vw 1 1" + "0" * 400 + "e-400 1\nf 1 2 3\n")
 write("obj/vw_valid.obj", TRI + "vw 1 0 0.5 1 0.5\nf 1 2 3\n")  # valid: loads
 # Names that are not UTF-8 (Latin-1 and stray continuation bytes): they are only labels.
 write("obj/non_utf8_names.obj",

@@ -1,0 +1,64 @@
+// Merging two voxelizations of one grid: the static cells, voxelized once, with the dynamic cells
+// of this frame (the paper's "fully dynamic content", §4.3: static and dynamic geometry share one
+// octree). The result is what voxelize gives for both sets of meshes together, up to the order in
+// which the fragment sums are taken.
+#include "vct/core/check.h"
+#include "vct/voxelize/voxelize.h"
+
+namespace vct {
+namespace {
+
+// A cell's fragment sums back from its stored values: area, Σ a·albedo, Σ a·normal, Σ a·emission
+// (the stored values are opacity × the area-weighted means, opacity = min(1, area)).
+struct Sums {
+    float area = 0.0f;
+    vec3 albedo{0.0f}, normal{0.0f}, emission{0.0f};
+};
+
+Sums sumsOf(const VoxelCell& c) {
+    Sums s;
+    s.area = c.area;
+    if (c.opacity > 0.0f) {
+        const float scale = c.area / c.opacity;
+        s.albedo = c.color * scale;
+        s.normal = c.normal * scale;
+        s.emission = c.emission * scale;
+    }
+    return s;
+}
+
+VoxelCell merged(const VoxelCell& a, const VoxelCell& b) {
+    const Sums sa = sumsOf(a), sb = sumsOf(b);
+    VoxelCell c;
+    c.morton = a.morton;
+    c.area = sa.area + sb.area;
+    c.opacity = std::min(1.0f, c.area);
+    const float scale = c.area > 0.0f ? c.opacity / c.area : 0.0f;
+    c.color = (sa.albedo + sb.albedo) * scale;
+    c.normal = (sa.normal + sb.normal) * scale;
+    c.emission = (sa.emission + sb.emission) * scale;
+    return c;
+}
+
+}  // namespace
+
+Voxelization mergeVoxelizations(const Voxelization& a, const Voxelization& b) {
+    VCT_CHECK_EQ(a.grid.resolution, b.grid.resolution);
+    Voxelization out;
+    out.grid = a.grid;
+    out.fragments = a.fragments + b.fragments;
+    out.cells.reserve(a.cells.size() + b.cells.size());
+    size_t i = 0, j = 0;
+    while (i < a.cells.size() || j < b.cells.size()) {
+        if (j == b.cells.size() || (i < a.cells.size() && a.cells[i].morton < b.cells[j].morton)) {
+            out.cells.push_back(a.cells[i++]);
+        } else if (i == a.cells.size() || b.cells[j].morton < a.cells[i].morton) {
+            out.cells.push_back(b.cells[j++]);
+        } else {
+            out.cells.push_back(merged(a.cells[i++], b.cells[j++]));
+        }
+    }
+    return out;
+}
+
+}  // namespace vct
