@@ -60,6 +60,9 @@ add_subdirectory(src)
 if(VCT_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+if(VCT_BUILD_BENCHMARKS)
+  add_subdirectory(bench)  # vct_benchmarks (Google Benchmark); not run by ctest
+endif()
 
 if(VCT_BUILD_TESTS)
   enable_testing()

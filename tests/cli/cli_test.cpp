@@ -1,5 +1,6 @@
 // End to end through the `vct` binary: exit codes (0 ok, 1 usage, 2 bad input), messages that
 // name the file and the place, and no output file left behind by a failed render.
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -165,6 +166,89 @@ TEST(Cli, ObjAndGltfOfTheSameGeometryAgree) {
     EXPECT_EQ(ja["triangles"], jb["triangles"]);
     EXPECT_EQ(ja["bounds"], jb["bounds"]);  // exact: the same float values
     EXPECT_EQ(ja["triangles"].get<int>(), 2);
+}
+
+// `vct bench`: properties of its JSON, never timings.
+void expectBenchJson(const nlohmann::json& j, const std::string& mode, int frames) {
+    for (const char* key :
+         {"frame_ms", "stages", "frames", "threads", "mode", "width", "height", "voxel_res"})
+        EXPECT_TRUE(j.contains(key)) << key << "\n" << j.dump(2);
+    EXPECT_EQ(j["mode"], mode);
+    EXPECT_EQ(j["frames"].get<int>(), frames);
+    EXPECT_GE(j["threads"].get<int>(), 1);
+    const double frame = j["frame_ms"].get<double>();
+    EXPECT_GT(frame, 0.0);
+    EXPECT_TRUE(std::isfinite(frame));
+    ASSERT_TRUE(j["stages"].is_object());
+    EXPECT_FALSE(j["stages"].empty());
+    // The stages make up the frame: none of their medians exceeds the frame's.
+    for (const auto& [stage, ms] : j["stages"].items()) {
+        EXPECT_GE(ms.get<double>(), 0.0) << stage;
+        EXPECT_LE(ms.get<double>(), frame * 1.05 + 1.0) << stage;
+    }
+}
+
+TEST(Cli, BenchPrintsMedianStageTimesAsJson) {
+    const auto r = runVct("bench --width 32 --height 32 --voxel-res 32 --frames 2 --json");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    expectBenchJson(j, "vct", 2);
+    EXPECT_EQ(j["width"].get<int>(), 32);
+    EXPECT_EQ(j["height"].get<int>(), 32);
+    EXPECT_EQ(j["voxel_res"].get<int>(), 32);
+    for (const char* stage : {"gbuffer", "inject", "filter", "direct", "gather_diffuse"})
+        EXPECT_TRUE(j["stages"].contains(stage)) << stage;
+    // The octree is built once, before the timed frames.
+    for (const char* stage : {"voxelize", "build"}) {
+        EXPECT_TRUE(j["setup"].contains(stage)) << stage;
+        EXPECT_FALSE(j["stages"].contains(stage)) << stage;
+    }
+    EXPECT_FALSE(j["static_light"].get<bool>());
+
+    // The built-in scene by name, a second bounce, the light kept between frames.
+    const auto s =
+            runVct("bench cornell --width 16 --height 16 --voxel-res 16 --bounces 2 --frames 1 "
+                   "--static-light --json");
+    ASSERT_EQ(s.exitCode, 0) << s.err;
+    const auto js = nlohmann::json::parse(s.out);
+    expectBenchJson(js, "vct", 1);
+    EXPECT_TRUE(js["stages"].contains("bounce"));
+    EXPECT_TRUE(js["static_light"].get<bool>());
+
+    // direct: renderImage per frame; the total is a stage, no voxel resolution.
+    const auto d = runVct("bench --mode direct --width 16 --height 16 --frames 3 --json");
+    ASSERT_EQ(d.exitCode, 0) << d.err;
+    const auto jd = nlohmann::json::parse(d.out);
+    expectBenchJson(jd, "direct", 3);
+    EXPECT_TRUE(jd["stages"].contains("total"));
+    EXPECT_TRUE(jd["voxel_res"].is_null());
+
+    // Without --json: a line per stage and the frame.
+    const auto t = runVct("bench --width 16 --height 16 --voxel-res 16 --frames 1");
+    ASSERT_EQ(t.exitCode, 0) << t.err;
+    EXPECT_NE(t.out.find("median frame"), std::string::npos) << t.out;
+}
+
+TEST(Cli, BenchRejectsBadInput) {
+    TempDir dir;
+    const std::string missing = dir.file("missing.json");
+    const BadRun bad[] = {
+            {"bench " + missing + " --frames 1", "missing.json"},
+            {"bench --frames 0", "--frames"},
+            {"bench --width 0 --frames 1", "width"},
+            {"bench --voxel-res 48 --frames 1", "voxel-res"},
+            {"bench --spp -1 --frames 1", "spp"},
+    };
+    for (const BadRun& c : bad) {
+        const auto r = runVct(c.args);
+        EXPECT_EQ(r.exitCode, 2) << c.args << "\n" << r.err;
+        EXPECT_NE(r.err.find(c.expected), std::string::npos) << c.args << "\n" << r.err;
+        EXPECT_TRUE(r.out.empty()) << c.args << "\n" << r.out;
+    }
+    // Usage errors, as CLI11 reports them elsewhere in the app.
+    for (const char* args : {"bench --frames abc", "bench --mode voxels", "bench --no-such-flag",
+                             "bench --mode direct --static-light"})
+        EXPECT_EQ(runVct(args).exitCode, 1) << args;
 }
 
 // An animated scene: a point light moving across a floor under a box, the camera dollying.

@@ -52,10 +52,21 @@ Voxelization staticCells() {
     return test::makeVoxelization(kResolution, std::move(cells));
 }
 
+// As the renderer builds octrees with moving geometry: with the leaves' one-cell shell.
 OctreeOptions optionsWithReserve(const Voxelization& dynamicCells, float growth) {
     OctreeOptions o;
-    o.reserve = dynamicReserve(dynamicCells, std::countr_zero(unsigned(kResolution)) - 1, growth);
+    o.shell = true;
+    o.reserve = dynamicReserve(dynamicCells, std::countr_zero(unsigned(kResolution)) - 1, growth, o.shell);
     return o;
+}
+
+// The static build of all the cells together (no reserve), with the shell.
+Octree plainBuild(const Voxelization& v) {
+    OctreeOptions o;
+    o.shell = true;
+    Result<Octree> built = buildOctree(v, o);
+    EXPECT_TRUE(built.ok());
+    return built.ok() ? std::move(built).value() : Octree{};
 }
 
 void expectSameStructure(const Octree& a, const Octree& b) {
@@ -92,7 +103,10 @@ void expectSameByKey(const Octree& a, const Octree& b) {
             ++countA;
             const uint32_t m = b.findNodeByKey(level, a.nodeKey[n]);
             ASSERT_NE(m, kNull) << "level " << level << " key " << a.nodeKey[n];
-            SCOPED_TRACE(::testing::Message() << "level " << level << " node at " << test::nodeCoords(a, n).x << "," << test::nodeCoords(a, n).y << "," << test::nodeCoords(a, n).z << (n < a.levelStaticEnd(level) ? " static" : " dynamic"));
+            SCOPED_TRACE(::testing::Message()
+                         << "level " << level << " node at " << test::nodeCoords(a, n).x << ","
+                         << test::nodeCoords(a, n).y << "," << test::nodeCoords(a, n).z
+                         << (n < a.levelStaticEnd(level) ? " static" : " dynamic"));
             const uint32_t ba = a.nodes[n].brick, bb = b.nodes[m].brick;
             ASSERT_NE(bb, kNull);
             for (uint32_t s = 0; s < uint32_t(svo::kBrickSamples); ++s) {
@@ -142,7 +156,7 @@ TEST(DynamicOctree, EveryFrameEqualsThatFrameBuiltFromScratch) {
         // key, the bricks in use.
         expectSameStructure(*o, *scratch);
         expectSameByKey(*o, *scratch);
-        expectSameByKey(*o, test::buildTestOctree(merged));
+        expectSameByKey(*o, plainBuild(merged));
     }
 }
 
@@ -163,7 +177,7 @@ TEST(DynamicOctree, MovingAwayAndBackRestoresTheOctree) {
     moveTo(*o, fixed, ivec3(-100));  // entirely outside: no dynamic cells
     EXPECT_EQ(o->dynamic.innerDynamic + o->dynamic.leafDynamic, 0u);
     EXPECT_TRUE(o->dynamic.borrowed.empty());
-    expectSameByKey(*o, test::buildTestOctree(fixed));
+    expectSameByKey(*o, plainBuild(fixed));
 }
 
 // Pools: 1000 frames of a looping motion allocate nothing beyond the reserve, and each loop
@@ -234,7 +248,7 @@ TEST(DynamicOctree, ASceneOfOnlyDynamicCellsWorks) {
     Result<Octree> o = buildDynamicOctree(none, first, first, options);
     ASSERT_TRUE(o.ok()) << o.error().message;
     moveTo(*o, none, kPath[2]);
-    expectSameByKey(*o, test::buildTestOctree(objectAt(kPath[2])));
+    expectSameByKey(*o, plainBuild(objectAt(kPath[2])));
 }
 
 // Random jumps (the object appears and vanishes next to static nodes of every level): each frame
@@ -256,7 +270,7 @@ TEST(DynamicOctree, RandomJumpsEqualTheirFromScratchBuilds) {
                      << "frame " << frame << " object at " << at.x << "," << at.y << "," << at.z);
         moveTo(*o, fixed, at);
         const Voxelization moving = objectAt(at);
-        expectSameByKey(*o, test::buildTestOctree(mergeVoxelizations(fixed, moving)));
+        expectSameByKey(*o, plainBuild(mergeVoxelizations(fixed, moving)));
         if (::testing::Test::HasFatalFailure()) return;
     }
 }

@@ -33,7 +33,6 @@ std::string caseName(const Case& c) {
     return "R=" + std::to_string(c.resolution) + " seed=" + std::to_string(c.seed);
 }
 
-
 TEST(OctreeKeys, MortonLowBitsAreTheChildIndex) {
     // Exact: node keys extend their parent's by the child index c = x + 2y + 4z (layout.h), which
     // is the Morton code's low 3 bits (voxelize.h: bit 3i is x's bit i, 3i+1 y's, 3i+2 z's).
@@ -45,74 +44,97 @@ TEST(OctreeKeys, MortonLowBitsAreTheChildIndex) {
 }
 
 TEST(OctreeStructure, MatchesTheCellSet) {
-    for (const Case& tc : kCases) {
-        SCOPED_TRACE(caseName(tc));
-        const Voxelization v =
-                test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
-        const Octree o = test::buildTestOctree(v);
-        const int leaf = o.leafLevel;
-        ASSERT_EQ(1 << (leaf + 1), tc.resolution);  // leaf level = log2 R − 1
-        ASSERT_EQ(o.levelStart.size(), size_t(o.levels()) + 1);
-        ASSERT_EQ(o.levelBrickStart.size(), size_t(o.levels()) + 1);
-        EXPECT_EQ(o.levelStart[0], 0u);
-        EXPECT_EQ(o.levelStart[1], 1u);
-        EXPECT_EQ(o.levelStart.back(), o.nodes.size());
-        EXPECT_EQ(o.nodeKey.size(), o.nodes.size());
-        EXPECT_EQ(o.levelBrickStart[0], 0u);
-        EXPECT_EQ(o.levelBrickStart.back(), o.bricks.count);
+    for (const Case& tc : kCases)
+        for (const bool shell : {false, true}) {
+            SCOPED_TRACE(caseName(tc) + (shell ? " shell" : ""));
+            const Voxelization v = test::makeVoxelization(
+                    tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
+            OctreeOptions options;
+            options.shell = shell;
+            Result<Octree> built = buildOctree(v, options);
+            ASSERT_TRUE(built.ok());
+            const Octree& o = *built;
+            const int leaf = o.leafLevel;
+            ASSERT_EQ(1 << (leaf + 1), tc.resolution);  // leaf level = log2 R − 1
+            ASSERT_EQ(o.levelStart.size(), size_t(o.levels()) + 1);
+            ASSERT_EQ(o.levelBrickStart.size(), size_t(o.levels()) + 1);
+            EXPECT_EQ(o.levelStart[0], 0u);
+            EXPECT_EQ(o.levelStart[1], 1u);
+            EXPECT_EQ(o.levelStart.back(), o.nodes.size());
+            EXPECT_EQ(o.nodeKey.size(), o.nodes.size());
+            EXPECT_EQ(o.levelBrickStart[0], 0u);
+            EXPECT_EQ(o.levelBrickStart.back(), o.bricks.count);
 
-        for (int level = 0; level <= leaf; ++level) {
-            SCOPED_TRACE("level " + std::to_string(level));
-            // The nodes that must hold data: the ancestors (at this level) of the cells.
-            std::set<uint32_t> expected;
-            for (const VoxelCell& c : v.cells) expected.insert(c.morton >> (3 * (leaf + 1 - level)));
-            const uint32_t begin = o.levelStart[size_t(level)], end = o.levelStart[size_t(level) + 1];
-            ASSERT_LE(begin, end);
-            std::set<uint32_t> withBrick;
-            uint32_t flagged = 0, nextBrick = o.levelBrickStart[size_t(level)];
-            for (uint32_t n = begin; n < end; ++n) {
-                const uint32_t key = o.nodeKey[n];
-                EXPECT_LT(uint64_t(key), uint64_t(1) << (3 * level));
-                if (n > begin) {
-                    EXPECT_LT(o.nodeKey[n - 1], key) << "keys of a level are sorted and unique";
+            for (int level = 0; level <= leaf; ++level) {
+                SCOPED_TRACE("level " + std::to_string(level));
+                // The nodes that must hold data: the ancestors (at this level) of the cells; with the
+                // shell, of the leaves whose 4×4×4 block (own cells and a one-cell shell) holds a
+                // cell: for cell c, the leaves l with 2l − 1 ≤ c ≤ 2l + 2 on each axis.
+                std::set<uint32_t> expected;
+                const int leaves = tc.resolution / 2;
+                for (const VoxelCell& cell : v.cells) {
+                    if (!shell) {
+                        expected.insert(cell.morton >> (3 * (leaf + 1 - level)));
+                        continue;
+                    }
+                    const ivec3 c = mortonDecode(cell.morton);
+                    for (int z = 0; z < leaves; ++z)
+                        for (int y = 0; y < leaves; ++y)
+                            for (int x = 0; x < leaves; ++x) {
+                                const ivec3 l(x, y, z);
+                                if (glm::all(glm::lessThanEqual(2 * l - 1, c)) &&
+                                    glm::all(glm::lessThanEqual(c, 2 * l + 2)))
+                                    expected.insert(mortonEncode(uint32_t(x), uint32_t(y), uint32_t(z)) >>
+                                                    (3 * (leaf - level)));
+                            }
                 }
-                const svo::Node& node = o.nodes[n];
-                if (node.brick != kNull) {
-                    withBrick.insert(key);
-                    EXPECT_EQ(node.brick, nextBrick++) << "bricks are numbered in node order";
+                const uint32_t begin = o.levelStart[size_t(level)], end = o.levelStart[size_t(level) + 1];
+                ASSERT_LE(begin, end);
+                std::set<uint32_t> withBrick;
+                uint32_t flagged = 0, nextBrick = o.levelBrickStart[size_t(level)];
+                for (uint32_t n = begin; n < end; ++n) {
+                    const uint32_t key = o.nodeKey[n];
+                    EXPECT_LT(uint64_t(key), uint64_t(1) << (3 * level));
+                    if (n > begin) {
+                        EXPECT_LT(o.nodeKey[n - 1], key) << "keys of a level are sorted and unique";
+                    }
+                    const svo::Node& node = o.nodes[n];
+                    if (node.brick != kNull) {
+                        withBrick.insert(key);
+                        EXPECT_EQ(node.brick, nextBrick++) << "bricks are numbered in node order";
+                    }
+                    if (level == leaf) {
+                        EXPECT_EQ(node.children, kNull);
+                        continue;
+                    }
+                    // A node gets a child tile exactly when it holds data.
+                    EXPECT_EQ(node.children != kNull, node.brick != kNull);
+                    if (node.children == kNull) continue;
+                    ++flagged;
+                    ASSERT_GE(node.children, o.levelStart[size_t(level) + 1]);
+                    ASSERT_LE(node.children + 8, o.levelStart[size_t(level) + 2]);
+                    for (uint32_t c = 0; c < 8; ++c) EXPECT_EQ(o.nodeKey[node.children + c], (key << 3) | c);
                 }
-                if (level == leaf) {
-                    EXPECT_EQ(node.children, kNull);
-                    continue;
+                EXPECT_EQ(withBrick, expected);
+                EXPECT_EQ(nextBrick, o.levelBrickStart[size_t(level) + 1]);
+                if (level < leaf) {
+                    EXPECT_EQ(o.levelNodeCount(level + 1), 8 * flagged);
                 }
-                // A node gets a child tile exactly when it holds data.
-                EXPECT_EQ(node.children != kNull, node.brick != kNull);
-                if (node.children == kNull) continue;
-                ++flagged;
-                ASSERT_GE(node.children, o.levelStart[size_t(level) + 1]);
-                ASSERT_LE(node.children + 8, o.levelStart[size_t(level) + 2]);
-                for (uint32_t c = 0; c < 8; ++c) EXPECT_EQ(o.nodeKey[node.children + c], (key << 3) | c);
             }
-            EXPECT_EQ(withBrick, expected);
-            EXPECT_EQ(nextBrick, o.levelBrickStart[size_t(level) + 1]);
-            if (level < leaf) {
-                EXPECT_EQ(o.levelNodeCount(level + 1), 8 * flagged);
-            }
+            // Pools: one 27-sample brick per data node, directional values for the inner ones.
+            const size_t samples = size_t(o.bricks.count) * svo::kBrickSamples;
+            EXPECT_EQ(o.bricks.opacity.size(), samples);
+            for (const auto* a : {&o.bricks.color, &o.bricks.normal, &o.bricks.emission, &o.bricks.radiance,
+                                  &o.bricks.lightDir})
+                EXPECT_EQ(a->size(), samples);
+            EXPECT_EQ(o.directional.count, o.levelBrickStart[size_t(leaf)]);
+            const size_t dirSamples = size_t(o.directional.count) * svo::kFaces * svo::kBrickSamples;
+            EXPECT_EQ(o.directional.opacity.size(), dirSamples);
+            for (const auto* a : {&o.directional.color, &o.directional.emission, &o.directional.radiance})
+                EXPECT_EQ(a->size(), dirSamples);
+            EXPECT_EQ(o.bricks.bytes(), samples * sizeof(svo::SampleAttributes));
+            EXPECT_EQ(o.directional.bytes(), dirSamples * sizeof(svo::DirectionalAttributes));
         }
-        // Pools: one 27-sample brick per data node, directional values for the inner ones.
-        const size_t samples = size_t(o.bricks.count) * svo::kBrickSamples;
-        EXPECT_EQ(o.bricks.opacity.size(), samples);
-        for (const auto* a :
-             {&o.bricks.color, &o.bricks.normal, &o.bricks.emission, &o.bricks.radiance, &o.bricks.lightDir})
-            EXPECT_EQ(a->size(), samples);
-        EXPECT_EQ(o.directional.count, o.levelBrickStart[size_t(leaf)]);
-        const size_t dirSamples = size_t(o.directional.count) * svo::kFaces * svo::kBrickSamples;
-        EXPECT_EQ(o.directional.opacity.size(), dirSamples);
-        for (const auto* a : {&o.directional.color, &o.directional.emission, &o.directional.radiance})
-            EXPECT_EQ(a->size(), dirSamples);
-        EXPECT_EQ(o.bricks.bytes(), samples * sizeof(svo::SampleAttributes));
-        EXPECT_EQ(o.directional.bytes(), dirSamples * sizeof(svo::DirectionalAttributes));
-    }
 }
 
 TEST(OctreeStructure, FindNodeAndNeighbourLinks) {

@@ -100,6 +100,11 @@ std::vector<VoxelCell> randomCells(int resolution, uint64_t seed, float density)
                 const vec3 emission =
                         rng.next() < 0.2f ? 4.0f * vec3(rng.next(), rng.next(), rng.next()) : vec3(0.0f);
                 cells.push_back(makeCell(ivec3(x, y, z), opacity, albedo, normal, emission));
+                // Half the cells off centre, some on a face (a surface lying in a cell face).
+                if (rng.next() < 0.5f) {
+                    cells.back().centroid = vec3(rng.next(), rng.next(), rng.next());
+                    if (rng.next() < 0.3f) cells.back().centroid[int(rng.next() * 2.99f)] = 0.0f;
+                }
             }
     return cells;
 }
@@ -135,9 +140,12 @@ DensePyramid buildDensePyramid(const Voxelization& voxels, const std::vector<Cel
     p.iso.resize(size_t(p.leafLevel) + 1);
     p.dir.resize(size_t(p.leafLevel));
 
-    // Leaf level: corner g is the mean of the cells g − 1 + {0,1}³, empty (or outside) = 0.
+    // Leaf level: corner g is the sum over the cells g − 1 + {0,1}³ of each cell's value times
+    // the trilinear weight of its centroid at g (1/8 each for centred centroids: their mean),
+    // empty (or outside) = 0.
     std::vector<Attributes> cells(size_t(r) * size_t(r) * size_t(r));
     std::vector<uint8_t> present(cells.size(), 0);
+    std::vector<dvec3> centroids(cells.size());
     const auto cellIndex = [r](ivec3 c) {
         return size_t(c.x) + size_t(r) * (size_t(c.y) + size_t(r) * size_t(c.z));
     };
@@ -147,6 +155,7 @@ DensePyramid buildDensePyramid(const Voxelization& voxels, const std::vector<Cel
         const CellLight l = light ? (*light)[k] : CellLight{};
         cells[i] = Attributes{c.opacity, c.color, c.normal, c.emission, l.radiance, l.lightDir};
         present[i] = 1;
+        centroids[i] = dvec3(c.centroid);
     }
     Lattice<Attributes>& leaf = p.iso[size_t(p.leafLevel)];
     leaf = Lattice<Attributes>(r);
@@ -161,7 +170,12 @@ DensePyramid buildDensePyramid(const Voxelization& voxels, const std::vector<Cel
                             if (glm::any(glm::lessThan(c, ivec3(0))) ||
                                 glm::any(glm::greaterThanEqual(c, ivec3(r))))
                                 continue;
-                            if (present[cellIndex(c)]) acc.add(0.125, cells[cellIndex(c)]);
+                            if (!present[cellIndex(c)]) continue;
+                            // g is at cell-local −d: 1 where the cell is below g on an axis.
+                            const dvec3 f = centroids[cellIndex(c)];
+                            const double w =
+                                    (dx ? f.x : 1.0 - f.x) * (dy ? f.y : 1.0 - f.y) * (dz ? f.z : 1.0 - f.z);
+                            acc.add(w, cells[cellIndex(c)]);
                         }
                 leaf.at(ivec3(x, y, z)) = acc.get();
             }

@@ -137,7 +137,8 @@ void addMovingCube(Scene& s, vec3 centre, float half, vec3 offset) {
     const float h = half;
     const vec3 p[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
                        {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
-    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4}, {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}};
+    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                             {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}};
     for (const auto& f : faces) test::addQuad(s, p[f[0]], p[f[1]], p[f[2]], p[f[3]], 0);
     for (size_t m = first; m < s.meshes.size(); ++m) {
         s.meshes[m].dynamic = true;
@@ -191,10 +192,11 @@ TEST(VctFrames, AMovingObjectsFramesEqualThoseInstantsAlone) {
     ASSERT_TRUE(updateVctState(*state, at0).ok());
     expectSameImage(frame(*state, at0), first);
     EXPECT_EQ(state->rebuilds, 0u);
-    std::printf("[measured] moving cube: %u dynamic nodes, %u dynamic bricks, %u static nodes borrowed, "
-                "%u leaves rewritten, %u of %zu nodes re-filtered\n",
-                state->lastUpdate.dynamicNodes, state->lastUpdate.dynamicBricks, state->lastUpdate.borrowed,
-                state->lastUpdate.leavesRewritten, state->refilteredNodes, state->octree.nodes.size());
+    std::printf(
+            "[measured] moving cube: %u dynamic nodes, %u dynamic bricks, %u static nodes borrowed, "
+            "%u leaves rewritten, %u of %zu nodes re-filtered\n",
+            state->lastUpdate.dynamicNodes, state->lastUpdate.dynamicBricks, state->lastUpdate.borrowed,
+            state->lastUpdate.leavesRewritten, state->refilteredNodes, state->octree.nodes.size());
     (void)away;
 }
 

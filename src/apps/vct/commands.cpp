@@ -140,17 +140,13 @@ json frameStatsJson(int frame, const RenderStats& stats) {
 
 }  // namespace
 
-int runRender(const RenderArgs& args) {
-    std::string output = args.output;
-    if (output.empty())
-        output = "out/" + (args.scene.empty() ? std::string("demo") : fs::path(args.scene).stem().string()) +
-                 ".png";
-    const std::string ext = lowerExtension(output);
-    if (ext != ".png" && ext != ".exr")
-        return fail(fmt::format("{}: unsupported output format '{}' (use .png or .exr)", output, ext));
+bool isBuiltInScene(const std::string& scene) {
+    std::error_code ec;
+    return scene.empty() || (scene == kBuiltInSceneName && !fs::exists(scene, ec));
+}
 
-    Scene scene;
-    if (args.scene.empty()) {
+int prepareRender(const RenderArgs& args, Scene& scene, RenderOptions& options) {
+    if (isBuiltInScene(args.scene)) {
         scene = makeCornellBox();
     } else {
         Result<Scene> loaded = loadScene(args.scene);
@@ -173,7 +169,6 @@ int runRender(const RenderArgs& args) {
     if (!(args.timeLimit >= 0.0)) return fail(fmt::format("--time-limit {} is negative", args.timeLimit));
     if (!std::isfinite(args.exposure)) return fail("--exposure is not finite");
 
-    RenderOptions options;
     const std::map<std::string, RenderMode> modes = {{"vct", RenderMode::Vct},
                                                      {"ao", RenderMode::Ao},
                                                      {"direct", RenderMode::Direct},
@@ -210,8 +205,24 @@ int runRender(const RenderArgs& args) {
     options.aa = args.aa;
     options.seed = args.seed;
     options.timeLimitS = args.timeLimit;
+    return 0;
+}
+
+int runRender(const RenderArgs& args) {
+    std::string output = args.output;
+    if (output.empty())
+        output = "out/" + (args.scene.empty() ? std::string("demo") : fs::path(args.scene).stem().string()) +
+                 ".png";
+    const std::string ext = lowerExtension(output);
+    if (ext != ".png" && ext != ".exr")
+        return fail(fmt::format("{}: unsupported output format '{}' (use .png or .exr)", output, ext));
+
+    Scene scene;
+    RenderOptions options;
+    if (const int code = prepareRender(args, scene, options); code != 0) return code;
+    const RenderSettings& rs = scene.render;
     options.progress = true;
-    const std::string sceneName = args.scene.empty() ? std::string("built-in scene") : args.scene;
+    const std::string sceneName = isBuiltInScene(args.scene) ? std::string("built-in scene") : args.scene;
 
     // Which instants: one still (t = 0, or frame K at K / fps) or a sequence.
     const std::optional<FramePattern> pattern = findFramePattern(output);

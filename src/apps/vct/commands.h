@@ -36,6 +36,17 @@ struct RenderArgs {
     std::string statsJson;  // per-frame stage times as JSON
 };
 
+// `vct bench`: the scene and render options of `vct render` (the subset that makes sense for a
+// timed run), the frames timed after one untimed warm-up frame, and the output format.
+struct BenchArgs {
+    RenderArgs render;  // scene, mode (vct | ao | direct | reference), size, cones, ...
+    int frames = 5;
+    bool json = false;
+    // --mode vct: keep the light from frame to frame (a frame then re-filters only what its light
+    // changed: nothing). Without it, every timed frame re-filters as after a moving light.
+    bool staticLight = false;
+};
+
 struct InfoArgs {
     std::string scene;
     bool octree = false;
@@ -44,7 +55,18 @@ struct InfoArgs {
     std::optional<double> maxMemoryMiB;
 };
 
+/// The name of the built-in Cornell box on the command line (as is an empty scene), unless a file
+/// of that name exists.
+inline constexpr const char* kBuiltInSceneName = "cornell";
+bool isBuiltInScene(const std::string& scene);
+
+/// What `vct render` and `vct bench` share: loads the scene of `args` (or the built-in box) and
+/// applies and validates the command-line overrides into `options`. Returns 0, or the exit code
+/// after printing the message (2: bad input).
+int prepareRender(const RenderArgs& args, Scene& scene, RenderOptions& options);
+
 int runRender(const RenderArgs& args);
+int runBench(const BenchArgs& args);
 int runInfo(const InfoArgs& args);
 int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct,
                const std::string& diffImage, int block = 1);

@@ -3,6 +3,35 @@
 
 #include "commands.h"
 
+namespace {
+
+// The scene and the render options that `vct render` and `vct bench` share.
+void addSceneOptions(CLI::App* cmd, vct::cli::RenderArgs& r) {
+    cmd->add_option("scene", r.scene,
+                    "Scene JSON, or a bare .obj/.gltf/.glb (default, or 'cornell': the built-in Cornell "
+                    "box)");
+    cmd->add_option("--width", r.width, "Image width in pixels (default: the scene's, else 640)");
+    cmd->add_option("--height", r.height, "Image height in pixels (default: the scene's, else 360)");
+    cmd->add_option("--spp", r.spp, "reference: paths per pixel (64); direct: light samples per pixel (16)");
+    cmd->add_option("--aa", r.aa, "direct: jittered primary samples per pixel (1 = the pixel centre)");
+    cmd->add_option("--bounces", r.bounces, "Reflections after light leaves its source (default 1)");
+    cmd->add_option("--voxel-res", r.voxelRes, "Finest voxel resolution R, a power of two in 16..1024");
+    cmd->add_option("--seed", r.seed, "Random seed (renders are deterministic for a seed)");
+    cmd->add_option("--anisotropic", r.anisotropic, "true | false: 6 directional values on inner levels")
+            ->transform(CLI::CheckedTransformer(std::map<std::string, int>{{"true", 1}, {"false", 0}}));
+    cmd->add_option("--max-memory", r.maxMemoryMiB, "Octree pool limit in MiB (default: 3/4 of the RAM)");
+    cmd->add_option("--diffuse-cones", r.diffuseCones, "vct: diffuse cones per pixel (default 6)");
+    cmd->add_option("--cone-aperture-deg", r.coneApertureDeg,
+                    "vct: full angle of the diffuse cones (default 60)");
+    cmd->add_option("--step-factor", r.stepFactor, "vct: cone step / cone diameter (default 0.5)");
+    cmd->add_option("--max-distance", r.maxDistance,
+                    "vct: cone length in metres (default: the region diagonal)");
+    cmd->add_option("--ao-strength", r.aoStrength,
+                    "vct: 0..1, darken indirect diffuse light by AO (default 0)");
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
     CLI::App app{"vct: real-time global illumination by voxel cone tracing (CPU reference backend)", "vct"};
     app.set_version_flag("--version", std::string("vct ") + VCT_VERSION);
@@ -10,34 +39,15 @@ int main(int argc, char** argv) {
 
     vct::cli::RenderArgs r;
     CLI::App* render = app.add_subcommand("render", "Render a scene (default: the built-in Cornell box)");
-    render->add_option("scene", r.scene, "Scene JSON, or a bare .obj/.gltf/.glb");
+    addSceneOptions(render, r);
     render->add_option("-o,--output", r.output, "Output image (.png or .exr); default out/<scene>.png");
     render->add_option("--mode", r.mode, "vct (default) | ao | direct | reference | voxels")
             ->check(CLI::IsMember({"vct", "ao", "direct", "reference", "voxels"}));
-    render->add_option("--width", r.width, "Image width in pixels (default: the scene's, else 640)");
-    render->add_option("--height", r.height, "Image height in pixels (default: the scene's, else 360)");
-    render->add_option("--spp", r.spp,
-                       "reference: paths per pixel (64); direct: light samples per pixel (16)");
-    render->add_option("--aa", r.aa, "direct: jittered primary samples per pixel (1 = the pixel centre)");
-    render->add_option("--bounces", r.bounces, "Reflections after light leaves its source (default 1)");
-    render->add_option("--voxel-res", r.voxelRes, "Finest voxel resolution R, a power of two in 16..1024");
-    render->add_option("--seed", r.seed, "Random seed (renders are deterministic for a seed)");
     render->add_option("--exposure", r.exposure, "PNG exposure in EV (pixel × 2^EV)");
     render->add_option("--time-limit", r.timeLimit,
                        "reference: stop after this many seconds with what it has");
     render->add_option("--level", r.level,
                        "voxels: the octree level shown (0 = root; default the leaf level)");
-    render->add_option("--anisotropic", r.anisotropic, "true | false: 6 directional values on inner levels")
-            ->transform(CLI::CheckedTransformer(std::map<std::string, int>{{"true", 1}, {"false", 0}}));
-    render->add_option("--max-memory", r.maxMemoryMiB, "Octree pool limit in MiB (default: 3/4 of the RAM)");
-    render->add_option("--diffuse-cones", r.diffuseCones, "vct: diffuse cones per pixel (default 6)");
-    render->add_option("--cone-aperture-deg", r.coneApertureDeg,
-                       "vct: full angle of the diffuse cones (default 60)");
-    render->add_option("--step-factor", r.stepFactor, "vct: cone step / cone diameter (default 0.5)");
-    render->add_option("--max-distance", r.maxDistance,
-                       "vct: cone length in metres (default: the region diagonal)");
-    render->add_option("--ao-strength", r.aoStrength,
-                       "vct: 0..1, darken indirect diffuse light by AO (default 0)");
     render->add_flag("--stats", r.stats, "Print milliseconds per stage");
     render->add_option("--stats-json", r.statsJson, "Write per-frame milliseconds per stage as JSON");
     render->add_option("--frames", r.frames,
@@ -45,6 +55,22 @@ int main(int argc, char** argv) {
                        "name with a %d pattern, e.g. out/frame_%04d.png");
     render->add_option("--frame", r.frame, "Render frame K of the animation alone (t = K / fps)");
     render->add_option("--fps", r.fps, "Frames per second of --frames / --frame (default 24)");
+
+    vct::cli::BenchArgs ba;
+    CLI::App* bench = app.add_subcommand(
+            "bench",
+            "Time frames of a scene (default: the built-in Cornell box): one untimed warm-up frame, "
+            "then the median milliseconds per stage and per frame");
+    addSceneOptions(bench, ba.render);
+    bench->add_option("--mode", ba.render.mode, "vct (default) | ao | direct | reference")
+            ->check(CLI::IsMember({"vct", "ao", "direct", "reference"}));
+    bench->add_option("--frames", ba.frames, "Timed frames after the warm-up frame (default 5)");
+    bench->add_flag("--json", ba.json,
+                    "Print {frame_ms, stages, frames, threads, mode, width, height, voxel_res, ...} "
+                    "as JSON");
+    bench->add_flag("--static-light", ba.staticLight,
+                    "vct, ao: keep the light between frames (re-filter only what it changed); by default "
+                    "every frame re-filters the light as after a moving light");
 
     vct::cli::InfoArgs ia;
     CLI::App* info = app.add_subcommand("info", "Print facts about a scene as JSON");
@@ -76,6 +102,7 @@ int main(int argc, char** argv) {
     }
     try {
         if (*render) return vct::cli::runRender(r);
+        if (*bench) return vct::cli::runBench(ba);
         if (*info) return vct::cli::runInfo(ia);
         if (*compare) return vct::cli::runCompare(a, b, direct, diffImage, block);
     } catch (const std::bad_alloc&) {

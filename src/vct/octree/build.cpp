@@ -4,7 +4,9 @@
 #include <bit>
 #include <chrono>
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 
 #include <fmt/format.h>
 
@@ -89,6 +91,77 @@ Error limitError(const char* what, uint64_t need, uint64_t limit) {
 
 }  // namespace
 
+namespace {
+
+// The parent-level keys of `children` (sorted keys of one level) and of the parent positions
+// that a child touches across a face, edge or corner (inside the `parentsPerAxis`³ grid).
+std::vector<uint32_t> parentsAndTouched(const std::vector<uint32_t>& children, int parentsPerAxis) {
+    if (children.empty()) return {};
+    // Which of a parent's 8 children touch the side (dx, dy, dz) ∈ {−1,0,1}³: on each axis, any
+    // child for 0, those at local 0 for −1, at local 1 for +1.
+    std::array<uint8_t, 27> touching{};
+    for (int k = 0; k < 27; ++k) {
+        const ivec3 d(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
+        for (uint32_t c = 0; c < 8; ++c) {
+            const ivec3 b(int(c & 1), int((c >> 1) & 1), int(c >> 2));
+            bool t = true;
+            for (int a = 0; a < 3; ++a) t = t && (d[a] == 0 || (d[a] == 1) == (b[a] == 1));
+            if (t) touching[size_t(k)] |= uint8_t(1u << c);
+        }
+    }
+    std::vector<uint32_t> own;
+    std::vector<uint8_t> masks;
+    for (const uint32_t m : children) {
+        if (own.empty() || own.back() != (m >> 3)) {
+            own.push_back(m >> 3);
+            masks.push_back(0);
+        }
+        masks.back() |= uint8_t(1u << (m & 7u));
+    }
+    tbb::enumerable_thread_specific<std::vector<uint32_t>> found;
+    tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, own.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+                std::vector<uint32_t>& out = found.local();
+                for (size_t i = r.begin(); i < r.end(); ++i) {
+                    const ivec3 l = mortonDecode(own[i]);
+                    for (int k = 0; k < 27; ++k) {
+                        if (k == 13 || !(masks[i] & touching[size_t(k)])) continue;
+                        const ivec3 q = l + ivec3(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
+                        if (q.x < 0 || q.y < 0 || q.z < 0 || q.x >= parentsPerAxis || q.y >= parentsPerAxis ||
+                            q.z >= parentsPerAxis)
+                            continue;
+                        const uint32_t key = mortonEncode(uint32_t(q.x), uint32_t(q.y), uint32_t(q.z));
+                        if (!std::binary_search(own.begin(), own.end(), key)) out.push_back(key);
+                    }
+                }
+            });
+    std::vector<uint32_t> keys = std::move(own);
+    for (const std::vector<uint32_t>& part : found) keys.insert(keys.end(), part.begin(), part.end());
+    tbb::parallel_sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    return keys;
+}
+
+}  // namespace
+
+std::vector<std::vector<uint32_t>> dataNodeKeys(const std::vector<uint32_t>& cells, int resolution,
+                                                bool shell) {
+    const int leafLevel = std::countr_zero(unsigned(resolution)) - 1;
+    std::vector<std::vector<uint32_t>> keys(size_t(leafLevel) + 1);
+    // The cells are the leaves' children: a leaf touched by a cell holds data with the shell.
+    for (int level = leafLevel; level >= 0; --level) {
+        if (level == leafLevel && shell) {
+            keys[size_t(level)] = parentsAndTouched(cells, resolution / 2);
+            continue;
+        }
+        const std::vector<uint32_t>& children = level == leafLevel ? cells : keys[size_t(level) + 1];
+        std::vector<uint32_t>& parents = keys[size_t(level)];
+        for (const uint32_t k : children)
+            if (parents.empty() || parents.back() != (k >> 3)) parents.push_back(k >> 3);
+    }
+    return keys;
+}
+
 std::vector<std::array<uint32_t, 27>> levelNeighborhood(
         const Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& parentLevel) {
     const uint32_t start = octree.levelStart[size_t(level)];
@@ -142,7 +215,7 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
     o.leafLevel = std::countr_zero(unsigned(resolution)) - 1;
     o.fragments = voxels.fragments;
     o.anisotropic = options.anisotropic;
-    const int cellLevel = o.leafLevel + 1;
+    o.shell = options.shell;
     if (dynamic) {
         VCT_CHECK_EQ(reserve.tiles.size(), size_t(o.levels()));
         o.dynamic.levelStaticEnd.assign(size_t(o.levels()), 0);
@@ -153,19 +226,20 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
     o.nodes.push_back(svo::Node{});
     o.nodeKey.push_back(0);
     o.levelStart = {0, 1};
-    std::vector<uint8_t> holdsData = {1};  // per node: contains voxel cells
+    std::vector<uint32_t> mortons(voxels.cells.size());
+    for (size_t i = 0; i < mortons.size(); ++i) mortons[i] = voxels.cells[i].morton;
+    const std::vector<std::vector<uint32_t>> dataKeys = dataNodeKeys(mortons, resolution, options.shell);
+    std::vector<uint8_t> holdsData = {1};  // per node: holds data
     for (int level = 0; level <= o.leafLevel; ++level) {
         const uint32_t begin = o.levelStart[size_t(level)], end = o.levelStaticEnd(level);
-        const int shift = 3 * (cellLevel - level);
-        // Flag: a node holds data if some cell's key has its key as prefix.
-        tbb::parallel_for(
-                tbb::blocked_range<uint32_t>(begin, end, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
-                    for (uint32_t n = r.begin(); n < r.end(); ++n) {
-                        const size_t first = firstCell(voxels.cells, o.nodeKey[n], shift);
-                        holdsData[n] = first < voxels.cells.size() && (uint64_t(voxels.cells[first].morton) >>
-                                                                       shift) == uint64_t(o.nodeKey[n]);
-                    }
-                });
+        // Flag: a node holds data if its key is among the level's data keys (whose parents hold
+        // data in turn, so every such node lies in a tile of the level above).
+        const std::vector<uint32_t>& keys = dataKeys[size_t(level)];
+        tbb::parallel_for(tbb::blocked_range<uint32_t>(begin, end, 1024),
+                          [&](const tbb::blocked_range<uint32_t>& r) {
+                              for (uint32_t n = r.begin(); n < r.end(); ++n)
+                                  holdsData[n] = std::binary_search(keys.begin(), keys.end(), o.nodeKey[n]);
+                          });
         if (level == o.leafLevel) break;
         // The level's reserve (free null nodes) follows its static nodes.
         const uint32_t levelEnd = o.levelStart[size_t(level) + 1];
@@ -313,14 +387,20 @@ void forListedLeafBlocks(const Octree& o, const Voxelization& voxels, const std:
 }
 
 // The 8 cells around corner (sx, sy, sz) of the leaf are block cells (s + {0,1})³, summed in this
-// fixed order so that every brick sharing the corner gets the same bits.
+// fixed order so that every brick sharing the corner gets the same bits. Each comes with its
+// trilinear weight at the corner for its centroid (voxelize.h): the corner is at cell-local
+// 1 − c on each axis, so the weight is Π (c = 0 ? centroid : 1 − centroid); 1/8 for a centroid at
+// the cell's centre.
 template <typename Fn>
-void forCornerCells(const std::array<uint32_t, 64>& block, uint32_t sx, uint32_t sy, uint32_t sz, Fn&& fn) {
+void forCornerCells(const Voxelization& voxels, const std::array<uint32_t, 64>& block, uint32_t sx,
+                    uint32_t sy, uint32_t sz, Fn&& fn) {
     for (uint32_t cz = 0; cz < 2; ++cz)
         for (uint32_t cy = 0; cy < 2; ++cy)
             for (uint32_t cx = 0; cx < 2; ++cx) {
                 const uint32_t c = block[(sx + cx) + 4 * (sy + cy) + 16 * (sz + cz)];
-                if (c != kNull) fn(c);
+                if (c == kNull) continue;
+                const vec3 g = voxels.cells[c].centroid;
+                fn(c, (cx ? 1.0f - g.x : g.x) * (cy ? 1.0f - g.y : g.y) * (cz ? 1.0f - g.z : g.z));
             }
 }
 
@@ -335,18 +415,18 @@ void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, uint32_t brick,
             for (uint32_t sx = 0; sx < 3; ++sx) {
                 float a = 0.0f;
                 vec3 col(0.0f), nrm(0.0f), em(0.0f);
-                forCornerCells(block, sx, sy, sz, [&](uint32_t c) {
+                forCornerCells(voxels, block, sx, sy, sz, [&](uint32_t c, float w) {
                     const VoxelCell& cell = voxels.cells[c];
-                    a += cell.opacity;
-                    col += cell.color;
-                    nrm += cell.normal;
-                    em += cell.emission;
+                    a += w * cell.opacity;
+                    col += w * cell.color;
+                    nrm += w * cell.normal;
+                    em += w * cell.emission;
                 });
                 const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
-                b.opacity[s] = a * 0.125f;
-                b.color[s] = col * 0.125f;
-                b.normal[s] = nrm * 0.125f;
-                b.emission[s] = em * 0.125f;
+                b.opacity[s] = a;
+                b.color[s] = col;
+                b.normal[s] = nrm;
+                b.emission[s] = em;
             }
 }
 
@@ -387,13 +467,13 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
             for (uint32_t sy = 0; sy < 3; ++sy)
                 for (uint32_t sx = 0; sx < 3; ++sx) {
                     vec3 rad(0.0f), dir(0.0f);
-                    forCornerCells(block, sx, sy, sz, [&](uint32_t c) {
-                        rad += light[c].radiance;
-                        dir += light[c].lightDir;
+                    forCornerCells(voxels, block, sx, sy, sz, [&](uint32_t c, float w) {
+                        rad += w * light[c].radiance;
+                        dir += w * light[c].lightDir;
                     });
                     const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
-                    b.radiance[s] = rad * 0.125f;
-                    b.lightDir[s] = dir * 0.125f;
+                    b.radiance[s] = rad;
+                    b.lightDir[s] = dir;
                 }
     });
 }

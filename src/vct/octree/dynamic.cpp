@@ -56,17 +56,16 @@ void giveBack(Octree& o, std::vector<uint8_t>& changed) {
     d.innerDynamic = d.leafDynamic = 0;
 }
 
-// Inserts the cells top-down: every node on their paths gets a child tile (inner levels) and a
-// brick where it has none, in key order.
-Result<DynamicUpdateStats> insert(Octree& o, const std::vector<uint32_t>& mortons) {
+// Inserts the nodes holding the dynamic data (dataNodeKeys) top-down: each gets a child tile
+// (inner levels) and a brick where it has none, in key order.
+Result<DynamicUpdateStats> insert(Octree& o, const std::vector<std::vector<uint32_t>>& dataKeys) {
     DynamicPart& d = o.dynamic;
     DynamicUpdateStats stats;
-    if (mortons.empty()) return stats;
-    const int cellLevel = o.leafLevel + 1;
-    std::vector<uint32_t> nodes = {0};  // the nodes of this level holding the cells, in key order
+    if (dataKeys[size_t(o.leafLevel)].empty()) return stats;
+    std::vector<uint32_t> nodes = {0};  // the nodes of this level holding data, in key order
     for (int level = 0; level <= o.leafLevel; ++level) {
         const uint32_t staticEnd = d.levelStaticEnd[size_t(level)];
-        const std::vector<uint32_t> keys = levelKeys(mortons, 3 * (cellLevel - level));
+        const std::vector<uint32_t>& keys = dataKeys[size_t(level)];
         VCT_CHECK_EQ(keys.size(), nodes.size());
         const bool leaf = level == o.leafLevel;
         std::vector<uint32_t> next;
@@ -103,7 +102,7 @@ Result<DynamicUpdateStats> insert(Octree& o, const std::vector<uint32_t>& morton
         }
         if (leaf) break;
         // The children holding cells, in key order: the next level's keys under each node's.
-        const std::vector<uint32_t> childKeys = levelKeys(mortons, 3 * (cellLevel - level - 1));
+        const std::vector<uint32_t>& childKeys = dataKeys[size_t(level) + 1];
         size_t parent = 0;
         for (const uint32_t k : childKeys) {
             while (keys[parent] != (k >> 3)) ++parent;
@@ -168,22 +167,23 @@ void flagInnerAround(const Octree& o, const std::vector<uint32_t>& a, const std:
         std::sort(keys.begin(), keys.end());
         keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
         for (const uint32_t k : keys)
-            if (const uint32_t node = o.findNodeByKey(level, k); node != kNull && o.nodes[node].brick != kNull)
+            if (const uint32_t node = o.findNodeByKey(level, k);
+                node != kNull && o.nodes[node].brick != kNull)
                 changed[node] = 1;
     }
 }
 
 }  // namespace
 
-OctreeReserve dynamicReserve(const Voxelization& dynamicCells, int leafLevel, float growth) {
+OctreeReserve dynamicReserve(const Voxelization& dynamicCells, int leafLevel, float growth, bool shell) {
     VCT_CHECK_GE(growth, 1.0f);
-    const std::vector<uint32_t> mortons = mortonsOf(dynamicCells);
+    const auto dataKeys = dataNodeKeys(mortonsOf(dynamicCells), dynamicCells.grid.resolution, shell);
+    VCT_CHECK_EQ(dataKeys.size(), size_t(leafLevel) + 1);
     OctreeReserve r;
     r.tiles.assign(size_t(leafLevel) + 1, 0);
-    const int cellLevel = leafLevel + 1;
     auto grown = [&](size_t n) { return uint32_t(std::ceil(double(n) * double(growth))) + 1; };
     for (int level = 0; level <= leafLevel; ++level) {
-        const size_t nodes = levelKeys(mortons, 3 * (cellLevel - level)).size();
+        const size_t nodes = dataKeys[size_t(level)].size();
         if (level < leafLevel)
             r.innerBricks += grown(nodes);
         else
@@ -202,7 +202,7 @@ Result<DynamicUpdateStats> updateDynamicOctree(Octree& o, const Voxelization& me
     const std::vector<uint32_t> previous = std::move(o.dynamic.cells);
     giveBack(o, changed);
     std::vector<uint32_t> now = mortonsOf(dynamicCells);
-    Result<DynamicUpdateStats> stats = insert(o, now);
+    Result<DynamicUpdateStats> stats = insert(o, dataNodeKeys(now, o.grid.resolution, o.shell));
     if (!stats) return stats;
     const std::vector<uint32_t> leaves = leavesAround(o, previous, now);
     writeLeafBricks(o, merged, leaves);

@@ -21,9 +21,10 @@
 namespace vct {
 
 /// Room for dynamic cells like `dynamicCells`: per level, `growth` × the number of nodes that hold
-/// them (each may need a child tile and a brick), at least one tile and one brick, so that the
+/// them (dataNodeKeys with `shell`; each may need a child tile and a brick), plus one, so that the
 /// object may move and turn before the reserve runs out.
-OctreeReserve dynamicReserve(const Voxelization& dynamicCells, int leafLevel, float growth = 2.0f);
+OctreeReserve dynamicReserve(const Voxelization& dynamicCells, int leafLevel, float growth = 2.0f,
+                             bool shell = true);
 
 struct DynamicUpdateStats {
     uint32_t dynamicNodes = 0;     // nodes allocated in the reserves

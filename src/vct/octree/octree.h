@@ -37,6 +37,7 @@ struct OctreeOptions {
     bool anisotropic = true;  // 6 directional values per sample on inner levels
     uint64_t maxBytes = 0;    // 0 = no limit; else the build fails before allocating more
     OctreeReserve reserve;    // none by default: a static octree
+    bool shell = false;       // data leaves include the one-cell shell (dataNodeKeys)
 };
 
 /// Flat arrays, one per attribute, indexed by brickSampleIndex (layout.h).
@@ -65,8 +66,8 @@ struct DynamicPart {
     std::vector<uint32_t> levelDynamic;    // dynamic nodes of L: levelDynamic[L] after levelStaticEnd[L]
     uint32_t innerBrickEnd = 0, innerDynamic = 0;  // inner reserve: [innerBrickEnd, +innerDynamic)
     uint32_t leafBrickEnd = 0, leafDynamic = 0;    // leaf reserve: [leafBrickEnd, +leafDynamic)
-    std::vector<uint32_t> borrowed;   // static nodes given children or a brick, by level, key order
-    std::vector<uint32_t> cells;      // Morton codes of the dynamic cells inserted
+    std::vector<uint32_t> borrowed;  // static nodes given children or a brick, by level, key order
+    std::vector<uint32_t> cells;     // Morton codes of the dynamic cells inserted
 };
 
 struct Octree {
@@ -84,6 +85,7 @@ struct Octree {
     BrickPool bricks;
     DirectionalPool directional;  // empty unless anisotropic
     bool anisotropic = false;
+    bool shell = false;  // built with OctreeOptions::shell
     uint64_t fragments = 0;
 
     int levels() const { return leafLevel + 1; }
@@ -101,13 +103,25 @@ struct Octree {
     size_t nodeBytes() const;
 };
 
+/// The keys of the nodes that hold data, per level (index = level, each sorted and unique): the
+/// leaves that contain cells and their ancestors. With `shell`, every leaf with a cell in its
+/// 4×4×4 block (its own 2×2×2 cells and a one-cell shell), i.e. whose corner samples are not all
+/// zero. A leaf without a brick reads as empty, so a leaf next to a surface needs its brick for
+/// the samples on its face: else the field drops to zero across the face, and a surface moving
+/// into the leaf makes its brick, face samples included, appear at once — a jump of the light
+/// (tests/vct/flicker_test.cpp). The shell costs 1.6× the octree memory (Sponza, R = 256), so
+/// only octrees with dynamic geometry take it (docs/vct.md, "Temporal stability"). (An inner
+/// node's tent also reaches half a child into its neighbours; bricks for those too cost 1.9× and
+/// did not change the measured flicker.) `cellMortons`: sorted.
+std::vector<std::vector<uint32_t>> dataNodeKeys(const std::vector<uint32_t>& cellMortons, int resolution,
+                                                bool shell);
+
 /// Top-down build of the node pool and brick allocation (paper §4.1): per level, flag the nodes
-/// that contain voxel cells, give each flagged node a 2×2×2 child tile, initialise, repeat to the
-/// leaves; then one brick per node that holds data. Allocation uses an exclusive prefix sum over
-/// the flags — the deterministic equivalent of the paper's atomic counter: the same tiles, in key
-/// order whatever the thread schedule. With options.reserve, free room for dynamic nodes and
-/// bricks follows the static ones (and no cells is no error: the root alone). Errors when
-/// options.maxBytes would be exceeded.
+/// that hold data (the ancestors of dataLeafKeys), give each flagged node a 2×2×2 child tile, initialise,
+/// repeat to the leaves; then one brick per node that holds data. Allocation uses an exclusive prefix sum
+/// over the flags — the deterministic equivalent of the paper's atomic counter: the same tiles, in key order
+/// whatever the thread schedule. With options.reserve, free room for dynamic nodes and bricks follows the
+/// static ones (and no cells is no error: the root alone). Errors when options.maxBytes would be exceeded.
 Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOptions& options);
 
 /// Fills the leaf bricks' opacity, colour, normal and emission from the voxel cells (see the top

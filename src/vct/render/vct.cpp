@@ -197,7 +197,9 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
         times["voxelize"] = msSince(t0);
         t0 = Clock::now();
         const int leafLevel = std::countr_zero(unsigned(options.voxelResolution)) - 1;
-        oo.reserve = dynamicReserve(*moving, leafLevel, state.reserveGrowth);
+        // Moving geometry takes the leaves' one-cell shell: no brick pops in as it moves.
+        oo.shell = true;
+        oo.reserve = dynamicReserve(*moving, leafLevel, state.reserveGrowth, oo.shell);
         Result<Octree> built = buildDynamicOctree(state.staticVoxels, *moving, state.voxels, oo);
         if (!built) return built.error();
         state.octree = std::move(built).value();
@@ -255,7 +257,8 @@ Status updateVctState(VctState& state, const Scene& now, StageTimes* timesOut) {
         OctreeOptions oo;
         oo.anisotropic = state.options.cones.anisotropic;
         oo.maxBytes = state.options.maxMemoryBytes;
-        oo.reserve = dynamicReserve(*moving, state.octree.leafLevel, state.reserveGrowth);
+        oo.shell = true;
+        oo.reserve = dynamicReserve(*moving, state.octree.leafLevel, state.reserveGrowth, oo.shell);
         Result<Octree> rebuilt = buildDynamicOctree(state.staticVoxels, *moving, merged, oo);
         if (!rebuilt) return rebuilt.error();
         state.octree = std::move(rebuilt).value();

@@ -37,6 +37,8 @@ VoxelCell merged(const VoxelCell& a, const VoxelCell& b) {
     c.color = (sa.albedo + sb.albedo) * scale;
     c.normal = (sa.normal + sb.normal) * scale;
     c.emission = (sa.emission + sb.emission) * scale;
+    c.centroid = c.area > 0.0f ? glm::clamp((a.area * a.centroid + b.area * b.centroid) / c.area, 0.0f, 1.0f)
+                               : vec3(0.5f);
     return c;
 }
 

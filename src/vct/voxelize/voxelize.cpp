@@ -434,7 +434,7 @@ struct SceneTriangle {
 /// Sums of one cell's fragments, each quantity × area; one cache line or two per fragment.
 struct CellSums {
     float area = 0.0f;
-    vec3 albedo{0.0f}, normal{0.0f}, emission{0.0f};
+    vec3 albedo{0.0f}, normal{0.0f}, emission{0.0f}, centroid{0.0f};
 };
 
 /// Sums of one brick's fragments, indexed by the cell's brick-local Morton code.
@@ -724,6 +724,7 @@ class Voxelizer {
                     sums.albedo += a * shader.albedo(b);
                     sums.normal += a * normal;
                     sums.emission += a * shader.emission(b);
+                    sums.centroid += a * vec3(centroid - dvec3(x - first.x, y - first.y, z - first.z));
                     acc.occupied[i / 64] |= uint64_t(1) << (i % 64);
                     ++count;
                 }
@@ -755,6 +756,7 @@ class Voxelizer {
                 c.color = sums.albedo * scale;
                 c.normal = sums.normal * scale;
                 c.emission = sums.emission * scale;
+                c.centroid = glm::clamp(sums.centroid / sums.area, 0.0f, 1.0f);
                 *out++ = c;
                 sums = CellSums{};
             }

@@ -50,6 +50,10 @@ struct VoxelCell {
     vec3 color{0.0f};      // opacity × area-weighted mean albedo
     vec3 normal{0.0f};     // opacity × area-weighted mean unit normal (not renormalized: Toksvig)
     vec3 emission{0.0f};   // opacity × area-weighted mean emission, W/(m²·sr)
+    // Area-weighted mean position of the cell's surface, cell-local in [0, 1]³. The leaf bricks
+    // put the cell there (a trilinear splat onto its 8 corners), so that a surface moving through
+    // a cell moves its voxel values continuously instead of jumping at the cell's faces.
+    vec3 centroid{0.5f};
 };
 
 struct Voxelization {

@@ -1,0 +1,189 @@
+// `vct bench`: times frames of a scene. The scene and the options are those of `vct render`
+// (prepareRender); one untimed warm-up frame, then N timed frames; prints the median milliseconds
+// per stage and per frame (text, or JSON with --json).
+//
+// What a frame is:
+//   vct, ao:          a frame of a scene whose geometry holds still (renderFrames' path): the BVH,
+//                     the light sampler and the octree (buildVctState: voxelize, build) are made
+//                     once, untimed, and reported as "setup"; a frame is the G-buffer +
+//                     renderVctFrame (inject, filter, [bounce], direct, gathers). renderVctFrame
+//                     re-filters only what the light changed since the last frame, which for a
+//                     light that holds still is nothing; so that a frame costs what it costs with
+//                     a moving light, the light of the last frame (VctState::lastLight) is
+//                     forgotten before each frame and the frame re-filters all the light.
+//                     --static-light keeps it.
+//   direct, reference: renderImage per frame (BVH included); stage "total" is its own time, plus
+//                     whatever RenderStats::stageMs holds.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <set>
+#include <vector>
+
+#include <fmt/format.h>
+#include <tbb/task_arena.h>
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "vct/render/camera.h"
+#include "vct/render/gbuffer.h"
+#include "vct/render/lights.h"
+#include "vct/render/ray_scene.h"
+#include "vct/render/vct.h"
+
+namespace vct::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+int fail(const std::string& message) {
+    std::fprintf(stderr, "vct: error: %s\n", message.c_str());
+    return 2;
+}
+
+int usage(const std::string& message) {
+    std::fprintf(stderr, "vct: usage error: %s\n", message.c_str());
+    return 1;
+}
+
+double msSince(Clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+struct FrameTimes {
+    double frameMs = 0.0;
+    StageTimes stages;
+};
+
+// renderer.cpp's mapping of the render options to the cone tracer's.
+VctOptions vctOptionsOf(const RenderOptions& o) {
+    VctOptions vo;
+    vo.voxelResolution = o.voxelResolution;
+    vo.bounces = o.bounces;
+    vo.cones = o.cones;
+    vo.aoOnly = o.mode == RenderMode::Ao;
+    vo.lightSamples = o.spp > 0 ? o.spp : defaultSpp(o.mode);
+    vo.seed = o.seed;
+    vo.maxMemoryBytes = o.maxMemoryBytes;
+    return vo;
+}
+
+}  // namespace
+
+int runBench(const BenchArgs& args) {
+    const RenderArgs& ra = args.render;
+    const bool coneMode = ra.mode == "vct" || ra.mode == "ao";
+    if (args.staticLight && !coneMode) return usage("--static-light applies to --mode vct and ao only");
+    if (args.frames < 1 || args.frames > 10000)
+        return fail(fmt::format("--frames {} is outside 1..10000", args.frames));
+    Scene scene;
+    RenderOptions options;
+    if (const int code = prepareRender(ra, scene, options); code != 0) return code;
+    options.progress = false;
+    const std::string sceneName = isBuiltInScene(ra.scene) ? std::string("built-in scene") : ra.scene;
+    if (scene.triangleCount() == 0) return fail(sceneName + ": the scene has no triangles");
+    if (options.aa < 1 || options.aa > 4096)
+        return fail(fmt::format("--aa {} is outside 1..4096", options.aa));
+
+    StageTimes setup;
+    std::vector<FrameTimes> frames;
+    if (coneMode) {
+        Result<CameraFrame> camera = makeCameraFrame(scene.camera, options.width, options.height);
+        if (!camera) return fail(sceneName + ": " + camera.error().message);
+        auto t0 = Clock::now();
+        const RayScene rays(scene);
+        const LightSampler lights(rays);
+        setup["bvh"] = msSince(t0);
+        Result<VctState> state = buildVctState(scene, vctOptionsOf(options), &setup);
+        if (!state) return fail(sceneName + ": " + state.error().message);
+        for (int k = 0; k <= args.frames; ++k) {  // frame 0: the warm-up
+            if (!args.staticLight) state->lastLight.clear();
+            FrameTimes f;
+            t0 = Clock::now();
+            const GBuffer g = renderGBuffer(rays, *camera, options.aa, options.seed);
+            f.stages["gbuffer"] = msSince(t0);
+            Result<Image> image = renderVctFrame(*state, rays, lights, g, &f.stages);
+            f.frameMs = msSince(t0);
+            if (!image) return fail(sceneName + ": " + image.error().message);
+            // What the warm-up frame does once for the whole sequence (the emitter and sky gather
+            // into the static voxels) is setup; the timed frames reuse it.
+            if (k == 0 && f.stages.count("inject_emitters_sky"))
+                setup["inject_emitters_sky"] = f.stages["inject_emitters_sky"];
+            if (k > 0) frames.push_back(std::move(f));
+        }
+    } else {
+        for (int k = 0; k <= args.frames; ++k) {
+            FrameTimes f;
+            RenderStats stats;
+            const auto t0 = Clock::now();
+            Result<Image> image = renderImage(scene, options, &stats);
+            f.frameMs = msSince(t0);
+            if (!image) return fail(sceneName + ": " + image.error().message);
+            f.stages = stats.stageMs;
+            f.stages["total"] = stats.seconds * 1e3;
+            if (k > 0) frames.push_back(std::move(f));
+        }
+    }
+
+    // Medians over the timed frames; a stage missing from a frame counts as 0 ms there.
+    std::set<std::string> names;
+    for (const FrameTimes& f : frames)
+        for (const auto& [stage, ms] : f.stages) names.insert(stage);
+    std::vector<double> frameMs;
+    for (const FrameTimes& f : frames) frameMs.push_back(f.frameMs);
+    json stages = json::object();
+    for (const std::string& name : names) {
+        std::vector<double> v;
+        for (const FrameTimes& f : frames) {
+            const auto it = f.stages.find(name);
+            v.push_back(it == f.stages.end() ? 0.0 : it->second);
+        }
+        stages[name] = median(v);
+    }
+    const double frameMedian = median(frameMs);
+    const int threads = tbb::this_task_arena::max_concurrency();
+
+    if (args.json) {
+        json j = {{"frame_ms", frameMedian},
+                  {"stages", stages},
+                  {"frames", args.frames},
+                  {"threads", threads},
+                  {"mode", ra.mode},
+                  {"width", options.width},
+                  {"height", options.height},
+                  {"voxel_res", coneMode ? json(options.voxelResolution) : json(nullptr)},
+                  {"bounces", options.bounces},
+                  {"scene", isBuiltInScene(ra.scene) ? std::string(kBuiltInSceneName) : ra.scene},
+                  {"setup", setup}};
+        if (coneMode)
+            j["static_light"] = args.staticLight;
+        else
+            j["spp"] = options.spp > 0 ? options.spp : defaultSpp(options.mode);
+        std::printf("%s\n", j.dump(2, ' ', false, json::error_handler_t::replace).c_str());
+        return 0;
+    }
+    const std::string res = coneMode ? fmt::format(", R = {}", options.voxelResolution) : std::string();
+    std::printf(
+            "vct bench: %s, --mode %s, %dx%d%s, %d bounce(s), %d timed frame(s) after 1 warm-up, "
+            "%d threads\n",
+            sceneName.c_str(), ra.mode.c_str(), options.width, options.height, res.c_str(), options.bounces,
+            args.frames, threads);
+    for (const auto& [stage, ms] : setup) std::printf("vct: setup  %-20s %10.1f ms\n", stage.c_str(), ms);
+    for (const auto& [stage, ms] : stages.items())
+        std::printf("vct: median %-20s %10.1f ms\n", stage.c_str(), ms.get<double>());
+    std::printf("vct: median %-20s %10.1f ms (min %.1f, max %.1f)\n", "frame", frameMedian,
+                *std::min_element(frameMs.begin(), frameMs.end()),
+                *std::max_element(frameMs.begin(), frameMs.end()));
+    return 0;
+}
+
+}  // namespace vct::cli

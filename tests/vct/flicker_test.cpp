@@ -1,0 +1,142 @@
+// Temporal stability (issue: dynamic scenes, item 4): an object moving by a tenth of a voxel per
+// frame must not make the indirect light jump. The remedy is in the voxelization: a cell's
+// opacity is the triangle area inside it (coverage, voxelize.h), not 0 or 1, so a sub-voxel move
+// changes the cells' values by a sub-voxel amount; no frame history is used, so a frame still
+// equals that instant rendered alone (frame_test.cpp).
+//
+// Measured: the indirect light (vct − direct) at the pixels that never see the object, frame to
+// frame. Set VCT_FLICKER_CSV=FILE to write the curve (bench/flicker-curve.py draws it).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <optional>
+
+#include "support/test_scenes.h"
+#include "vct/render/camera.h"
+#include "vct/render/direct.h"
+#include "vct/render/gbuffer.h"
+#include "vct/render/lights.h"
+#include "vct/render/ray_scene.h"
+#include "vct/render/renderer.h"
+#include "vct/render/vct.h"
+#include "vct/scene/load.h"
+
+namespace vct {
+namespace {
+
+constexpr int kSize = 48;
+constexpr int kFrames = 31;
+constexpr int kResolution = 64;
+
+TEST(VctFlicker, ASubVoxelMoveChangesTheIndirectLightSmoothly) {
+    Scene s = makeCornellBox();
+    const uint32_t firstCube = uint32_t(s.meshes.size());
+    s.materials.push_back(Material{.name = "cube", .albedo = vec3(0.9f, 0.6f, 0.1f)});
+    const auto material = uint32_t(s.materials.size() - 1);
+    // A cube of 0.1 m standing on the floor; the voxel is 0.57 m / 64 ≈ 9 mm: 0.9 mm per frame is
+    // a tenth of a voxel, 3 voxels over the sequence.
+    Result<VoxelGrid> grid = makeVoxelGrid(s, kResolution);
+    ASSERT_TRUE(grid.ok());
+    const float step = 0.1f * grid->cellSize();
+    auto animation = std::make_shared<Animation>();
+    const vec3 start(0.30f, 0.15f, 0.20f);
+    animation->keys = {{.t = 0.0f, .translate = start},
+                       {.t = float(kFrames - 1), .translate = start + vec3(step * float(kFrames - 1), 0, 0)}};
+    const float h = 0.05f;
+    const vec3 p[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
+                       {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
+    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                             {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}};
+    for (const auto& f : faces) test::addQuad(s, p[f[0]], p[f[1]], p[f[2]], p[f[3]], material);
+    for (size_t m = firstCube; m < s.meshes.size(); ++m) {
+        s.meshes[m].dynamic = true;
+        s.meshes[m].placement.translate = start;
+        s.meshes[m].animation = animation;
+        s.meshes[m].worldFromObject = placementMatrix(s.meshes[m].placement);
+    }
+
+    VctOptions options;
+    options.voxelResolution = kResolution;
+    std::vector<std::vector<vec3>> indirect;
+    std::vector<uint8_t> seesCube(size_t(kSize) * kSize, 0);
+    std::optional<VctState> state;
+    for (int k = 0; k < kFrames; ++k) {
+        Scene now;
+        sceneAtTime(s, double(k), now);
+        const RayScene rays(now);
+        const LightSampler lights(rays);
+        Result<CameraFrame> cam = makeCameraFrame(now.camera, kSize, kSize);
+        ASSERT_TRUE(cam.ok());
+        const GBuffer g = renderGBuffer(rays, *cam, 1, 1);
+        if (!state) {
+            Result<VctState> built = buildVctState(now, options);
+            ASSERT_TRUE(built.ok()) << built.error().message;
+            state = std::move(built).value();
+        } else {
+            ASSERT_TRUE(updateVctState(*state, now).ok());
+        }
+        Result<Image> full = renderVctFrame(*state, rays, lights, g);
+        ASSERT_TRUE(full.ok());
+        const Image direct = shadeDirect(rays, lights, g, options.lightSamples, options.seed);
+        std::vector<vec3> ind(full->pixels.size());
+        for (size_t i = 0; i < ind.size(); ++i) {
+            ind[i] = full->pixels[i] - direct.pixels[i];
+            const GSample& gs = g.samples[i];
+            if (gs.hit && gs.surface.mesh >= firstCube) seesCube[i] = 1;
+        }
+        indirect.push_back(std::move(ind));
+    }
+    EXPECT_EQ(state->rebuilds, 0u);
+
+    // Per frame step: the mean absolute change of the indirect luminance over the pixels that
+    // never see the cube, relative to their mean indirect luminance.
+    size_t count = 0;
+    for (const uint8_t sees : seesCube) count += !sees;
+    double meanIndirect = 0.0;
+    for (const auto& frame : indirect)
+        for (size_t i = 0; i < frame.size(); ++i)
+            if (!seesCube[i]) meanIndirect += luminance(frame[i]);
+    meanIndirect /= double(count) * double(kFrames);
+    ASSERT_GT(meanIndirect, 0.0);
+    std::vector<double> change;
+    for (int k = 0; k + 1 < kFrames; ++k) {
+        double sum = 0.0;
+        for (size_t i = 0; i < seesCube.size(); ++i)
+            if (!seesCube[i])
+                sum += std::abs(double(luminance(indirect[size_t(k) + 1][i] - indirect[size_t(k)][i])));
+        change.push_back(sum / double(count) / meanIndirect);
+    }
+    // The whole move, first to last frame, at the same pixels.
+    double total = 0.0;
+    for (size_t i = 0; i < seesCube.size(); ++i)
+        if (!seesCube[i]) total += std::abs(double(luminance(indirect.back()[i] - indirect.front()[i])));
+    total = total / double(count) / meanIndirect;
+    std::vector<double> sorted = change;
+    std::sort(sorted.begin(), sorted.end());
+    const double median = sorted[sorted.size() / 2], largest = sorted.back();
+    std::printf(
+            "[measured] flicker: per 0.1-voxel step, mean |Δ indirect| / mean indirect: median %.5f, max "
+            "%.5f; "
+            "whole 3-voxel move %.5f; %zu pixels that never see the cube\n",
+            median, largest, total, count);
+    if (const char* csv = std::getenv("VCT_FLICKER_CSV")) {
+        std::ofstream out(csv);
+        out << "step,relative_change\n";
+        for (size_t k = 0; k < change.size(); ++k) out << k << "," << change[k] << "\n";
+    }
+    // Bounds from the measurement (docs/vct.md, "Temporal stability"): steps change the light by
+    // 0.04–0.16 % of it, the largest where a face of the cube crosses a cell face (its cells'
+    // shared centroids jump: a cell holds one centroid for all its surfaces). Measured on this
+    // test before the remedies: with the centroid splat but leaves only where cells are, the
+    // largest step was 7.7 × the median (0.35 %); with neither and the cube on the floor, 15.7 ×.
+    // Bound: 4 × the median, and 0.5 % of the indirect light.
+    EXPECT_LE(largest, 4.0 * median);
+    EXPECT_LE(largest, 0.005);
+    EXPECT_GT(total, 0.0);  // the cube's move does change the light (the test is not vacuous)
+}
+
+}  // namespace
+}  // namespace vct
