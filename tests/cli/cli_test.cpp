@@ -205,14 +205,21 @@ TEST(Cli, BenchPrintsMedianStageTimesAsJson) {
     }
     EXPECT_FALSE(j["static_light"].get<bool>());
 
-    // The built-in scene by name, a second bounce, the light kept between frames.
-    const auto s =
-            runVct("bench cornell --width 16 --height 16 --voxel-res 16 --bounces 2 --frames 1 "
-                   "--static-light --json");
+    // The built-in scene by name, a second bounce.
+    const auto b = runVct("bench cornell --width 16 --height 16 --voxel-res 16 --bounces 2 --frames 1 --json");
+    ASSERT_EQ(b.exitCode, 0) << b.err;
+    const auto jb = nlohmann::json::parse(b.out);
+    expectBenchJson(jb, "vct", 1);
+    EXPECT_TRUE(jb["stages"].contains("bounce"));
+    // The light kept between frames: a frame whose lights and geometry hold still (a moving
+    // camera) re-uses the octree's light, no injection.
+    const auto s = runVct("bench cornell --width 16 --height 16 --voxel-res 16 --bounces 2 --frames 1 "
+                          "--static-light --json");
     ASSERT_EQ(s.exitCode, 0) << s.err;
     const auto js = nlohmann::json::parse(s.out);
     expectBenchJson(js, "vct", 1);
-    EXPECT_TRUE(js["stages"].contains("bounce"));
+    EXPECT_FALSE(js["stages"].contains("inject"));
+    EXPECT_FALSE(js["stages"].contains("bounce"));
     EXPECT_TRUE(js["static_light"].get<bool>());
 
     // direct: renderImage per frame; the total is a stage, no voxel resolution.

@@ -143,7 +143,7 @@ TEST(OctreeStructure, FindNodeAndNeighbourLinks) {
         const Voxelization v =
                 test::makeVoxelization(tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
         const Octree o = test::buildTestOctree(v);
-        std::vector<std::array<uint32_t, 27>> hood;
+        LevelNeighborhood hood;
         for (int level = 0; level <= o.leafLevel; ++level) {
             SCOPED_TRACE("level " + std::to_string(level));
             const int n = 1 << level;

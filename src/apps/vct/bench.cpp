@@ -6,12 +6,12 @@
 //   vct, ao:          a frame of a scene whose geometry holds still (renderFrames' path): the BVH,
 //                     the light sampler and the octree (buildVctState: voxelize, build) are made
 //                     once, untimed, and reported as "setup"; a frame is the G-buffer +
-//                     renderVctFrame (inject, filter, [bounce], direct, gathers). renderVctFrame
-//                     re-filters only what the light changed since the last frame, which for a
-//                     light that holds still is nothing; so that a frame costs what it costs with
-//                     a moving light, the light of the last frame (VctState::lastLight) is
-//                     forgotten before each frame and the frame re-filters all the light.
-//                     --static-light keeps it.
+//                     renderVctFrame (inject, filter, [bounce], direct, gathers). A frame whose
+//                     lights and geometry hold still re-uses the last frame's light (no
+//                     injection, no filter); so that a frame costs what it costs with a moving
+//                     light, the light of the last frame (VctState::lastLight) is forgotten
+//                     before each frame and the frame injects and re-filters all the light.
+//                     --static-light keeps it: the frame of a moving camera.
 //   direct, reference: renderImage per frame (BVH included); stage "total" is its own time, plus
 //                     whatever RenderStats::stageMs holds.
 #include <algorithm>

@@ -112,7 +112,7 @@ void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool chi
 
 }  // namespace
 
-void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27>>& hood,
+void filterLevel(Octree& o, int level, const LevelNeighborhood& hood,
                  FilterAttributes what, const std::vector<uint8_t>* changed) {
     const bool lightOnly = what == FilterAttributes::Light;
     const uint32_t start = o.levelStart[size_t(level)];
@@ -204,9 +204,9 @@ void filterLevel(Octree& o, int level, const std::vector<std::array<uint32_t, 27
 }
 
 namespace {
-std::vector<std::vector<std::array<uint32_t, 27>>> innerNeighborhoods(const Octree& o) {
-    std::vector<std::vector<std::array<uint32_t, 27>>> hoods(size_t(o.leafLevel));
-    std::vector<std::array<uint32_t, 27>> hood;
+std::vector<LevelNeighborhood> innerNeighborhoods(const Octree& o) {
+    std::vector<LevelNeighborhood> hoods(size_t(o.leafLevel));
+    LevelNeighborhood hood;
     for (int level = 0; level < o.leafLevel; ++level) {
         hood = levelNeighborhood(o, level, hood);
         hoods[size_t(level)] = hood;

@@ -39,7 +39,7 @@ uint32_t refilterChanged(Octree& octree, std::vector<uint8_t>& changed,
 
 /// Filters one inner level from the level below; `hood` is levelNeighborhood() of `level`.
 /// With `changed` (flags per node), only the flagged nodes of the level.
-void filterLevel(Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& hood,
+void filterLevel(Octree& octree, int level, const LevelNeighborhood& hood,
                  FilterAttributes what = FilterAttributes::All,
                  const std::vector<uint8_t>* changed = nullptr);
 

@@ -165,8 +165,12 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     }
 
     // Reduce in a fixed order (the splat list is in light, row, column order).
-    std::vector<CellLight> out(voxels.cells.size());
-    std::vector<vec3> sum(voxels.cells.size(), vec3(0.0f)), dir(voxels.cells.size(), vec3(0.0f));
+    // Per-cell arrays of hundreds of MB at R = 512, new every frame: on huge pages (core/memory.h).
+    std::vector<CellLight> out;
+    out.reserve(voxels.cells.size());
+    adviseHugePages(out.data(), out.capacity() * sizeof(CellLight));
+    out.resize(voxels.cells.size());
+    PoolVector<vec3> sum(voxels.cells.size(), vec3(0.0f)), dir(voxels.cells.size(), vec3(0.0f));
     for (const Splat& sp : splats) {
         sum[sp.cell] += sp.radianceArea;
         dir[sp.cell] += luminance(sp.radianceArea) * sp.toLight;

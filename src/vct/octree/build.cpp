@@ -162,10 +162,10 @@ std::vector<std::vector<uint32_t>> dataNodeKeys(const std::vector<uint32_t>& cel
     return keys;
 }
 
-std::vector<std::array<uint32_t, 27>> levelNeighborhood(
-        const Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& parentLevel) {
+LevelNeighborhood levelNeighborhood(
+        const Octree& octree, int level, const LevelNeighborhood& parentLevel) {
     const uint32_t start = octree.levelStart[size_t(level)];
-    std::vector<std::array<uint32_t, 27>> out(octree.levelNodeCount(level));
+    LevelNeighborhood out(octree.levelNodeCount(level));
     if (level == 0) {
         out[0].fill(kNull);
         out[0][13] = 0;
@@ -310,7 +310,7 @@ namespace {
 template <typename Fn>
 void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
     const int leaf = o.leafLevel;
-    std::vector<std::array<uint32_t, 27>> hood;
+    LevelNeighborhood hood;
     for (int level = 0; level <= leaf; ++level) hood = levelNeighborhood(o, level, hood);
     const uint32_t start = o.levelStart[size_t(leaf)];
     const uint32_t count = o.levelNodeCount(leaf);

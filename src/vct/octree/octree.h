@@ -161,11 +161,15 @@ struct OctreeTimings {
 Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const OctreeOptions& options,
                                 OctreeTimings* timings = nullptr);
 
+/// Per node of a level, its 27 same-level neighbours (levelNeighborhood); on huge pages, as a
+/// frame derives it anew (27 words per node: hundreds of MB at R = 512).
+using LevelNeighborhood = PoolVector<std::array<uint32_t, 27>>;
+
 /// The 26 same-level neighbours of every node of `level`, as an array of 27 entries per node
 /// (offset (dx,dy,dz) ∈ {−1,0,1}³ at (dx+1) + 3(dy+1) + 9(dz+1); entry 13 is the node itself),
 /// derived top-down from the parent level's — O(1) per node. Used by the passes that gather
 /// across node borders.
-std::vector<std::array<uint32_t, 27>> levelNeighborhood(
-        const Octree& octree, int level, const std::vector<std::array<uint32_t, 27>>& parentLevel);
+LevelNeighborhood levelNeighborhood(
+        const Octree& octree, int level, const LevelNeighborhood& parentLevel);
 
 }  // namespace vct

@@ -127,13 +127,27 @@ ConeOptions coneOptions(const VctOptions& options, const VoxelGrid& grid) {
 std::vector<CellLight> alignLight(const Voxelization& from, const std::vector<CellLight>& light,
                                   const Voxelization& to) {
     VCT_CHECK_EQ(from.cells.size(), light.size());
-    std::vector<CellLight> out(to.cells.size());
+    std::vector<CellLight> out;
+    out.reserve(to.cells.size());
+    adviseHugePages(out.data(), out.capacity() * sizeof(CellLight));
+    out.resize(to.cells.size());
     size_t i = 0;
     for (size_t j = 0; j < to.cells.size(); ++j) {
         while (i < from.cells.size() && from.cells[i].morton < to.cells[j].morton) ++i;
         if (i < from.cells.size() && from.cells[i].morton == to.cells[j].morton) out[j] = light[i];
     }
     return out;
+}
+
+// The same delta lights (what injection reads of them).
+bool sameLights(const std::vector<Light>& a, const std::vector<Light>& b) {
+    if (a.size() != b.size()) return false;
+    for (size_t i = 0; i < a.size(); ++i)
+        if (a[i].type != b[i].type || a[i].position != b[i].position || a[i].direction != b[i].direction ||
+            a[i].intensity != b[i].intensity || a[i].irradiance != b[i].irradiance ||
+            a[i].cosInner != b[i].cosInner || a[i].cosOuter != b[i].cosOuter)
+            return false;
+    return true;
 }
 
 bool hasDynamicMeshes(const Scene& scene) {
@@ -237,7 +251,8 @@ Status updateVctState(VctState& state, const Scene& now, StageTimes* timesOut) {
     auto t0 = Clock::now();
     Result<Voxelization> moving = voxelize(now, state.grid, state.options.maxMemoryBytes, MeshSet::Dynamic);
     if (!moving) return moving.error();
-    Voxelization merged = mergeVoxelizations(state.staticVoxels, *moving);
+    Voxelization merged = std::move(state.spareVoxels);
+    mergeVoxelizations(state.staticVoxels, *moving, merged);
     times["voxelize"] = msSince(t0);
     t0 = Clock::now();
     std::vector<uint8_t> changed(state.octree.nodes.size(), 0);
@@ -267,6 +282,7 @@ Status updateVctState(VctState& state, const Scene& now, StageTimes* timesOut) {
         state.lastUpdate = DynamicUpdateStats{};
         ++state.rebuilds;
     }
+    state.spareVoxels = std::move(state.voxels);
     state.voxels = std::move(merged);
     state.emitterLight.clear();  // the geometry that emitters and sky light has moved
     times["build"] = msSince(t0);
@@ -301,8 +317,14 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         times["filter"] += msSince(tf);
         geometryPending = false;
     };
-    if (haveOctree && !options.aoOnly && options.bounces >= 1) {
+    // Neither the geometry nor a light changed (a moving camera): the octree holds this frame's
+    // light already.
+    const bool lightHolds = !geometryPending && !state.lastLight.empty() && state.emitterLight.size() ==
+            (lights.hasEmitters() || lights.hasEnvironment() ? voxels.cells.size() : 0) &&
+            sameLights(state.lastLights, rays.scene().lights);
+    if (haveOctree && !options.aoOnly && options.bounces >= 1 && !lightHolds) {
         t0 = Clock::now();
+        state.lastLights = rays.scene().lights;
         InjectionOptions io;
         io.seed = options.seed;
         std::vector<CellLight> light = injectDeltaLights(rays, voxels, io);

@@ -72,12 +72,14 @@ struct VctState {
     Octree octree;
     std::vector<CellLight> emitterLight;
     std::vector<CellLight> lastLight;
+    std::vector<Light> lastLights;  // the delta lights lastLight was injected from
     uint32_t refilteredNodes = 0;  // inner nodes the last frame re-filtered (all nodes: a full filter)
     bool dynamicGeometry = false;
     Voxelization staticVoxels;
     float reserveGrowth = 2.0f;            // dynamicReserve's growth; doubled when a reserve runs out
     std::vector<uint8_t> geometryChanged;  // the last update's flags, to be filtered (empty: none)
     DynamicUpdateStats lastUpdate;
+    Voxelization spareVoxels;  // last frame's merged cells: the next merge's buffer
     uint32_t rebuilds = 0;  // full rebuilds after the first frame (a reserve ran out)
 };
 

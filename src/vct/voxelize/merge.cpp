@@ -2,7 +2,10 @@
 // of this frame (the paper's "fully dynamic content", §4.3: static and dynamic geometry share one
 // octree). The result is what voxelize gives for both sets of meshes together, up to the order in
 // which the fragment sums are taken.
+#include <algorithm>
+
 #include "vct/core/check.h"
+#include "vct/core/memory.h"
 #include "vct/voxelize/voxelize.h"
 
 namespace vct {
@@ -45,22 +48,36 @@ VoxelCell merged(const VoxelCell& a, const VoxelCell& b) {
 }  // namespace
 
 Voxelization mergeVoxelizations(const Voxelization& a, const Voxelization& b) {
-    VCT_CHECK_EQ(a.grid.resolution, b.grid.resolution);
     Voxelization out;
+    mergeVoxelizations(a, b, out);
+    return out;
+}
+
+void mergeVoxelizations(const Voxelization& a, const Voxelization& b, Voxelization& out) {
+    VCT_CHECK_EQ(a.grid.resolution, b.grid.resolution);
+    VCT_CHECK(&out != &a && &out != &b);
     out.grid = a.grid;
     out.fragments = a.fragments + b.fragments;
-    out.cells.reserve(a.cells.size() + b.cells.size());
-    size_t i = 0, j = 0;
-    while (i < a.cells.size() || j < b.cells.size()) {
-        if (j == b.cells.size() || (i < a.cells.size() && a.cells[i].morton < b.cells[j].morton)) {
-            out.cells.push_back(a.cells[i++]);
-        } else if (i == a.cells.size() || b.cells[j].morton < a.cells[i].morton) {
-            out.cells.push_back(b.cells[j++]);
+    out.cells.clear();
+    if (out.cells.capacity() < a.cells.size() + b.cells.size()) {
+        out.cells.reserve(a.cells.size() + b.cells.size());
+        adviseHugePages(out.cells.data(), out.cells.capacity() * sizeof(VoxelCell));
+    }
+    // The dynamic cells (b) are few: the static cells between two of them are copied as a run.
+    const auto byMorton = [](const VoxelCell& c, uint32_t m) { return c.morton < m; };
+    auto i = a.cells.begin();
+    for (const VoxelCell& cb : b.cells) {
+        const auto run = std::lower_bound(i, a.cells.end(), cb.morton, byMorton);
+        out.cells.insert(out.cells.end(), i, run);
+        i = run;
+        if (i != a.cells.end() && i->morton == cb.morton) {
+            out.cells.push_back(merged(*i, cb));
+            ++i;
         } else {
-            out.cells.push_back(merged(a.cells[i++], b.cells[j++]));
+            out.cells.push_back(cb);
         }
     }
-    return out;
+    out.cells.insert(out.cells.end(), i, a.cells.end());
 }
 
 }  // namespace vct

@@ -82,6 +82,9 @@ Result<Voxelization> voxelize(const Scene& scene, const VoxelGrid& grid, uint64_
 /// voxelized together (equal up to float rounding: the sums are taken in another order). Cells in
 /// one only are copied bit for bit.
 Voxelization mergeVoxelizations(const Voxelization& a, const Voxelization& b);
+/// The same into `out`, re-using its memory (a frame loop merges into last frame's buffer: no new
+/// pages to fault in).
+void mergeVoxelizations(const Voxelization& a, const Voxelization& b, Voxelization& out);
 
 /// The exact overlap test, exposed for tests: triangle (voxel coordinates) against the half-open
 /// unit cell at integer coordinates `cell`.
