@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The dynamic-scene figures of docs/PERFORMANCE.md: per-frame cost of the octree update for a
 # moving object in Crytek Sponza (a UV sphere of 5K, 20K, 50K triangles crossing the atrium) vs
-# the full build of the first frame, and the per-frame light cost with 1, 2, 4 moving spot lights
-# (static geometry; a point light's six views cost 10 s each at R = 512, docs/PERFORMANCE.md). Needs ../shared/scenes (skips without).
+# the full build of the first frame, and the per-frame light cost with 4 spot lights of which 0, 1,
+# 2 or 4 move (static geometry; a point light's six views cost 10 s each at R = 512). Needs ../shared/scenes (skips without).
 # Usage: bench/measure-dynamic.sh [path/to/vct] [R]   (default build/release/src/apps/vct, 512)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -50,20 +50,22 @@ JSON
   summary "$out/stats.json"
 done
 
-for lights in 1 2 4; do
-  python3 - "$sponza" "$lights" >"$out/lights.json" <<'PY'
+for moving in 0 1 2 4; do
+  python3 - "$sponza" "$moving" >"$out/lights.json" <<'PY'
 import json, sys
-sponza, n = sys.argv[1], int(sys.argv[2])
+sponza, moving = sys.argv[1], int(sys.argv[2])
 lights = []
-for k in range(n):
-    x = -8 + 16 * k / max(1, n - 1) if n > 1 else 0
-    lights.append({"type": "spot", "position": [x, 8, 0], "direction": [0, -1, 0], "intensity": [300, 280, 250],
-                   "inner_deg": 25, "outer_deg": 35,
-                   "animation": {"keys": [{"t": 0, "position": [x, 8, -1.5]}, {"t": 4, "position": [x, 8, 1.5]}]}})
+for k in range(4):  # four spot lights along the atrium, the first `moving` of them animated
+    x = -8 + 16 * k / 3
+    light = {"type": "spot", "position": [x, 8, 0], "direction": [0, -1, 0], "intensity": [300, 280, 250],
+             "inner_deg": 25, "outer_deg": 35}
+    if k < moving:
+        light["animation"] = {"keys": [{"t": 0, "position": [x, 8, -1.5]}, {"t": 4, "position": [x, 8, 1.5]}]}
+    lights.append(light)
 print(json.dumps({"camera": {"position": [-11, 2.0, -0.4], "target": [0, 3.5, 0.3], "up": [0, 1, 0], "fov_y_deg": 60},
                   "lights": lights, "meshes": [{"file": sponza, "scale": 0.01}]}))
 PY
-  echo "== $lights moving spot light(s), static Sponza, 320x180, R=$res, frames 0..3 at 24 fps"
+  echo "== 4 spot lights, $moving of them moving, static Sponza, 320x180, R=$res, frames 0..3 at 24 fps"
   "$vct" render "$out/lights.json" --voxel-res "$res" --width 320 --height 180 --frames 0:3 --fps 24 \
     -o "$out/l_%02d.png" --stats-json "$out/stats.json" >/dev/null 2>&1
   summary "$out/stats.json"

@@ -88,6 +88,48 @@ TEST(VctFrames, AFrameEqualsTheSameInstantFromScratchAndRefiltersOnlyWhatChanged
     expectSameImage(frame(*state, a), first);
 }
 
+// Two lights, one moves: only that one is traced again (the other's photons are re-used: the very
+// same buffer), and the frame still equals the instant from scratch bit for bit (the photons of
+// all lights are reduced in light order either way). Then nothing moves: no injection at all.
+TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
+    Scene a = makeCornellBox();
+    ASSERT_EQ(a.lights.size(), 1u);
+    Light second = a.lights[0];
+    second.position += vec3(-0.15f, -0.2f, 0.1f);
+    second.intensity *= 0.5f;
+    a.lights.push_back(second);
+    Result<VctState> state = buildVctState(a, options());
+    ASSERT_TRUE(state.ok());
+    frame(*state, a);
+    ASSERT_EQ(state->injectionCache.splats.size(), 2u);
+    ASSERT_FALSE(state->injectionCache.splats[0].empty());
+    const PhotonSplat* kept = state->injectionCache.splats[0].data();
+    const PhotonSplat* moved = state->injectionCache.splats[1].data();
+
+    Scene b = a;
+    b.lights[1].position += vec3(0.1f, 0.0f, 0.05f);
+    StageTimes times;
+    const RayScene rays(b);
+    const LightSampler lights(rays);
+    Result<CameraFrame> cam = makeCameraFrame(b.camera, kSize, kSize);
+    ASSERT_TRUE(cam.ok());
+    const GBuffer g = renderGBuffer(rays, *cam, 1, 1);
+    Result<Image> img = renderVctFrame(*state, rays, lights, g, &times);
+    ASSERT_TRUE(img.ok());
+    EXPECT_EQ(state->injectionCache.splats[0].data(), kept);   // light 0: its photons re-used
+    EXPECT_NE(state->injectionCache.splats[1].data(), moved);  // light 1: traced again
+    EXPECT_TRUE(times.count("inject"));
+    expectSameImage(*img, fromScratch(b));
+
+    // Nothing moves: the octree's light is this frame's; no injection, no filter.
+    StageTimes still;
+    Result<Image> again = renderVctFrame(*state, rays, lights, g, &still);
+    ASSERT_TRUE(again.ok());
+    EXPECT_FALSE(still.count("inject"));
+    EXPECT_EQ(state->refilteredNodes, 0u);
+    expectSameImage(*again, *img);
+}
+
 // renderFrames: a sequence's frame K equals frame K rendered alone from scratch (renderImage of
 // the scene at K / fps), with a light and the camera animated, in vct mode (one shared octree)
 // and in direct mode (each instant on its own).

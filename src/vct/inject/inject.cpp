@@ -10,11 +10,7 @@
 namespace vct {
 namespace {
 
-struct Splat {
-    uint32_t cell;
-    vec3 radianceArea;  // ρ·Φ/π, W/sr
-    vec3 toLight;
-};
+using Splat = PhotonSplat;
 
 uint32_t lookupCell(const Voxelization& voxels, ivec3 c) {
     const int r = voxels.grid.resolution;
@@ -76,8 +72,15 @@ uint32_t findCell(const Voxelization& voxels, vec3 p, float slack) {
     return found;
 }
 
+bool sameLight(const Light& a, const Light& b) {
+    return a.type == b.type && a.position == b.position && a.direction == b.direction &&
+           a.intensity == b.intensity && a.irradiance == b.irradiance && a.cosInner == b.cosInner &&
+           a.cosOuter == b.cosOuter;
+}
+
 std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelization& voxels,
-                                         const InjectionOptions& options, InjectionStats* statsOut) {
+                                         const InjectionOptions& options, InjectionStats* statsOut,
+                                         InjectionCache* cache) {
     const Scene& scene = rays.scene();
     const VoxelGrid& g = voxels.grid;
     const float h = g.cellSize();
@@ -85,10 +88,17 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     const vec3 centre = g.origin + vec3(0.5f * g.size);
     const float radius = 0.5f * g.size * std::sqrt(3.0f);
     InjectionStats stats;
-    std::vector<Splat> splats;
+    std::vector<std::vector<Splat>> perLight(scene.lights.size());
+    const bool cached = cache && cache->splats.size() == scene.lights.size();
+    uint64_t keptBytes = 0;
 
     for (size_t li = 0; li < scene.lights.size(); ++li) {
         const Light& light = scene.lights[li];
+        std::vector<Splat>& splats = perLight[li];
+        if (cached && !cache->splats[li].empty() && sameLight(cache->lights[li], light)) {
+            splats = std::move(cache->splats[li]);  // the light holds still: its photons too
+            continue;
+        }
         const uint64_t seed = hashSeed(options.seed, li);
         if (light.type == LightType::Directional) {
             if (maxComponent(light.irradiance) <= 0.0f) continue;
@@ -171,11 +181,13 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     adviseHugePages(out.data(), out.capacity() * sizeof(CellLight));
     out.resize(voxels.cells.size());
     PoolVector<vec3> sum(voxels.cells.size(), vec3(0.0f)), dir(voxels.cells.size(), vec3(0.0f));
-    for (const Splat& sp : splats) {
-        sum[sp.cell] += sp.radianceArea;
-        dir[sp.cell] += luminance(sp.radianceArea) * sp.toLight;
+    for (const std::vector<Splat>& splats : perLight) {
+        for (const Splat& sp : splats) {
+            sum[sp.cell] += sp.radianceArea;
+            dir[sp.cell] += luminance(sp.radianceArea) * sp.toLight;
+        }
+        stats.splatted += splats.size();
     }
-    stats.splatted = splats.size();
     const float h2 = h * h;
     tbb::parallel_for(size_t(0), out.size(), [&](size_t c) {
         const VoxelCell& cell = voxels.cells[c];
@@ -184,6 +196,16 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         const float len = glm::length(dir[c]);
         if (len > 0.0f) out[c].lightDir = cell.opacity * dir[c] / len;
     });
+    if (cache) {
+        cache->lights = scene.lights;
+        cache->splats.assign(scene.lights.size(), {});
+        for (size_t li = 0; li < perLight.size(); ++li) {
+            const uint64_t bytes = perLight[li].size() * sizeof(Splat);
+            if (keptBytes + bytes > cache->maxBytes) continue;
+            keptBytes += bytes;
+            cache->splats[li] = std::move(perLight[li]);
+        }
+    }
     if (statsOut) *statsOut = stats;
     return out;
 }

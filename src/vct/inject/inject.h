@@ -36,9 +36,36 @@ struct InjectionStats {
     uint64_t splatted = 0;  // photons that landed in a voxel cell
 };
 
-/// Direct light of every delta light of the scene, reflected by each voxel cell's surface.
+/// A photon that landed: its cell (index into voxels.cells) and what it adds there.
+struct PhotonSplat {
+    uint32_t cell;
+    vec3 radianceArea;  // ρ·Φ/π, W/sr
+    vec3 toLight;
+};
+
+/// What a frame sequence keeps of the last injection: each light's photons, with the light they
+/// came from, for cells that have not changed since. A light that holds still is not traced
+/// again; the photons of all lights are then reduced in light order as always, so the result has
+/// the same bits as injecting every light anew.
+struct InjectionCache {
+    std::vector<Light> lights;                     // as injected
+    std::vector<std::vector<PhotonSplat>> splats;  // per light (empty: not kept)
+    uint64_t maxBytes = uint64_t(1) << 30;         // photons kept at most (later lights traced anew)
+    void clear() {
+        lights.clear();
+        splats.clear();
+    }
+};
+
+/// Direct light of every delta light of the scene, reflected by each voxel cell's surface. With
+/// `cache` (whose photons must be for these cells: clear it when they change), lights equal to
+/// the cached ones re-use their photons, and the cache is updated.
 std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelization& voxels,
-                                         const InjectionOptions& options, InjectionStats* stats = nullptr);
+                                         const InjectionOptions& options, InjectionStats* stats = nullptr,
+                                         InjectionCache* cache = nullptr);
+
+/// The same light (every field injection reads).
+bool sameLight(const Light& a, const Light& b);
 
 /// Index of the cell containing voxel-space point p in voxels.cells, or UINT32_MAX. Points within
 /// `slack` cells of a face also try the neighbour across it (a hit on a cell face).

@@ -143,10 +143,7 @@ std::vector<CellLight> alignLight(const Voxelization& from, const std::vector<Ce
 bool sameLights(const std::vector<Light>& a, const std::vector<Light>& b) {
     if (a.size() != b.size()) return false;
     for (size_t i = 0; i < a.size(); ++i)
-        if (a[i].type != b[i].type || a[i].position != b[i].position || a[i].direction != b[i].direction ||
-            a[i].intensity != b[i].intensity || a[i].irradiance != b[i].irradiance ||
-            a[i].cosInner != b[i].cosInner || a[i].cosOuter != b[i].cosOuter)
-            return false;
+        if (!sameLight(a[i], b[i])) return false;
     return true;
 }
 
@@ -284,6 +281,7 @@ Status updateVctState(VctState& state, const Scene& now, StageTimes* timesOut) {
     }
     state.spareVoxels = std::move(state.voxels);
     state.voxels = std::move(merged);
+    state.injectionCache.clear();  // its photons name the old cells
     state.emitterLight.clear();  // the geometry that emitters and sky light has moved
     times["build"] = msSince(t0);
     addStageTimes(times, timesOut);
@@ -327,7 +325,8 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         state.lastLights = rays.scene().lights;
         InjectionOptions io;
         io.seed = options.seed;
-        std::vector<CellLight> light = injectDeltaLights(rays, voxels, io);
+        // Lights that hold still keep their photons (InjectionCache) while the cells do.
+        std::vector<CellLight> light = injectDeltaLights(rays, voxels, io, nullptr, &state.injectionCache);
         times["inject"] = msSince(t0);
         if (lights.hasEmitters() || lights.hasEnvironment()) {
             // Emitters and sky light the static voxels the same way every frame: gathered once.

@@ -21,6 +21,7 @@
 #include <string>
 
 #include "vct/image/image.h"
+#include "vct/inject/inject.h"
 #include "vct/octree/dynamic.h"
 #include "vct/octree/octree.h"
 #include "vct/render/gbuffer.h"
@@ -73,6 +74,7 @@ struct VctState {
     std::vector<CellLight> emitterLight;
     std::vector<CellLight> lastLight;
     std::vector<Light> lastLights;  // the delta lights lastLight was injected from
+    InjectionCache injectionCache;  // each light's photons, for lights that hold still
     uint32_t refilteredNodes = 0;  // inner nodes the last frame re-filtered (all nodes: a full filter)
     bool dynamicGeometry = false;
     Voxelization staticVoxels;
