@@ -9,8 +9,9 @@
 //                     renderVctFrame (inject, filter, [bounce], direct, gathers). A frame whose
 //                     lights and geometry hold still re-uses the last frame's light (no
 //                     injection, no filter); so that a frame costs what it costs with a moving
-//                     light, the light of the last frame (VctState::lastLight) is forgotten
-//                     before each frame and the frame injects and re-filters all the light.
+//                     light, the light of the last frame (VctState::lastLight) and the lights'
+//                     photons (VctState::injectionCache) are forgotten before each frame, and the
+//                     frame injects and re-filters all the light.
 //                     --static-light keeps it: the frame of a moving camera.
 //   direct, reference: renderImage per frame (BVH included); stage "total" is its own time, plus
 //                     whatever RenderStats::stageMs holds.
@@ -106,7 +107,10 @@ int runBench(const BenchArgs& args) {
         Result<VctState> state = buildVctState(scene, vctOptionsOf(options), &setup);
         if (!state) return fail(sceneName + ": " + state.error().message);
         for (int k = 0; k <= args.frames; ++k) {  // frame 0: the warm-up
-            if (!args.staticLight) state->lastLight.clear();
+            if (!args.staticLight) {  // as if every light had moved
+                state->lastLight.clear();
+                state->injectionCache.clear();
+            }
             FrameTimes f;
             t0 = Clock::now();
             const GBuffer g = renderGBuffer(rays, *camera, options.aa, options.seed);
