@@ -101,7 +101,7 @@ Result<DynamicUpdateStats> insert(Octree& o, const std::vector<std::vector<uint3
             }
         }
         if (leaf) break;
-        // The children holding cells, in key order: the next level's keys under each node's.
+        // The children holding data, in key order: the next level's keys under each node's.
         const std::vector<uint32_t>& childKeys = dataKeys[size_t(level) + 1];
         size_t parent = 0;
         for (const uint32_t k : childKeys) {
