@@ -251,6 +251,7 @@ TEST(Malformed, BadCommandLineValuesAreExitTwoNamingTheOptionAndLeaveNoFile) {
             {"--step-factor 0", "--step-factor"},
             {"--diffuse-cones 0", "--diffuse-cones"},
             {"--ao-strength 2", "--ao-strength"},
+            {"--gather-scale 3", "--gather-scale"},
             {"--mode voxels --level 40", "--level"},
             {"--level -1", "--level -1"},
             {"--width -1", "--width"},

@@ -107,7 +107,7 @@ int runBench(const BenchArgs& args) {
         Result<VctState> state = buildVctState(scene, vctOptionsOf(options), &setup);
         if (!state) return fail(sceneName + ": " + state.error().message);
         for (int k = 0; k <= args.frames; ++k) {  // frame 0: the warm-up
-            if (!args.staticLight) {  // as if every light had moved
+            if (!args.staticLight) {              // as if every light had moved
                 state->lastLight.clear();
                 state->injectionCache.clear();
             }

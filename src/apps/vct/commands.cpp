@@ -186,6 +186,8 @@ int prepareRender(const RenderArgs& args, Scene& scene, RenderOptions& options) 
         return fail(fmt::format("--max-distance {} is negative or not finite", *args.maxDistance));
     if (args.aoStrength && !(*args.aoStrength >= 0.0f && *args.aoStrength <= 1.0f))
         return fail(fmt::format("--ao-strength {} is outside 0..1", *args.aoStrength));
+    if (args.gatherScale && *args.gatherScale != 1 && *args.gatherScale != 2 && *args.gatherScale != 4)
+        return fail(fmt::format("--gather-scale {} is not 1, 2 or 4", *args.gatherScale));
     if (args.level && *args.level < 0) return fail(fmt::format("--level {} is negative", *args.level));
     if (Status s = checkMaxMemory(args.maxMemoryMiB); !s) return fail(s.error().message);
     options.cones = rs.cones;
@@ -194,6 +196,7 @@ int prepareRender(const RenderArgs& args, Scene& scene, RenderOptions& options) 
     options.cones.stepFactor = args.stepFactor.value_or(options.cones.stepFactor);
     options.cones.maxDistance = args.maxDistance.value_or(options.cones.maxDistance);
     options.cones.aoStrength = args.aoStrength.value_or(options.cones.aoStrength);
+    options.cones.gatherScale = args.gatherScale.value_or(options.cones.gatherScale);
     if (args.anisotropic) options.cones.anisotropic = *args.anisotropic == 1;
     options.voxelResolution = rs.voxelResolution;
     options.level = args.level.value_or(-1);  // -1: the leaf level

@@ -28,6 +28,9 @@ void addSceneOptions(CLI::App* cmd, vct::cli::RenderArgs& r) {
                     "vct: cone length in metres (default: the region diagonal)");
     cmd->add_option("--ao-strength", r.aoStrength,
                     "vct: 0..1, darken indirect diffuse light by AO (default 0)");
+    cmd->add_option("--gather-scale", r.gatherScale,
+                    "vct: 1, 2 or 4: the diffuse cones at 1/N of the resolution, upsampled by depth and "
+                    "normals (default 1)");
 }
 
 }  // namespace

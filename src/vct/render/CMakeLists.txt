@@ -6,4 +6,5 @@ target_sources(vct_lib PRIVATE
   direct.cpp
   voxel_view.cpp
   vct.cpp
+  upsample.cpp
   renderer.cpp)

@@ -13,6 +13,7 @@
 #include "vct/filter/mipmap.h"
 #include "vct/inject/inject.h"
 #include "vct/render/direct.h"
+#include "vct/render/upsample.h"
 
 namespace vct {
 namespace {
@@ -282,7 +283,7 @@ Status updateVctState(VctState& state, const Scene& now, StageTimes* timesOut) {
     state.spareVoxels = std::move(state.voxels);
     state.voxels = std::move(merged);
     state.injectionCache.clear();  // its photons name the old cells
-    state.emitterLight.clear();  // the geometry that emitters and sky light has moved
+    state.emitterLight.clear();    // the geometry that emitters and sky light has moved
     times["build"] = msSince(t0);
     addStageTimes(times, timesOut);
     return Ok{};
@@ -317,8 +318,10 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
     };
     // Neither the geometry nor a light changed (a moving camera): the octree holds this frame's
     // light already.
-    const bool lightHolds = !geometryPending && !state.lastLight.empty() && state.emitterLight.size() ==
-            (lights.hasEmitters() || lights.hasEnvironment() ? voxels.cells.size() : 0) &&
+    const bool lightHolds =
+            !geometryPending && !state.lastLight.empty() &&
+            state.emitterLight.size() ==
+                    (lights.hasEmitters() || lights.hasEnvironment() ? voxels.cells.size() : 0) &&
             sameLights(state.lastLights, rays.scene().lights);
     if (haveOctree && !options.aoOnly && options.bounces >= 1 && !lightHolds) {
         t0 = Clock::now();
@@ -375,6 +378,31 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
     }
     if (options.aoOnly || options.bounces >= 1) {
         t0 = Clock::now();
+        // The interactive setting: the diffuse cones at 1/scale of the resolution, upsampled by
+        // the full-resolution G-buffer's depth and normals (render/upsample.h).
+        LowResGather low;
+        const int scale = haveOctree ? std::max(1, options.cones.gatherScale) : 1;
+        if (scale > 1) {
+            low.resize(g.width, g.height, scale);
+            tbb::parallel_for(
+                    tbb::blocked_range<int>(0, low.height, 1), [&](const tbb::blocked_range<int>& r) {
+                        for (int Y = r.begin(); Y < r.end(); ++Y)
+                            for (int X = 0; X < low.width; ++X) {
+                                const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
+                                const GSample& gs = g.at(px.x, px.y, 0);
+                                if (!gs.hit) continue;
+                                const size_t i = size_t(Y) * size_t(low.width) + size_t(X);
+                                const vec3 p = state.grid.voxelFromWorld(gs.surface.position);
+                                const GatherResult gr =
+                                        gatherDiffuse(octree, cones, p, gs.surface.n, tanHalf, co, nullptr);
+                                low.value[i] = gr.radiance;
+                                low.extra[i] = gr.occlusion;
+                                low.position[i] = p;
+                                low.normal[i] = gs.surface.n;
+                                low.valid[i] = 1;
+                            }
+                    });
+        }
         std::atomic<int64_t> glossyNs{0};
         tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 8, 0, g.width, 8), [&](const auto& r) {
             int64_t localGlossy = 0;
@@ -393,7 +421,17 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 haveOctree && (options.aoOnly || maxComponent(sp.albedo) > 0.0f ||
                                                options.cones.aoStrength > 0.0f);
                         GatherResult gr;
-                        if (diffuse) gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
+                        if (diffuse && scale > 1) {
+                            const Upsampled up = upsampleGather(low, x, y, p, sp.n);
+                            if (up.ok) {
+                                gr.radiance = up.value;
+                                gr.occlusion = up.extra;
+                            } else {
+                                gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
+                            }
+                        } else if (diffuse) {
+                            gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
+                        }
                         const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
                         if (options.aoOnly) {
                             sum += vec3(ao);

@@ -125,6 +125,7 @@ struct ConeSettings {
     float maxDistance = 0.0f;   // metres; 0 = the voxel region's diagonal
     bool anisotropic = true;    // 6 directional values on the inner octree levels
     float aoStrength = 0.0f;    // 0..1: darken the indirect diffuse light by the cones' AO
+    int gatherScale = 1;        // 1, 2, 4: the diffuse cones at 1/scale of the resolution, upsampled
 };
 
 struct RenderSettings {

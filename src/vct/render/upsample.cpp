@@ -1,0 +1,68 @@
+// Joint bilateral upsampling of a low-resolution gather (render/upsample.h).
+#include "vct/render/upsample.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace vct {
+namespace {
+
+// A low-resolution sample counts for a full-resolution point within this distance of its tangent
+// plane (cells): the cone gather changes over a cell or two, a different surface is further away.
+constexpr float kPlaneCells = 1.0f;
+// Normals must agree: weight cos^8 (0.5 at 24°), zero beyond 60°.
+constexpr float kMinCos = 0.5f;
+// Below this total weight no sample lies on the point's surface.
+constexpr float kMinWeight = 1e-3f;
+
+}  // namespace
+
+void LowResGather::resize(int fullWidth, int fullHeight, int s) {
+    scale = s;
+    width = (fullWidth + s - 1) / s;
+    height = (fullHeight + s - 1) / s;
+    const size_t n = size_t(width) * size_t(height);
+    value.assign(n, vec3(0.0f));
+    extra.assign(n, 0.0f);
+    position.assign(n, vec3(0.0f));
+    normal.assign(n, vec3(0.0f));
+    valid.assign(n, 0);
+}
+
+ivec2 LowResGather::fullPixel(int X, int Y, int fullWidth, int fullHeight) const {
+    return ivec2(std::min(X * scale + scale / 2, fullWidth - 1),
+                 std::min(Y * scale + scale / 2, fullHeight - 1));
+}
+
+Upsampled upsampleGather(const LowResGather& low, int x, int y, vec3 p, vec3 n) {
+    // Low-resolution coordinates of the pixel centre; its four nearest low-resolution samples.
+    const float s = float(low.scale);
+    const float fx = (float(x) + 0.5f) / s - 0.5f, fy = (float(y) + 0.5f) / s - 0.5f;
+    const int x0 = int(std::floor(fx)), y0 = int(std::floor(fy));
+    const float tx = fx - float(x0), ty = fy - float(y0);
+    Upsampled out;
+    float total = 0.0f;
+    for (int dy = 0; dy <= 1; ++dy)
+        for (int dx = 0; dx <= 1; ++dx) {
+            const int X = std::clamp(x0 + dx, 0, low.width - 1), Y = std::clamp(y0 + dy, 0, low.height - 1);
+            const size_t i = size_t(Y) * size_t(low.width) + size_t(X);
+            if (!low.valid[i]) continue;
+            const float c = glm::dot(n, low.normal[i]);
+            if (c < kMinCos) continue;
+            const float plane = glm::dot(low.normal[i], p - low.position[i]) / kPlaneCells;
+            const float c2 = c * c, c4 = c2 * c2;
+            const float w =
+                    (dx ? tx : 1.0f - tx) * (dy ? ty : 1.0f - ty) * c4 * c4 * std::exp(-plane * plane) +
+                    1e-6f;
+            out.value += w * low.value[i];
+            out.extra += w * low.extra[i];
+            total += w;
+        }
+    if (total < kMinWeight) return out;
+    out.value /= total;
+    out.extra /= total;
+    out.ok = true;
+    return out;
+}
+
+}  // namespace vct

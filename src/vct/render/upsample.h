@@ -1,0 +1,44 @@
+// Depth- and normal-aware upsampling of a gather computed at a lower resolution (the interactive
+// setting of `--gather-scale`; joint bilateral upsampling, Kopf et al. 2007, with the geometry of
+// the full-resolution G-buffer as the guide). The diffuse indirect light varies slowly across a
+// surface, but not across its edges: each full-resolution sample takes the low-resolution samples
+// around it weighted by image distance (bilinear), by how far it lies from their tangent plane and
+// by how much their normals agree; where none of them lies on its surface (an edge, a thin object)
+// the caller gathers that sample at full resolution instead.
+//
+// Space: positions in voxel units (cells), so that the plane tolerance is in cells.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "vct/core/math.h"
+
+namespace vct {
+
+/// A gather at 1/scale of the image resolution: low-resolution pixel (X, Y) was gathered at the
+/// full-resolution pixel (X·scale + scale/2, Y·scale + scale/2) (clamped to the image).
+struct LowResGather {
+    int width = 0, height = 0, scale = 1;
+    std::vector<vec3> value;     // what is upsampled (the gathered radiance)
+    std::vector<float> extra;    // a second channel (the occlusion)
+    std::vector<vec3> position;  // voxel units
+    std::vector<vec3> normal;    // unit
+    std::vector<uint8_t> valid;  // the sample hit a surface and was gathered
+
+    void resize(int fullWidth, int fullHeight, int s);
+    /// The full-resolution pixel that low-resolution pixel (X, Y) stands for.
+    ivec2 fullPixel(int X, int Y, int fullWidth, int fullHeight) const;
+};
+
+struct Upsampled {
+    vec3 value{0.0f};
+    float extra = 0.0f;
+    bool ok = false;  // false: no low-resolution sample lies on this surface; gather it instead
+};
+
+/// The upsampled value at full-resolution pixel (x, y) for its surface point p (voxel units) with
+/// unit normal n.
+Upsampled upsampleGather(const LowResGather& low, int x, int y, vec3 p, vec3 n);
+
+}  // namespace vct

@@ -1,0 +1,61 @@
+// The interactive setting (--gather-scale): the diffuse cones at 1/2 or 1/4 of the resolution,
+// upsampled by the full-resolution depth and normals (render/upsample.h). Its image error is
+// asserted against the full-resolution render of the same scene, on the indirect part (vct −
+// direct), where the upsampling acts.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "vct/image/metrics.h"
+#include "vct/render/renderer.h"
+#include "vct/scene/load.h"
+
+namespace vct {
+namespace {
+
+Image render(const Scene& s, RenderMode mode, int scale) {
+    RenderOptions o;
+    o.mode = mode;
+    o.width = o.height = 96;
+    o.voxelResolution = 64;
+    o.cones.gatherScale = scale;
+    Result<Image> img = renderImage(s, o);
+    EXPECT_TRUE(img.ok()) << (img.ok() ? "" : img.error().message);
+    return img.ok() ? std::move(img).value() : Image(96, 96);
+}
+
+TEST(GatherScale, HalfAndQuarterResolutionGathersStayCloseToFullResolution) {
+    const Scene s = makeCornellBox();
+    const Image direct = render(s, RenderMode::Direct, 1);
+    const Image full = subtract(render(s, RenderMode::Vct, 1), direct);
+    double pixel[5] = {}, block[5] = {};
+    for (const int scale : {2, 4}) {
+        const Image part = subtract(render(s, RenderMode::Vct, scale), direct);
+        Result<ImageMetrics> m = compareImages(part, full);
+        Result<ImageMetrics> b = compareImages(boxDownsample(part, 4), boxDownsample(full, 4));
+        ASSERT_TRUE(m.ok() && b.ok());
+        std::printf(
+                "[measured] gather scale %d vs full resolution, indirect: energy %.4f, mae_rel per pixel "
+                "%.4f, "
+                "on 4x4 blocks %.4f\n",
+                scale, m->energyRatio, m->maeRel, b->maeRel);
+        // Energy: the upsampling is a normalized weighted mean of gathered values (measured 1.001
+        // and 1.031).
+        EXPECT_NEAR(m->energyRatio, 1.0, 0.06);
+        pixel[scale] = m->maeRel;
+        block[scale] = b->maeRel;
+        EXPECT_GT(m->maeRel, 0.0);  // the low-resolution gather is not the full one
+    }
+    // Measured: per pixel 0.108 (½) and 0.153 (¼), most of it the full-resolution gather's own
+    // noise (the cones' start jitter differs from pixel to pixel, a low-resolution sample carries
+    // one value over its block); on 4×4 blocks, where that noise averages out, 0.058 and 0.099.
+    // Bounds with margin; a coarser gather is not better.
+    EXPECT_LT(pixel[2], 0.14);
+    EXPECT_LT(pixel[4], 0.20);
+    EXPECT_LT(block[2], 0.08);
+    EXPECT_LT(block[4], 0.13);
+    EXPECT_LE(block[2], block[4] * 1.05);
+}
+
+}  // namespace
+}  // namespace vct
