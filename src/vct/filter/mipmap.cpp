@@ -92,13 +92,9 @@ void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool chi
                     v.normal = b.normal[s];
                     v.emission = b.emission[s];
                 }
-                if (!o.anisotropic) continue;
+                if (!o.anisotropic || !childDirectional) continue;  // leaf children: iso is read
                 for (uint32_t f = 0; f < svo::kFaces; ++f) {
                     DirectionalValue& dv = block.dir[f][i];
-                    if (!childDirectional) {
-                        dv = DirectionalValue{v.opacity, v.color, v.emission, v.radiance};
-                        continue;
-                    }
                     const size_t ds = svo::directionalIndex(brick, f, offset);
                     dv.opacity = d.opacity[ds];
                     dv.radiance = d.radiance[ds];
@@ -112,8 +108,8 @@ void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool chi
 
 }  // namespace
 
-void filterLevel(Octree& o, int level, const LevelNeighborhood& hood,
-                 FilterAttributes what, const std::vector<uint8_t>* changed) {
+void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttributes what,
+                 const std::vector<uint8_t>* changed) {
     const bool lightOnly = what == FilterAttributes::Light;
     const uint32_t start = o.levelStart[size_t(level)];
     const uint32_t count = o.levelNodeCount(level);
@@ -155,32 +151,54 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood,
                         }
                         if (!o.anisotropic) continue;
                         const int k[3] = {int(kx), int(ky), int(kz)};
-                        for (uint32_t f = 0; f < svo::kFaces; ++f) {
-                            const int axis = int(f / 2);
-                            const bool positive = f & 1;
+                        // The 2D tent of layer `along` across `axis`, from the children's values
+                        // for face f — their isotropic ones on the leaf level, where both faces of
+                        // an axis then share the layers (computed once: the same sums).
+                        DirectionalValue layers[3];
+                        auto layerValue = [&](uint32_t f, int axis, int along) {
                             const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
-                            DirectionalValue out;
-                            float transmittance = 1.0f;
-                            for (int layer = 0; layer < 3; ++layer) {
-                                const int along = positive ? layer : 2 - layer;  // front to back
-                                DirectionalValue lv;
-                                for (int dv = 0; dv < 3; ++dv)
-                                    for (int du = 0; du < 3; ++du) {
-                                        int bi[3];
-                                        bi[axis] = 2 * k[axis] + along;
-                                        bi[ua] = 2 * k[ua] + du;
-                                        bi[va] = 2 * k[va] + dv;
-                                        const DirectionalValue& v =
-                                                block->dir[f][bi[0] + 7 * bi[1] + 49 * bi[2]];
-                                        const float w = kTent[du] * kTent[dv];
+                            DirectionalValue lv;
+                            for (int dv = 0; dv < 3; ++dv)
+                                for (int du = 0; du < 3; ++du) {
+                                    int bi[3];
+                                    bi[axis] = 2 * k[axis] + along;
+                                    bi[ua] = 2 * k[ua] + du;
+                                    bi[va] = 2 * k[va] + dv;
+                                    const int bIndex = bi[0] + 7 * bi[1] + 49 * bi[2];
+                                    const float w = kTent[du] * kTent[dv];
+                                    if (childDirectional) {
+                                        const DirectionalValue& v = block->dir[f][bIndex];
+                                        lv.opacity += w * v.opacity;
+                                        lv.color += w * v.color;
+                                        lv.emission += w * v.emission;
+                                        lv.radiance += w * v.radiance;
+                                    } else {
+                                        const LatticeValue& v = block->iso[bIndex];
                                         lv.opacity += w * v.opacity;
                                         lv.color += w * v.color;
                                         lv.emission += w * v.emission;
                                         lv.radiance += w * v.radiance;
                                     }
+                                }
+                            return lv;
+                        };
+                        for (uint32_t f = 0; f < svo::kFaces; ++f) {
+                            const int axis = int(f / 2);
+                            const bool positive = f & 1;
+                            if (childDirectional || !positive)  // faces 2a, 2a + 1: −, then +
+                                for (int along = 0; along < 3; ++along)
+                                    layers[along] = layerValue(f, axis, along);
+                            DirectionalValue out;
+                            float transmittance = 1.0f;
+                            for (int layer = 0; layer < 3; ++layer) {
+                                const int along = positive ? layer : 2 - layer;  // front to back
+                                const DirectionalValue& lv = layers[along];
                                 const float t = kLayerThickness[along];
                                 const float a = std::min(lv.opacity, 1.0f);
-                                const float corrected = t == 1.0f ? a : 1.0f - std::pow(1.0f - a, t);
+                                // The thicknesses are ½ and 1: (1 − a)^½ is a square root (a tenth of
+                                // a full filter's time went to powf).
+                                static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[2] == 0.5f);
+                                const float corrected = t == 1.0f ? a : 1.0f - std::sqrt(1.0f - a);
                                 // Colour scales with the corrected opacity; where there is none,
                                 // with the thickness (the limit of α'/α as α → 0).
                                 const float scale = a > 1e-8f ? corrected / a : t;
