@@ -53,6 +53,89 @@ void traceView(const RayScene& rays, const Voxelization& voxels, int n, float fo
     }
 }
 
+// A perspective view from a point or spot light over [−extent, extent]² at unit distance, at up
+// to n × n photons. Photons must land at most `spacing` apart, which the full density n only
+// needs as far away as the farthest corner of the region: the view is cut into coarse texels of
+// kCoarse × kCoarse photons, rays through each texel's corners and centre find how far its
+// surfaces are (a miss counts as the farthest), and the texel is traced with m × m photons,
+// m = ⌈kCoarse · d / farthest⌉ for the largest of those distances d. Each photon carries the
+// solid angle of its own texel, so the light's power is the same at any m.
+constexpr int kCoarse = 8;
+
+void tracePerspective(const RayScene& rays, const Voxelization& voxels, const Light& light, vec3 forward,
+                      vec3 right, vec3 up, float extent, int n, float spacing, float farthest, uint64_t seed,
+                      std::vector<Splat>& out, InjectionStats& stats) {
+    const int nc = (n + kCoarse - 1) / kCoarse;
+    const float coarseStep = 2.0f * extent / float(nc);
+    auto rayAt = [&](float u, float v) {
+        const vec3 dir = forward + u * right + v * up;
+        return Ray{light.position, glm::normalize(dir)};
+    };
+    auto distance = [&](float u, float v) {
+        const Hit hit = rays.intersect(rayAt(u, v));
+        return hit.valid() ? hit.t : farthest;
+    };
+    // Distances through the coarse corners ((nc + 1)² rays) and centres (nc²).
+    std::vector<float> corner(size_t(nc + 1) * size_t(nc + 1)), centre(size_t(nc) * size_t(nc));
+    tbb::parallel_for(tbb::blocked_range<int>(0, nc + 1, 4), [&](const tbb::blocked_range<int>& r) {
+        for (int j = r.begin(); j < r.end(); ++j)
+            for (int i = 0; i <= nc; ++i) {
+                corner[size_t(j) * size_t(nc + 1) + size_t(i)] =
+                        distance(-extent + float(i) * coarseStep, -extent + float(j) * coarseStep);
+                if (i < nc && j < nc)
+                    centre[size_t(j) * size_t(nc) + size_t(i)] =
+                            distance(-extent + (float(i) + 0.5f) * coarseStep,
+                                     -extent + (float(j) + 0.5f) * coarseStep);
+            }
+    });
+    std::vector<std::vector<Splat>> rows(static_cast<size_t>(nc));
+    std::vector<uint64_t> traced(static_cast<size_t>(nc), 0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, nc, 1), [&](const tbb::blocked_range<int>& r) {
+        for (int cj = r.begin(); cj < r.end(); ++cj) {
+            auto& row = rows[size_t(cj)];
+            for (int ci = 0; ci < nc; ++ci) {
+                float d = centre[size_t(cj) * size_t(nc) + size_t(ci)];
+                for (int c = 0; c < 4; ++c)
+                    d = std::max(d, corner[size_t(cj + (c >> 1)) * size_t(nc + 1) + size_t(ci + (c & 1))]);
+                const int m = std::clamp(int(std::ceil(float(kCoarse) * d / std::max(farthest, 1e-6f))), 1,
+                                         kCoarse);
+                const float step = coarseStep / float(m);
+                for (int b = 0; b < m; ++b)
+                    for (int a = 0; a < m; ++a) {
+                        Rng rng(hashSeed(seed, uint64_t(cj) * uint64_t(nc) + uint64_t(ci),
+                                         uint64_t(b * m + a)),
+                                0x1a7);
+                        const float u = -extent + float(ci) * coarseStep + (float(a) + rng.next()) * step;
+                        const float v = -extent + float(cj) * coarseStep + (float(b) + rng.next()) * step;
+                        const vec3 dir = forward + u * right + v * up;
+                        const float len2 = glm::dot(dir, dir);
+                        const vec3 unit = dir / std::sqrt(len2);
+                        float falloff = 1.0f;
+                        if (light.type == LightType::Spot) {
+                            falloff = spotFalloff(light, glm::dot(unit, light.direction));
+                            if (falloff <= 0.0f) continue;
+                        }
+                        ++traced[size_t(cj)];
+                        // Solid angle of the texel: step² · cos³ / 1 at unit distance.
+                        const vec3 flux =
+                                light.intensity * (falloff * step * step / (len2 * std::sqrt(len2)));
+                        const Ray ray{light.position, unit};
+                        const Hit hit = rays.intersect(ray);
+                        if (!hit.valid()) continue;
+                        const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, spacing);
+                        const uint32_t cell = findCell(voxels, voxels.grid.voxelFromWorld(sp.position));
+                        if (cell == UINT32_MAX) continue;
+                        row.push_back(Splat{cell, sp.albedo * flux * kInvPi, -unit});
+                    }
+            }
+        }
+    });
+    for (int j = 0; j < nc; ++j) {
+        stats.photons += traced[size_t(j)];
+        out.insert(out.end(), rows[size_t(j)].begin(), rows[size_t(j)].end());
+    }
+}
+
 }  // namespace
 
 uint32_t findCell(const Voxelization& voxels, vec3 p, float slack) {
@@ -150,27 +233,8 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         for (size_t fi = 0; fi < faces.size(); ++fi) {
             const Face& face = faces[fi];
             const int n = std::clamp(int(std::ceil(2.0f * face.extent / angular)), 1, 4096);
-            const float step = 2.0f * face.extent / float(n);
-            traceView(
-                    rays, voxels, n, s, hashSeed(seed, fi),
-                    [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
-                        const float u = -face.extent + (float(i) + rng.next()) * step;
-                        const float v = -face.extent + (float(j) + rng.next()) * step;
-                        const vec3 dir = face.forward + u * face.right + v * face.up;
-                        const float len2 = glm::dot(dir, dir);
-                        const vec3 unit = dir / std::sqrt(len2);
-                        float falloff = 1.0f;
-                        if (light.type == LightType::Spot) {
-                            falloff = spotFalloff(light, glm::dot(unit, light.direction));
-                            if (falloff <= 0.0f) return false;
-                        }
-                        // Solid angle of the texel: step² · cos³ / 1 at unit distance.
-                        const float dOmega = step * step / (len2 * std::sqrt(len2));
-                        f = light.intensity * (falloff * dOmega);
-                        ray = Ray{light.position, unit};
-                        return true;
-                    },
-                    splats, stats);
+            tracePerspective(rays, voxels, light, face.forward, face.right, face.up, face.extent, n, s,
+                             farthest, hashSeed(seed, fi), splats, stats);
         }
     }
 
