@@ -128,7 +128,7 @@ TEST(VctFlicker, ASubVoxelMoveChangesTheIndirectLightSmoothly) {
         for (size_t k = 0; k < change.size(); ++k) out << k << "," << change[k] << "\n";
     }
     // Bounds from the measurement (docs/vct.md, "Temporal stability"): steps change the light by
-    // 0.04–0.16 % of it, the largest where a face of the cube crosses a cell face (its cells'
+    // 0.04–0.17 % of it, the largest where a face of the cube crosses a cell face (its cells'
     // shared centroids jump: a cell holds one centroid for all its surfaces). Measured on this
     // test before the remedies: with the centroid splat but leaves only where cells are, the
     // largest step was 7.7 × the median (0.35 %); with neither and the cube on the floor, 15.7 ×.
