@@ -60,6 +60,14 @@ OctreeOptions optionsWithReserve(const Voxelization& dynamicCells, float growth)
     return o;
 }
 
+// The first frame's octree: the static cells and the object at `at`, with room for `growth` ×
+// what the object needs.
+Result<Octree> firstFrame(const Voxelization& fixed, ivec3 at, float growth) {
+    const Voxelization first = objectAt(at);
+    return buildDynamicOctree(fixed, first, mergeVoxelizations(fixed, first),
+                              optionsWithReserve(first, growth));
+}
+
 // The static build of all the cells together (no reserve), with the shell.
 Octree plainBuild(const Voxelization& v) {
     OctreeOptions o;
@@ -142,8 +150,7 @@ const ivec3 kPath[] = {ivec3(3, 2, 4),   ivec3(4, 2, 4),   ivec3(6, 3, 5),   ive
 TEST(DynamicOctree, EveryFrameEqualsThatFrameBuiltFromScratch) {
     const Voxelization fixed = staticCells();
     const OctreeOptions options = optionsWithReserve(objectAt(kPath[0]), 3.0f);
-    const Voxelization first = objectAt(kPath[0]);
-    Result<Octree> o = buildDynamicOctree(fixed, first, mergeVoxelizations(fixed, first), options);
+    Result<Octree> o = firstFrame(fixed, kPath[0], 3.0f);
     ASSERT_TRUE(o.ok()) << o.error().message;
     for (const ivec3 at : kPath) {
         SCOPED_TRACE(::testing::Message() << "object at " << at.x << "," << at.y << "," << at.z);
@@ -164,9 +171,7 @@ TEST(DynamicOctree, EveryFrameEqualsThatFrameBuiltFromScratch) {
 // (no dynamic cells), the octree is the static build's data.
 TEST(DynamicOctree, MovingAwayAndBackRestoresTheOctree) {
     const Voxelization fixed = staticCells();
-    const Voxelization first = objectAt(kPath[0]);
-    const OctreeOptions options = optionsWithReserve(first, 3.0f);
-    Result<Octree> o = buildDynamicOctree(fixed, first, mergeVoxelizations(fixed, first), options);
+    Result<Octree> o = firstFrame(fixed, kPath[0], 3.0f);
     ASSERT_TRUE(o.ok());
     const Octree original = *o;
     for (const ivec3 at : {kPath[3], kPath[6], kPath[4]}) moveTo(*o, fixed, at);
@@ -184,9 +189,7 @@ TEST(DynamicOctree, MovingAwayAndBackRestoresTheOctree) {
 // uses exactly what the first one used at the same phase (nothing leaks).
 TEST(DynamicOctree, AThousandLoopingFramesDoNotGrowThePools) {
     const Voxelization fixed = staticCells();
-    const Voxelization first = objectAt(kPath[0]);
-    const OctreeOptions options = optionsWithReserve(first, 3.0f);
-    Result<Octree> o = buildDynamicOctree(fixed, first, mergeVoxelizations(fixed, first), options);
+    Result<Octree> o = firstFrame(fixed, kPath[0], 3.0f);
     ASSERT_TRUE(o.ok());
     const size_t nodes = o->nodes.size(), bricks = o->bricks.count,
                  bytes = o->nodeBytes() + o->bricks.bytes();
@@ -221,9 +224,7 @@ TEST(DynamicOctree, AThousandLoopingFramesDoNotGrowThePools) {
 // overflow.
 TEST(DynamicOctree, AFullReserveIsAnErrorNamingIt) {
     const Voxelization fixed = staticCells();
-    const Voxelization first = objectAt(kPath[0]);
-    Result<Octree> o = buildDynamicOctree(fixed, first, mergeVoxelizations(fixed, first),
-                                          optionsWithReserve(first, 1.0f));
+    Result<Octree> o = firstFrame(fixed, kPath[0], 1.0f);
     ASSERT_TRUE(o.ok());
     // Four copies of the object spread over the region need four times the room.
     std::vector<VoxelCell> cells;
@@ -255,9 +256,7 @@ TEST(DynamicOctree, ASceneOfOnlyDynamicCellsWorks) {
 // still equals its from-scratch build.
 TEST(DynamicOctree, RandomJumpsEqualTheirFromScratchBuilds) {
     const Voxelization fixed = staticCells();
-    const Voxelization first = objectAt(kPath[0]);
-    const OctreeOptions options = optionsWithReserve(first, 4.0f);
-    Result<Octree> o = buildDynamicOctree(fixed, first, mergeVoxelizations(fixed, first), options);
+    Result<Octree> o = firstFrame(fixed, kPath[0], 4.0f);
     ASSERT_TRUE(o.ok());
     uint64_t state = 12345;
     auto next = [&](int n) {

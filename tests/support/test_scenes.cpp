@@ -20,6 +20,25 @@ void addQuad(Scene& scene, vec3 a, vec3 b, vec3 c, vec3 d, uint32_t material, ve
     scene.meshes.push_back(std::move(m));
 }
 
+uint32_t addMovingCube(Scene& s, vec3 centre, float half, vec3 offset, float duration, uint32_t material) {
+    auto animation = std::make_shared<Animation>();
+    animation->keys = {{.t = 0.0f, .translate = centre}, {.t = duration, .translate = centre + offset}};
+    const auto first = uint32_t(s.meshes.size());
+    const float h = half;
+    const vec3 p[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
+                       {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
+    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
+                             {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}};
+    for (const auto& f : faces) addQuad(s, p[f[0]], p[f[1]], p[f[2]], p[f[3]], material);
+    for (size_t m = first; m < s.meshes.size(); ++m) {
+        s.meshes[m].dynamic = true;
+        s.meshes[m].placement.translate = centre;
+        s.meshes[m].animation = animation;
+        s.meshes[m].worldFromObject = placementMatrix(s.meshes[m].placement);
+    }
+    return first;
+}
+
 Scene makeLitPlane(float rho, float half, float height) {
     Scene s;
     s.materials.push_back(Material{.name = "plane", .albedo = vec3(rho)});

@@ -11,6 +11,10 @@ namespace vct::test {
 /// Adds a quad (two triangles) with the given corners (counter-clockwise) and material.
 void addQuad(Scene& scene, vec3 a, vec3 b, vec3 c, vec3 d, uint32_t material, vec2 uvScale = vec2(1.0f));
 
+/// A cube (6 quads, one mesh each) of half-size `half` about `centre`, dynamic, translated by
+/// `offset` from t = 0 to t = `duration` (s); returns the index of its first mesh.
+uint32_t addMovingCube(Scene& scene, vec3 centre, float half, vec3 offset, float duration, uint32_t material);
+
 /// A horizontal square of half-size `half` at height y, albedo rho; camera `height` above its
 /// centre looking straight down with a narrow field of view (1°), so every pixel sees a point
 /// within a few centimetres of the centre.

@@ -33,30 +33,16 @@ constexpr int kResolution = 64;
 
 TEST(VctFlicker, ASubVoxelMoveChangesTheIndirectLightSmoothly) {
     Scene s = makeCornellBox();
-    const uint32_t firstCube = uint32_t(s.meshes.size());
     s.materials.push_back(Material{.name = "cube", .albedo = vec3(0.9f, 0.6f, 0.1f)});
     const auto material = uint32_t(s.materials.size() - 1);
-    // A cube of 0.1 m standing on the floor; the voxel is 0.57 m / 64 ≈ 9 mm: 0.9 mm per frame is
-    // a tenth of a voxel, 3 voxels over the sequence.
+    // A cube of 0.1 m floating 0.1 m above the floor (touching nothing); the voxel is 0.57 m / 64 ≈ 9 mm: 0.9
+    // mm per frame is a tenth of a voxel, 3 voxels over the sequence.
     Result<VoxelGrid> grid = makeVoxelGrid(s, kResolution);
     ASSERT_TRUE(grid.ok());
     const float step = 0.1f * grid->cellSize();
-    auto animation = std::make_shared<Animation>();
-    const vec3 start(0.30f, 0.15f, 0.20f);
-    animation->keys = {{.t = 0.0f, .translate = start},
-                       {.t = float(kFrames - 1), .translate = start + vec3(step * float(kFrames - 1), 0, 0)}};
-    const float h = 0.05f;
-    const vec3 p[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
-                       {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
-    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
-                             {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}};
-    for (const auto& f : faces) test::addQuad(s, p[f[0]], p[f[1]], p[f[2]], p[f[3]], material);
-    for (size_t m = firstCube; m < s.meshes.size(); ++m) {
-        s.meshes[m].dynamic = true;
-        s.meshes[m].placement.translate = start;
-        s.meshes[m].animation = animation;
-        s.meshes[m].worldFromObject = placementMatrix(s.meshes[m].placement);
-    }
+    const uint32_t firstCube =
+            test::addMovingCube(s, vec3(0.30f, 0.15f, 0.20f), 0.05f, vec3(step * float(kFrames - 1), 0, 0),
+                                float(kFrames - 1), material);
 
     VctOptions options;
     options.voxelResolution = kResolution;

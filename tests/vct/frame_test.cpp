@@ -53,6 +53,29 @@ void expectSameImage(const Image& a, const Image& b) {
     EXPECT_EQ(differ, 0u);
 }
 
+// renderFrames over `range`; each frame must equal renderImage of the scene at its instant (bit
+// for bit: expectSameImage). Returns the frames (none when the sequence failed).
+std::vector<Image> sequenceEqualToFramesAlone(const Scene& s, const RenderOptions& o,
+                                              const FrameRange& range) {
+    std::vector<Image> frames;
+    const Status st = renderFrames(s, o, range, [&](int, const Image& image, const RenderStats&) -> Status {
+        frames.push_back(image);
+        return Ok{};
+    });
+    EXPECT_TRUE(st.ok()) << (st.ok() ? "" : st.error().message);
+    if (!st.ok()) return {};
+    for (int k = range.first; k <= range.last; ++k) {
+        Scene at;
+        sceneAtTime(s, double(k) / range.fps, at);
+        Result<Image> alone = renderImage(at, o);
+        EXPECT_TRUE(alone.ok()) << (alone.ok() ? "" : alone.error().message);
+        if (!alone.ok()) continue;
+        SCOPED_TRACE("frame " + std::to_string(k));
+        expectSameImage(frames[size_t(k - range.first)], *alone);
+    }
+    return frames;
+}
+
 TEST(VctFrames, AFrameEqualsTheSameInstantFromScratchAndRefiltersOnlyWhatChanged) {
     Scene a = makeCornellBox();
     Result<VctState> state = buildVctState(a, options());
@@ -146,47 +169,14 @@ TEST(VctFrames, ASequencesFrameEqualsThatFrameAlone) {
         o.mode = mode;
         o.width = o.height = kSize;
         o.voxelResolution = 64;
-        std::vector<Image> frames;
-        const Status st = renderFrames(s, o, FrameRange{.first = 1, .last = 3, .fps = 3.0},
-                                       [&](int, const Image& image, const RenderStats&) -> Status {
-                                           frames.push_back(image);
-                                           return Ok{};
-                                       });
-        ASSERT_TRUE(st.ok()) << st.error().message;
+        const std::vector<Image> frames =
+                sequenceEqualToFramesAlone(s, o, FrameRange{.first = 1, .last = 3, .fps = 3.0});
         ASSERT_EQ(frames.size(), 3u);
-        for (int k = 1; k <= 3; ++k) {
-            Scene at;
-            sceneAtTime(s, double(k) / 3.0, at);
-            Result<Image> alone = renderImage(at, o);
-            ASSERT_TRUE(alone.ok()) << alone.error().message;
-            SCOPED_TRACE("frame " + std::to_string(k));
-            expectSameImage(frames[size_t(k - 1)], *alone);
-        }
         // The animation moves the image.
         size_t moved = 0;
         for (size_t i = 0; i < frames[0].pixels.size(); ++i)
             moved += frames[0].pixels[i] != frames[2].pixels[i];
         EXPECT_GT(moved, frames[0].pixels.size() / 2);
-    }
-}
-
-// A cube (6 quads, one mesh each) of half-size `half` about `centre`, dynamic, translated by
-// `offset` over one second.
-void addMovingCube(Scene& s, vec3 centre, float half, vec3 offset) {
-    auto animation = std::make_shared<Animation>();
-    animation->keys = {{.t = 0.0f, .translate = centre}, {.t = 1.0f, .translate = centre + offset}};
-    const size_t first = s.meshes.size();
-    const float h = half;
-    const vec3 p[8] = {{-h, -h, -h}, {h, -h, -h}, {h, h, -h}, {-h, h, -h},
-                       {-h, -h, h},  {h, -h, h},  {h, h, h},  {-h, h, h}};
-    const int faces[6][4] = {{0, 3, 2, 1}, {4, 5, 6, 7}, {0, 1, 5, 4},
-                             {3, 7, 6, 2}, {0, 4, 7, 3}, {1, 2, 6, 5}};
-    for (const auto& f : faces) test::addQuad(s, p[f[0]], p[f[1]], p[f[2]], p[f[3]], 0);
-    for (size_t m = first; m < s.meshes.size(); ++m) {
-        s.meshes[m].dynamic = true;
-        s.meshes[m].placement.translate = centre;
-        s.meshes[m].animation = animation;
-        s.meshes[m].worldFromObject = placementMatrix(s.meshes[m].placement);
     }
 }
 
@@ -196,26 +186,13 @@ void addMovingCube(Scene& s, vec3 centre, float half, vec3 offset) {
 // it back gives back the first image.
 TEST(VctFrames, AMovingObjectsFramesEqualThoseInstantsAlone) {
     Scene s = makeCornellBox();
-    addMovingCube(s, vec3(0.2f, 0.06f, 0.25f), 0.06f, vec3(0.15f, 0.1f, 0.1f));
+    test::addMovingCube(s, vec3(0.2f, 0.06f, 0.25f), 0.06f, vec3(0.15f, 0.1f, 0.1f), 1.0f, 0);
     RenderOptions o;
     o.width = o.height = kSize;
     o.voxelResolution = 64;
-    std::vector<Image> frames;
-    const Status st = renderFrames(s, o, FrameRange{.first = 0, .last = 3, .fps = 3.0},
-                                   [&](int, const Image& image, const RenderStats&) -> Status {
-                                       frames.push_back(image);
-                                       return Ok{};
-                                   });
-    ASSERT_TRUE(st.ok()) << st.error().message;
+    const std::vector<Image> frames =
+            sequenceEqualToFramesAlone(s, o, FrameRange{.first = 0, .last = 3, .fps = 3.0});
     ASSERT_EQ(frames.size(), 4u);
-    for (int k = 0; k <= 3; ++k) {
-        Scene at;
-        sceneAtTime(s, double(k) / 3.0, at);
-        Result<Image> alone = renderImage(at, o);
-        ASSERT_TRUE(alone.ok()) << alone.error().message;
-        SCOPED_TRACE("frame " + std::to_string(k));
-        expectSameImage(frames[size_t(k)], *alone);
-    }
     size_t moved = 0;
     for (size_t i = 0; i < frames[0].pixels.size(); ++i) moved += frames[0].pixels[i] != frames[3].pixels[i];
     EXPECT_GT(moved, 20u);  // the cube covers some 5 % of the image and moves by twice its size

@@ -39,16 +39,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-int fail(const std::string& message) {
-    std::fprintf(stderr, "vct: error: %s\n", message.c_str());
-    return 2;
-}
-
-int usage(const std::string& message) {
-    std::fprintf(stderr, "vct: usage error: %s\n", message.c_str());
-    return 1;
-}
-
 double msSince(Clock::time_point t) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
 }
@@ -65,18 +55,6 @@ struct FrameTimes {
     StageTimes stages;
 };
 
-// renderer.cpp's mapping of the render options to the cone tracer's.
-VctOptions vctOptionsOf(const RenderOptions& o) {
-    VctOptions vo;
-    vo.voxelResolution = o.voxelResolution;
-    vo.bounces = o.bounces;
-    vo.cones = o.cones;
-    vo.aoOnly = o.mode == RenderMode::Ao;
-    vo.lightSamples = o.spp > 0 ? o.spp : defaultSpp(o.mode);
-    vo.seed = o.seed;
-    vo.maxMemoryBytes = o.maxMemoryBytes;
-    return vo;
-}
 
 }  // namespace
 
@@ -104,7 +82,7 @@ int runBench(const BenchArgs& args) {
         const RayScene rays(scene);
         const LightSampler lights(rays);
         setup["bvh"] = msSince(t0);
-        Result<VctState> state = buildVctState(scene, vctOptionsOf(options), &setup);
+        Result<VctState> state = buildVctState(scene, vctOptions(options), &setup);
         if (!state) return fail(sceneName + ": " + state.error().message);
         for (int k = 0; k <= args.frames; ++k) {  // frame 0: the warm-up
             if (!args.staticLight) {              // as if every light had moved

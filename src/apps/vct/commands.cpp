@@ -15,10 +15,6 @@
 #include "vct/scene/load.h"
 
 namespace vct::cli {
-namespace {
-
-namespace fs = std::filesystem;
-using nlohmann::json;
 
 int fail(const std::string& message) {
     std::fprintf(stderr, "vct: error: %s\n", message.c_str());
@@ -29,6 +25,12 @@ int usage(const std::string& message) {
     std::fprintf(stderr, "vct: usage error: %s\n", message.c_str());
     return 1;
 }
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
 
 std::string lowerExtension(const std::string& path) {
     std::string ext = fs::path(path).extension().string();

@@ -59,6 +59,11 @@ struct InfoArgs {
 /// The name of the built-in Cornell box on the command line (as is an empty scene), unless a file
 /// of that name exists.
 inline constexpr const char* kBuiltInSceneName = "cornell";
+/// An input error: "vct: error: MESSAGE" on stderr, exit code 2.
+int fail(const std::string& message);
+/// A usage error: "vct: usage error: MESSAGE" on stderr, exit code 1.
+int usage(const std::string& message);
+
 bool isBuiltInScene(const std::string& scene);
 
 /// What `vct render` and `vct bench` share: loads the scene of `args` (or the built-in box) and

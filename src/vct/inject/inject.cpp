@@ -21,6 +21,16 @@ uint32_t lookupCell(const Voxelization& voxels, ivec3 c) {
     return (it != voxels.cells.end() && it->morton == key) ? uint32_t(it - voxels.cells.begin()) : UINT32_MAX;
 }
 
+// Where a photon along `ray` carrying `flux` lands: its splat into the voxel cell it hits, if any.
+void land(const RayScene& rays, const Voxelization& voxels, const Ray& ray, vec3 flux, vec3 toLight,
+          float footprint, std::vector<Splat>& out) {
+    const Hit hit = rays.intersect(ray);
+    if (!hit.valid()) return;
+    const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, footprint);
+    const uint32_t cell = findCell(voxels, voxels.grid.voxelFromWorld(sp.position));
+    if (cell != UINT32_MAX) out.push_back(Splat{cell, sp.albedo * flux * kInvPi, toLight});
+}
+
 // One light view: photons (i, j) of an n×n grid, each traced by `photon(i, j, rng, ray, flux)`
 // returning false for texels outside the light's support.
 template <typename PhotonFn>
@@ -37,13 +47,7 @@ void traceView(const RayScene& rays, const Voxelization& voxels, int n, float fo
                 vec3 flux;
                 if (!photon(i, j, rng, ray, flux)) continue;
                 ++traced[size_t(j)];
-                const Hit hit = rays.intersect(ray);
-                if (!hit.valid()) continue;
-                const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, footprint);
-                const uint32_t cell = findCell(voxels, voxels.grid.voxelFromWorld(sp.position));
-                if (cell == UINT32_MAX) continue;
-                const vec3 toLight = -glm::normalize(ray.dir);
-                row.push_back(Splat{cell, sp.albedo * flux * kInvPi, toLight});
+                land(rays, voxels, ray, flux, -glm::normalize(ray.dir), footprint, row);
             }
         }
     });
@@ -119,13 +123,7 @@ void tracePerspective(const RayScene& rays, const Voxelization& voxels, const Li
                         // Solid angle of the texel: step² · cos³ / 1 at unit distance.
                         const vec3 flux =
                                 light.intensity * (falloff * step * step / (len2 * std::sqrt(len2)));
-                        const Ray ray{light.position, unit};
-                        const Hit hit = rays.intersect(ray);
-                        if (!hit.valid()) continue;
-                        const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, spacing);
-                        const uint32_t cell = findCell(voxels, voxels.grid.voxelFromWorld(sp.position));
-                        if (cell == UINT32_MAX) continue;
-                        row.push_back(Splat{cell, sp.albedo * flux * kInvPi, -unit});
+                        land(rays, voxels, Ray{light.position, unit}, flux, -unit, spacing, row);
                     }
             }
         }

@@ -35,6 +35,8 @@ Status checkOptions(const Scene& scene, const RenderOptions& options) {
     return Ok{};
 }
 
+}  // namespace
+
 VctOptions vctOptions(const RenderOptions& options) {
     VctOptions vo;
     vo.voxelResolution = options.voxelResolution;
@@ -46,6 +48,8 @@ VctOptions vctOptions(const RenderOptions& options) {
     vo.maxMemoryBytes = options.maxMemoryBytes;
     return vo;
 }
+
+namespace {
 
 double msSince(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t).count();
@@ -120,8 +124,7 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
     if (range.last < range.first)
         return Error{
                 fmt::format("--frames {}:{}: the last frame is before the first", range.first, range.last)};
-    bool dynamicMeshes = false;
-    for (const Mesh& m : scene.meshes) dynamicMeshes |= m.dynamic;
+    const bool dynamicMeshes = scene.hasDynamicMeshes();
     // One octree for the whole sequence: static, or with a dynamic part updated every frame.
     const bool shareOctree = options.mode == RenderMode::Vct || options.mode == RenderMode::Ao;
     Scene now = scene;  // the instant's scene, updated in place (its address stays: rays refers to it)

@@ -37,6 +37,11 @@ struct RenderOptions {
 
 int defaultSpp(RenderMode mode);
 
+struct VctOptions;
+/// The cone tracer's options (render/vct.h) for these render options: what renderImage and the
+/// frame loop give buildVctState.
+VctOptions vctOptions(const RenderOptions& options);
+
 struct RenderStats {
     int samplesPerPixel = 0;  // reference: completed paths per pixel
     double seconds = 0.0;

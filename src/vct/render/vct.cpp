@@ -148,12 +148,6 @@ bool sameLights(const std::vector<Light>& a, const std::vector<Light>& b) {
     return true;
 }
 
-bool hasDynamicMeshes(const Scene& scene) {
-    for (const Mesh& m : scene.meshes)
-        if (m.dynamic) return true;
-    return false;
-}
-
 float diffuseTanHalf(const VctOptions& options) {
     return std::tan(glm::radians(std::clamp(options.cones.apertureDeg, 1.0f, 179.0f) * 0.5f));
 }
@@ -197,7 +191,7 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     OctreeOptions oo;
     oo.anisotropic = options.cones.anisotropic;
     oo.maxBytes = options.maxMemoryBytes;
-    if (hasDynamicMeshes(scene)) {
+    if (scene.hasDynamicMeshes()) {
         VctState state{.options = options, .grid = *grid};
         state.dynamicGeometry = true;
         Result<Voxelization> fixed = voxelize(scene, *grid, options.maxMemoryBytes, MeshSet::Static);
@@ -322,10 +316,9 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             !geometryPending && !state.lastLight.empty() &&
             state.emitterLight.size() ==
                     (lights.hasEmitters() || lights.hasEnvironment() ? voxels.cells.size() : 0) &&
-            sameLights(state.lastLights, rays.scene().lights);
+            sameLights(state.injectionCache.lights, rays.scene().lights);
     if (haveOctree && !options.aoOnly && options.bounces >= 1 && !lightHolds) {
         t0 = Clock::now();
-        state.lastLights = rays.scene().lights;
         InjectionOptions io;
         io.seed = options.seed;
         // Lights that hold still keep their photons (InjectionCache) while the cells do.

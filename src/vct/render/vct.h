@@ -73,8 +73,9 @@ struct VctState {
     Octree octree;
     std::vector<CellLight> emitterLight;
     std::vector<CellLight> lastLight;
-    std::vector<Light> lastLights;  // the delta lights lastLight was injected from
-    InjectionCache injectionCache;  // each light's photons, for lights that hold still
+    // Each light's photons, for lights that hold still; its `lights` are those lastLight was
+    // injected from.
+    InjectionCache injectionCache;
     uint32_t refilteredNodes = 0;  // inner nodes the last frame re-filtered (all nodes: a full filter)
     bool dynamicGeometry = false;
     Voxelization staticVoxels;

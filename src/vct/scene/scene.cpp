@@ -25,6 +25,12 @@ size_t Scene::triangleCount() const {
     return n;
 }
 
+bool Scene::hasDynamicMeshes() const {
+    for (const Mesh& m : meshes)
+        if (m.dynamic) return true;
+    return false;
+}
+
 size_t Scene::vertexCount() const {
     size_t n = 0;
     for (const Mesh& m : meshes) n += m.positions.size();

@@ -151,6 +151,7 @@ struct Scene {
 
     size_t triangleCount() const;
     size_t vertexCount() const;
+    bool hasDynamicMeshes() const;  // some mesh is Mesh::dynamic
     /// World-space bounds of all meshes.
     Bounds worldBounds() const;
 };
