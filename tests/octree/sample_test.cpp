@@ -7,6 +7,7 @@
 
 #include "octree/reference.h"
 #include "vct/core/rng.h"
+#include "vct/filter/mipmap.h"
 #include "vct/octree/sample.h"
 
 namespace vct {
@@ -216,6 +217,118 @@ TEST(OctreeSample, DirectionalLookupBlendsTheFacesBySquaredComponents) {
     const VoxelSample a = sampleOctree(isoTree, p, 2.0f, vec3(1, 0, 0)), b = sampleOctree(isoTree, p, 2.0f);
     EXPECT_EQ(a.opacity, b.opacity);
     EXPECT_EQ(a.color, b.color);
+}
+
+// The shell scene with random light (radiance, light direction) and emission in every cell, so
+// that every attribute the cone sampler reads is nonzero somewhere on every level.
+Octree litShellOctree(int resolution, bool anisotropic) {
+    Voxelization v = shellScene(resolution, 77);
+    Rng rng(uint64_t(resolution), 4);
+    std::vector<CellLight> light(v.cells.size());
+    for (size_t i = 0; i < v.cells.size(); ++i) {
+        const float a = v.cells[i].opacity;
+        light[i].radiance = a * vec3(rng.next(), rng.next(), rng.next());
+        light[i].lightDir = a * glm::normalize(vec3(rng.next(), rng.next(), rng.next()) - 0.45f);
+        if (i % 7 == 0) v.cells[i].emission = a * vec3(rng.next(), 0.5f, rng.next());
+    }
+    Octree o = test::buildTestOctree(v, anisotropic);
+    writeLeafRadiance(o, v, light);
+    filterOctree(o);
+    return o;
+}
+
+// A query sequence like the cone tracer's — marches along random rays, at growing fractional
+// levels, with random jumps between them and points outside the region — so that the path the
+// sampler re-uses is sometimes right, sometimes partly and sometimes not at all.
+struct Query {
+    vec3 p;
+    float level;
+    vec3 dir;
+};
+std::vector<Query> coneLikeQueries(const Octree& o, uint64_t seed) {
+    Rng rng(seed, 1);
+    const float r = float(o.grid.resolution);
+    std::vector<Query> q;
+    for (int ray = 0; ray < 300; ++ray) {
+        const vec3 origin = vec3(rng.next(), rng.next(), rng.next()) * r;
+        const vec3 dir = glm::normalize(vec3(rng.next(), rng.next(), rng.next()) - 0.5f);
+        float level = float(o.leafLevel) * (0.5f + 0.5f * rng.next());
+        for (float t = 0.0f; t < 1.2f * r; t += 0.3f + rng.next()) {
+            q.push_back({origin + t * dir, level, dir});
+            level = std::max(0.0f, level - 0.2f * rng.next());
+            if (rng.next() < 0.05f) q.push_back({vec3(rng.next(), rng.next(), rng.next()) * r, 1.3f, dir});
+        }
+    }
+    return q;
+}
+
+bool nearlyEqual(float a, float b) {
+    return std::abs(a - b) <= 1e-6f * std::max(1.0f, std::abs(b));
+}
+bool nearlyEqual(vec3 a, vec3 b) {
+    return nearlyEqual(a.x, b.x) && nearlyEqual(a.y, b.y) && nearlyEqual(a.z, b.z);
+}
+bool nearlyEqual(const ConeSample& a, const ConeSample& b) {
+    return nearlyEqual(a.opacity, b.opacity) && nearlyEqual(a.isoOpacity, b.isoOpacity) &&
+           nearlyEqual(a.normal, b.normal) && nearlyEqual(a.lightDir, b.lightDir) &&
+           nearlyEqual(a.radiance, b.radiance) && nearlyEqual(a.emission, b.emission);
+}
+
+// ConeSampler, scalar path: sampleOctree's fields, whatever path it re-uses (the descent starts
+// lower but must find the same node: a wrong one gives another value, far outside the
+// tolerance, or zero instead of a value). Tolerance 1e-6 relative to max(1, |value|): the same
+// sums in the same order, but the compiler may contract a different subset of them into FMAs
+// (measured: at most 1 ulp). The path re-use must also pay: fewer node visits than descents from
+// the root (the bound, a third, is loose for the cone-like sequence).
+TEST(ConeSampler, ScalarPathEqualsSampleOctree) {
+    for (const bool anisotropic : {true, false}) {
+        SCOPED_TRACE(anisotropic ? "anisotropic" : "isotropic");
+        const Octree o = litShellOctree(32, anisotropic);
+        ConeSampler sampler(o, SimdPath::kScalar);
+        uint64_t fromRoot = 0;
+        size_t nonzero = 0;
+        for (const Query& q : coneLikeQueries(o, anisotropic ? 3 : 4)) {
+            for (const vec3* dir : {&q.dir, static_cast<const vec3*>(nullptr)}) {
+                const VoxelSample w =
+                        dir ? sampleOctree(o, q.p, q.level, *dir) : sampleOctree(o, q.p, q.level);
+                const ConeSample want{w.opacity, w.isoOpacity, w.normal, w.emission, w.radiance, w.lightDir};
+                const ConeSample got = sampler.sample(q.p, q.level, dir);
+                ASSERT_TRUE(nearlyEqual(got, want))
+                        << q.p.x << " " << q.p.y << " " << q.p.z << " level " << q.level << ": opacity "
+                        << got.opacity << " vs " << want.opacity;
+                ASSERT_EQ(got.opacity == 0.0f, want.opacity == 0.0f);
+                nonzero += want.opacity > 0.0f && glm::dot(want.radiance, want.radiance) > 0.0f;
+                const int l0 = int(std::floor(std::clamp(q.level, 0.0f, float(o.leafLevel))));
+                fromRoot += uint64_t(l0) + (l0 < o.leafLevel ? uint64_t(l0) + 1 : 0);
+            }
+        }
+        EXPECT_GT(nonzero, 2000u);
+        EXPECT_LT(sampler.nodeVisits(), fromRoot / 3) << "path re-use saved too little";
+    }
+}
+
+// The AVX2 path (where the CPU has it) equals the scalar one within float rounding: it adds the
+// same products per attribute in another order (pairs of corners per load). Tolerance as above:
+// a few ulps of sums of at most 24 terms of magnitude ≤ 1.
+TEST(ConeSampler, Avx2PathEqualsTheScalarPathWithinRounding) {
+    if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+    for (const bool anisotropic : {true, false}) {
+        SCOPED_TRACE(anisotropic ? "anisotropic" : "isotropic");
+        const Octree o = litShellOctree(32, anisotropic);
+        ConeSampler scalar(o, SimdPath::kScalar), avx2(o, SimdPath::kAvx2);
+        size_t differ = 0, n = 0;
+        for (const Query& q : coneLikeQueries(o, 5)) {
+            for (const vec3* dir : {&q.dir, static_cast<const vec3*>(nullptr)}) {
+                const ConeSample a = scalar.sample(q.p, q.level, dir), b = avx2.sample(q.p, q.level, dir);
+                ASSERT_TRUE(nearlyEqual(b, a)) << q.p.x << " " << q.p.y << " " << q.p.z << " level "
+                                               << q.level << ": opacity " << b.opacity << " vs " << a.opacity
+                                               << ", radiance " << b.radiance.x << " vs " << a.radiance.x;
+                differ += b.radiance != a.radiance;
+                ++n;
+            }
+        }
+        RecordProperty("bitwise_different_fraction", std::to_string(double(differ) / double(n)));
+    }
 }
 
 }  // namespace

@@ -38,12 +38,11 @@ float startJitter(vec3 origin) {
     return float(h >> 8) * (1.0f / 16777216.0f);
 }
 
-VoxelSample average3(const VoxelSample& a, const VoxelSample& b, const VoxelSample& c) {
+ConeSample average3(const ConeSample& a, const ConeSample& b, const ConeSample& c) {
     constexpr float k = 1.0f / 3.0f;
-    VoxelSample m;
+    ConeSample m;
     m.opacity = (a.opacity + b.opacity + c.opacity) * k;
     m.isoOpacity = (a.isoOpacity + b.isoOpacity + c.isoOpacity) * k;
-    m.color = (a.color + b.color + c.color) * k;
     m.normal = (a.normal + b.normal + c.normal) * k;
     m.emission = (a.emission + b.emission + c.emission) * k;
     m.radiance = (a.radiance + b.radiance + c.radiance) * k;
@@ -74,6 +73,8 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
     float transmittance = 1.0f;
     bool last = false;
     const float t0 = surface ? startJitter(origin) : 0.0f;
+    ConeSampler sampler(o);
+    const vec3* lookDir = options.anisotropic ? &dir : nullptr;
     for (float t = t0; t < maxDistance && transmittance > 0.01f && !last;) {
         const float diameter = std::max(1.0f, 2.0f * t * tanHalfAngle);
         vec3 p = origin + t * dir;
@@ -91,10 +92,8 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
         }
         const float level = std::max(0.0f, leaf - std::log2(spacing));
         const float step = options.stepFactor * diameter;
-        auto lookup = [&](vec3 q) {
-            return options.anisotropic ? sampleOctree(o, q, level, dir) : sampleOctree(o, q, level);
-        };
-        VoxelSample s = lookup(p);
+        auto lookup = [&](vec3 q) { return sampler.sample(q, level, lookDir); };
+        ConeSample s = lookup(p);
         ++res.samples;
         if (options.lateralTaps && surface && diameter >= 2.0f * spacing) {
             // Two more taps beside the first, across the cone, parallel to the surface: the

@@ -1,1 +1,1 @@
-target_sources(vct_lib PRIVATE check.cpp log.cpp)
+target_sources(vct_lib PRIVATE check.cpp log.cpp simd.cpp)

@@ -221,26 +221,14 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
     });
 }
 
-namespace {
-std::vector<LevelNeighborhood> innerNeighborhoods(const Octree& o) {
-    std::vector<LevelNeighborhood> hoods(size_t(o.leafLevel));
-    LevelNeighborhood hood;
-    for (int level = 0; level < o.leafLevel; ++level) {
-        hood = levelNeighborhood(o, level, hood);
-        hoods[size_t(level)] = hood;
-    }
-    return hoods;
-}
-}  // namespace
-
 void filterOctree(Octree& o, FilterAttributes what) {
-    const auto hoods = innerNeighborhoods(o);
+    const auto& hoods = o.neighborhoods();
     for (int level = o.leafLevel - 1; level >= 0; --level) filterLevel(o, level, hoods[size_t(level)], what);
 }
 
 uint32_t refilterChanged(Octree& o, std::vector<uint8_t>& changed, FilterAttributes what) {
     VCT_CHECK_EQ(changed.size(), o.nodes.size());
-    const auto hoods = innerNeighborhoods(o);
+    const auto& hoods = o.neighborhoods();
     std::atomic<uint32_t> total{0};
     for (int level = o.leafLevel - 1; level >= 0; --level) {
         // A parent sample filters the child lattice within one child spacing, which reaches into

@@ -162,8 +162,7 @@ std::vector<std::vector<uint32_t>> dataNodeKeys(const std::vector<uint32_t>& cel
     return keys;
 }
 
-LevelNeighborhood levelNeighborhood(
-        const Octree& octree, int level, const LevelNeighborhood& parentLevel) {
+LevelNeighborhood levelNeighborhood(const Octree& octree, int level, const LevelNeighborhood& parentLevel) {
     const uint32_t start = octree.levelStart[size_t(level)];
     LevelNeighborhood out(octree.levelNodeCount(level));
     if (level == 0) {
@@ -201,6 +200,46 @@ LevelNeighborhood levelNeighborhood(
                 }
             });
     return out;
+}
+
+const std::vector<LevelNeighborhood>& Octree::neighborhoods() const {
+    if (!derived) derived = std::make_shared<DerivedStructure>();
+    if (derived->neighborhoods.empty()) {
+        derived->neighborhoods.resize(size_t(levels()));
+        for (int level = 0; level < levels(); ++level)
+            derived->neighborhoods[size_t(level)] = levelNeighborhood(
+                    *this, level,
+                    level == 0 ? LevelNeighborhood{} : derived->neighborhoods[size_t(level) - 1]);
+    }
+    return derived->neighborhoods;
+}
+
+const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
+    neighborhoods();
+    DerivedStructure& d = *derived;
+    if (d.cellsData == voxels.cells.data() && d.cellsSize == voxels.cells.size() && !d.leafCellBegin.empty())
+        return d;
+    const uint32_t start = levelStart[size_t(leafLevel)];
+    const uint32_t count = levelNodeCount(leafLevel);
+    d.leafCellBegin.assign(count, 0);
+    d.leafCellCount.assign(count, 0);
+    // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
+                      [&](const tbb::blocked_range<uint32_t>& r) {
+                          for (uint32_t i = r.begin(); i < r.end(); ++i) {
+                              const uint32_t key = nodeKey[start + i];
+                              if (key == kNull) continue;  // a free reserve slot
+                              const size_t first = firstCell(voxels.cells, key, 3);
+                              size_t last = first;
+                              while (last < voxels.cells.size() && (voxels.cells[last].morton >> 3) == key)
+                                  ++last;
+                              d.leafCellBegin[i] = uint32_t(first);
+                              d.leafCellCount[i] = uint32_t(last - first);
+                          }
+                      });
+    d.cellsData = voxels.cells.data();
+    d.cellsSize = voxels.cells.size();
+    return d;
 }
 
 Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOptions& options) {
@@ -310,24 +349,12 @@ namespace {
 template <typename Fn>
 void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
     const int leaf = o.leafLevel;
-    LevelNeighborhood hood;
-    for (int level = 0; level <= leaf; ++level) hood = levelNeighborhood(o, level, hood);
+    const DerivedStructure& derived = o.leafCells(voxels);
+    const LevelNeighborhood& hood = derived.neighborhoods[size_t(leaf)];
+    const std::vector<uint32_t>& cellBegin = derived.leafCellBegin;
+    const std::vector<uint32_t>& cellCount = derived.leafCellCount;
     const uint32_t start = o.levelStart[size_t(leaf)];
     const uint32_t count = o.levelNodeCount(leaf);
-    // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
-    std::vector<uint32_t> cellBegin(count), cellCount(count);
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
-                      [&](const tbb::blocked_range<uint32_t>& r) {
-                          for (uint32_t i = r.begin(); i < r.end(); ++i) {
-                              const uint32_t key = o.nodeKey[start + i];
-                              const size_t first = firstCell(voxels.cells, key, 3);
-                              size_t last = first;
-                              while (last < voxels.cells.size() && (voxels.cells[last].morton >> 3) == key)
-                                  ++last;
-                              cellBegin[i] = uint32_t(first);
-                              cellCount[i] = uint32_t(last - first);
-                          }
-                      });
     tbb::parallel_for(
             tbb::blocked_range<uint32_t>(0, count, 256), [&](const tbb::blocked_range<uint32_t>& r) {
                 std::array<uint32_t, 64> block;

@@ -198,6 +198,7 @@ Result<DynamicUpdateStats> updateDynamicOctree(Octree& o, const Voxelization& me
                                                std::vector<uint8_t>& changed) {
     VCT_CHECK(!o.dynamic.levelStaticEnd.empty());  // built with a reserve
     VCT_CHECK_EQ(changed.size(), o.nodes.size());
+    o.forgetDerived();
     VCT_CHECK_EQ(merged.grid.resolution, o.grid.resolution);
     const std::vector<uint32_t> previous = std::move(o.dynamic.cells);
     giveBack(o, changed);

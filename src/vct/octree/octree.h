@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "vct/core/math.h"
@@ -70,6 +71,22 @@ struct DynamicPart {
     std::vector<uint32_t> cells;     // Morton codes of the dynamic cells inserted
 };
 
+/// Per node of a level, its 27 same-level neighbours (levelNeighborhood); on huge pages (27 words
+/// per node: 114 MB for Crytek Sponza at R = 512).
+using LevelNeighborhood = PoolVector<std::array<uint32_t, 27>>;
+
+/// What the passes that gather across node borders derive from the nodes alone (and, for the
+/// leaves' cell runs, from one voxelization): kept while neither changes, so that the frames of a
+/// static scene derive them once (a moving light re-filters every frame).
+struct DerivedStructure {
+    std::vector<LevelNeighborhood> neighborhoods;  // per level 0..leafLevel
+    // Per leaf-level node (index − levelStart[leafLevel]): its cells, a run of the Morton-sorted
+    // cells of the voxelization they were derived for.
+    const VoxelCell* cellsData = nullptr;
+    size_t cellsSize = 0;
+    std::vector<uint32_t> leafCellBegin, leafCellCount;
+};
+
 struct Octree {
     VoxelGrid grid;
     int leafLevel = 0;  // log2(R) − 1; levels 0..leafLevel
@@ -101,6 +118,16 @@ struct Octree {
                                               : dynamic.levelStaticEnd[size_t(level)];
     }
     size_t nodeBytes() const;
+
+    /// levelNeighborhood of every level, derived on first use and kept until forgetDerived().
+    const std::vector<LevelNeighborhood>& neighborhoods() const;
+    /// The leaves' cell runs in `voxels` (re-derived when called with another voxelization).
+    const DerivedStructure& leafCells(const Voxelization& voxels) const;
+    /// Whoever changes nodes (octree/dynamic.h) or a voxelization's cells in place calls this.
+    void forgetDerived() { derived.reset(); }
+    // Shared between copies of the octree (it is immutable once derived); a copy that changes
+    // its nodes forgets its own pointer only.
+    mutable std::shared_ptr<DerivedStructure> derived;
 };
 
 /// The keys of the nodes that hold data, per level (index = level, each sorted and unique): the
@@ -161,15 +188,10 @@ struct OctreeTimings {
 Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const OctreeOptions& options,
                                 OctreeTimings* timings = nullptr);
 
-/// Per node of a level, its 27 same-level neighbours (levelNeighborhood); on huge pages, as a
-/// frame derives it anew (27 words per node: hundreds of MB at R = 512).
-using LevelNeighborhood = PoolVector<std::array<uint32_t, 27>>;
-
 /// The 26 same-level neighbours of every node of `level`, as an array of 27 entries per node
 /// (offset (dx,dy,dz) ∈ {−1,0,1}³ at (dx+1) + 3(dy+1) + 9(dz+1); entry 13 is the node itself),
 /// derived top-down from the parent level's — O(1) per node. Used by the passes that gather
 /// across node borders.
-LevelNeighborhood levelNeighborhood(
-        const Octree& octree, int level, const LevelNeighborhood& parentLevel);
+LevelNeighborhood levelNeighborhood(const Octree& octree, int level, const LevelNeighborhood& parentLevel);
 
 }  // namespace vct

@@ -1,6 +1,13 @@
 #include "vct/octree/sample.h"
 
 #include <algorithm>
+#include <bit>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
+#include "vct/core/check.h"
 
 namespace vct {
 namespace {
@@ -110,6 +117,149 @@ VoxelSample sampleAt(const Octree& o, vec3 p, float level, const vec3* dir) {
     return lerp(a, sampleLevel(o, p, l0 + 1, dir), t);
 }
 
+// --- ConeSampler --------------------------------------------------------------------------------
+
+// The three faces a direction looks at, and the squared components that blend them.
+struct FaceBlend {
+    uint32_t face[3];
+    vec3 d2;
+};
+
+FaceBlend faceBlend(vec3 dir) {
+    return FaceBlend{{dir.x >= 0.0f ? svo::kPosX : svo::kNegX, dir.y >= 0.0f ? svo::kPosY : svo::kNegY,
+                      dir.z >= 0.0f ? svo::kPosZ : svo::kNegZ},
+                     dir * dir};
+}
+
+// The scalar path: sampleLevel's sums, in its order, for the fields a cone reads.
+ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, const FaceBlend* blend) {
+    const BrickPool& b = o.bricks;
+    ConeSample out;
+    for (int k = 0; k < 8; ++k) {
+        const size_t s = svo::brickSampleIndex(brick, c.offset[k]);
+        const float w = c.weight[k];
+        out.opacity += w * b.opacity[s];
+        out.normal += w * b.normal[s];
+        if (!blend) {
+            out.emission += w * b.emission[s];
+            out.radiance += w * b.radiance[s];
+        }
+        out.lightDir += w * b.lightDir[s];
+    }
+    out.isoOpacity = out.opacity;
+    if (!blend) return out;
+    const DirectionalPool& d = o.directional;
+    out.opacity = 0.0f;
+    for (int axis = 0; axis < 3; ++axis) {
+        if (blend->d2[axis] == 0.0f) continue;
+        for (int k = 0; k < 8; ++k) {
+            const size_t s = svo::directionalIndex(brick, blend->face[axis], c.offset[k]);
+            const float w = c.weight[k] * blend->d2[axis];
+            out.opacity += w * d.opacity[s];
+            out.emission += w * d.emission[s];
+            out.radiance += w * d.radiance[s];
+        }
+    }
+    return out;
+}
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define VCT_AVX2 __attribute__((target("avx2,fma")))
+
+// The 8 corners are 4 rows (dy, dz) of 2 x-neighbours; a row of a vec3 attribute is 6
+// consecutive floats, read with one masked load (the mask keeps the load inside the row, so it
+// never reads past a pool's end) and weighted by (w_x0 ×3, w_x1 ×3, 0, 0).
+struct Rows {
+    uint32_t offset[4];  // sample offset of the row's x0 corner
+    __m256 weight[4];
+    float w[4][2];
+};
+
+VCT_AVX2 Rows rows(const Corner& c) {
+    Rows r;
+    for (int row = 0; row < 4; ++row) {
+        const int k = 2 * row;  // corners k (x0) and k + 1 (x1) of Corner
+        r.offset[row] = c.offset[k];
+        r.w[row][0] = c.weight[k];
+        r.w[row][1] = c.weight[k + 1];
+        const float a = c.weight[k], b = c.weight[k + 1];
+        r.weight[row] = _mm256_setr_ps(a, a, a, b, b, b, 0.0f, 0.0f);
+    }
+    return r;
+}
+
+VCT_AVX2 inline __m256 rowSum(const vec3* attr, size_t base, const Rows& r, __m256 scale, __m256 acc) {
+    const __m256i mask = _mm256_setr_epi32(-1, -1, -1, -1, -1, -1, 0, 0);
+    for (int row = 0; row < 4; ++row) {
+        const __m256 v =
+                _mm256_maskload_ps(reinterpret_cast<const float*>(attr + base + r.offset[row]), mask);
+        acc = _mm256_fmadd_ps(v, _mm256_mul_ps(r.weight[row], scale), acc);
+    }
+    return acc;
+}
+
+VCT_AVX2 inline vec3 fold(__m256 acc) {
+    // lanes 0..2 hold the x0 corners' sums, 3..5 the x1 corners'
+    const __m256 shifted = _mm256_permutevar8x32_ps(acc, _mm256_setr_epi32(3, 4, 5, 7, 7, 7, 7, 7));
+    const __m128 s = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_castps256_ps128(shifted));
+    alignas(16) float f[4];
+    _mm_store_ps(f, s);
+    return vec3(f[0], f[1], f[2]);
+}
+
+VCT_AVX2 float rowSum1(const float* attr, size_t base, const Rows& r, float scale) {
+    float sum = 0.0f;
+    for (int row = 0; row < 4; ++row) {
+        const float* a = attr + base + r.offset[row];
+        sum += (r.w[row][0] * scale) * a[0] + (r.w[row][1] * scale) * a[1];
+    }
+    return sum;
+}
+
+VCT_AVX2 ConeSample coneBrickAvx2(const Octree& o, uint32_t brick, const Corner& c, const FaceBlend* blend) {
+    const BrickPool& b = o.bricks;
+    const Rows r = rows(c);
+    const size_t base = svo::brickSampleIndex(brick, 0);
+    const __m256 one = _mm256_set1_ps(1.0f), zero = _mm256_setzero_ps();
+    ConeSample out;
+    out.opacity = out.isoOpacity = rowSum1(b.opacity.data(), base, r, 1.0f);
+    out.normal = fold(rowSum(b.normal.data(), base, r, one, zero));
+    out.lightDir = fold(rowSum(b.lightDir.data(), base, r, one, zero));
+    if (!blend) {
+        out.emission = fold(rowSum(b.emission.data(), base, r, one, zero));
+        out.radiance = fold(rowSum(b.radiance.data(), base, r, one, zero));
+        return out;
+    }
+    const DirectionalPool& d = o.directional;
+    __m256 emission = zero, radiance = zero;
+    out.opacity = 0.0f;
+    for (int axis = 0; axis < 3; ++axis) {
+        const float w = blend->d2[axis];
+        if (w == 0.0f) continue;
+        const size_t faceBase = svo::directionalIndex(brick, blend->face[axis], 0);
+        const __m256 scale = _mm256_set1_ps(w);
+        out.opacity += rowSum1(d.opacity.data(), faceBase, r, w);
+        emission = rowSum(d.emission.data(), faceBase, r, scale, emission);
+        radiance = rowSum(d.radiance.data(), faceBase, r, scale, radiance);
+    }
+    out.emission = fold(emission);
+    out.radiance = fold(radiance);
+    return out;
+}
+#undef VCT_AVX2
+#endif
+
+ConeSample lerp(const ConeSample& a, const ConeSample& b, float t) {
+    ConeSample r;
+    r.opacity = a.opacity + (b.opacity - a.opacity) * t;
+    r.isoOpacity = a.isoOpacity + (b.isoOpacity - a.isoOpacity) * t;
+    r.normal = glm::mix(a.normal, b.normal, t);
+    r.emission = glm::mix(a.emission, b.emission, t);
+    r.radiance = glm::mix(a.radiance, b.radiance, t);
+    r.lightDir = glm::mix(a.lightDir, b.lightDir, t);
+    return r;
+}
+
 }  // namespace
 
 VoxelSample sampleOctree(const Octree& octree, vec3 voxelPos, float level) {
@@ -118,6 +268,71 @@ VoxelSample sampleOctree(const Octree& octree, vec3 voxelPos, float level) {
 
 VoxelSample sampleOctree(const Octree& octree, vec3 voxelPos, float level, vec3 dir) {
     return sampleAt(octree, voxelPos, level, &dir);
+}
+
+ConeSampler::ConeSampler(const Octree& octree, SimdPath path)
+    : octree_(octree), simd_(path), log2Resolution_(octree.leafLevel + 1) {
+    VCT_CHECK_LT(octree.leafLevel + 1, kMaxLevels);
+    path_[0] = 0;
+}
+
+// descend() of the plain lookup, started at the deepest cached node that contains p: nodes are
+// found by the leaf-grid cell of p (the half-open halves of descend() are the bits of
+// floor(p), with the region's max face clamped into the last cell), and the path to a level is
+// shared by two cells down to the highest bit in which their coordinates differ.
+uint32_t ConeSampler::descend(vec3 p, int level, vec3& nodeMin, float& nodeSize) {
+    const Octree& o = octree_;
+    const int resolution = o.grid.resolution;
+    const float r = float(resolution);
+    if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) return kNull;
+    const ivec3 cell = glm::min(ivec3(p), ivec3(resolution - 1));
+    const ivec3 diff = cell ^ cell_;
+    const int shared = std::max(0, log2Resolution_ - int(std::bit_width(uint32_t(diff.x | diff.y | diff.z))));
+    const int valid = std::min(depth_, shared);
+    int l = std::min(valid, level);
+    cell_ = cell;
+    uint32_t n = path_[l];
+    for (; l < level; ++l) {
+        const svo::Node& node = o.nodes[n];
+        if (node.children == kNull) break;
+        const int bit = log2Resolution_ - 1 - l;
+        n = node.children + svo::childIndex(uint32_t(cell.x >> bit) & 1u, uint32_t(cell.y >> bit) & 1u,
+                                            uint32_t(cell.z >> bit) & 1u);
+        path_[l + 1] = n;
+        ++visits_;
+    }
+    depth_ = std::max(valid, l);
+    if (l < level) return kNull;
+    const int shift = log2Resolution_ - level;
+    nodeSize = float(resolution >> level);
+    nodeMin = vec3((cell >> shift) << shift);
+    return o.nodes[n].brick == kNull ? kNull : n;
+}
+
+ConeSample ConeSampler::sampleLevel(vec3 p, int level, const vec3* dir) {
+    vec3 nodeMin;
+    float nodeSize;
+    const uint32_t n = descend(p, level, nodeMin, nodeSize);
+    if (n == kNull) return ConeSample{};
+    const Corner c = trilinear(p, nodeMin, nodeSize);
+    FaceBlend blend;
+    const bool directional = dir && octree_.anisotropic && level < octree_.leafLevel;
+    if (directional) blend = faceBlend(*dir);
+    const uint32_t brick = octree_.nodes[n].brick;
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    if (simd_ == SimdPath::kAvx2) return coneBrickAvx2(octree_, brick, c, directional ? &blend : nullptr);
+#endif
+    return coneBrickScalar(octree_, brick, c, directional ? &blend : nullptr);
+}
+
+ConeSample ConeSampler::sample(vec3 voxelPos, float level, const vec3* dir) {
+    const Octree& o = octree_;
+    const float l = std::isfinite(level) ? std::clamp(level, 0.0f, float(o.leafLevel)) : 0.0f;
+    const int l0 = int(std::floor(l));
+    const float t = l - float(l0);
+    const ConeSample a = sampleLevel(voxelPos, l0, dir);
+    if (t <= 0.0f || l0 >= o.leafLevel) return a;
+    return lerp(a, sampleLevel(voxelPos, l0 + 1, dir), t);
 }
 
 }  // namespace vct

@@ -6,6 +6,7 @@
 // further.
 #pragma once
 
+#include "vct/core/simd.h"
 #include "vct/octree/octree.h"
 
 namespace vct {
@@ -24,6 +25,45 @@ VoxelSample sampleOctree(const Octree& octree, vec3 voxelPos, float level);
 /// (colour, emission, radiance, opacity; normal and light direction are isotropic); on the leaf
 /// level and for isotropic octrees the isotropic value.
 VoxelSample sampleOctree(const Octree& octree, vec3 voxelPos, float level, vec3 dir);
+
+/// What a cone composites (VoxelSample without the colour): the cone tracer's lookups.
+struct ConeSample {
+    float opacity = 0.0f;
+    float isoOpacity = 0.0f;
+    vec3 normal{0.0f}, emission{0.0f}, radiance{0.0f}, lightDir{0.0f};
+};
+
+/// The cone tracer's lookups (the same values as sampleOctree's fields, paper §5.2's "octree
+/// descent that re-uses the previous sample's path"): it keeps the node path of its last lookup
+/// and starts the next descent at the deepest node both positions share — a cone's successive
+/// samples, and the two levels of a quadrilinear sample, share most of it. It reads only what a
+/// cone composites (no colour; on anisotropic inner levels, no isotropic radiance or emission).
+/// The scalar path gives sampleOctree's fields bit for bit; the AVX2 path reads each pair of
+/// corners of a brick row with one load and sums in another order (equal within float rounding:
+/// tests/octree/sample_test.cpp). One per thread and cone: it is a small cache, not thread-safe.
+class ConeSampler {
+  public:
+    explicit ConeSampler(const Octree& octree, SimdPath path = activeSimdPath());
+
+    /// As sampleOctree(octree, voxelPos, level[, *dir]); dir (unit) = nullptr: isotropic.
+    ConeSample sample(vec3 voxelPos, float level, const vec3* dir);
+
+    /// Nodes visited by descents since construction (the cost the path re-use saves).
+    uint64_t nodeVisits() const { return visits_; }
+
+  private:
+    static constexpr int kMaxLevels = 16;
+    ConeSample sampleLevel(vec3 p, int level, const vec3* dir);
+    uint32_t descend(vec3 p, int level, vec3& nodeMin, float& nodeSize);
+
+    const Octree& octree_;
+    SimdPath simd_;
+    int log2Resolution_;
+    ivec3 cell_{-1};  // the leaf-grid cell of the cached path
+    int depth_ = 0;   // path_[0..depth_] are the nodes containing cell_
+    uint32_t path_[kMaxLevels];
+    uint64_t visits_ = 0;
+};
 
 /// Sample spacing of `level` in cells.
 inline float levelSpacing(const Octree& octree, int level) {

@@ -1,0 +1,60 @@
+// The scalar and vectorized kernels (core/simd.h) give the same image: a whole cone-traced
+// Cornell frame (diffuse and glossy cones, both bounces of the gather, anisotropic and
+// isotropic) rendered with each path.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "vct/core/simd.h"
+#include "vct/render/renderer.h"
+#include "vct/scene/load.h"
+
+namespace vct {
+namespace {
+
+Image render(const Scene& s, SimdPath path, bool anisotropic, int bounces) {
+    const SimdPath before = activeSimdPath();
+    setSimdPath(path);
+    RenderOptions o;
+    o.mode = RenderMode::Vct;
+    o.width = o.height = 64;
+    o.voxelResolution = 64;
+    o.cones.anisotropic = anisotropic;
+    o.bounces = bounces;
+    Result<Image> img = renderImage(s, o);
+    setSimdPath(before);
+    EXPECT_TRUE(img.ok()) << (img.ok() ? "" : img.error().message);
+    return img.ok() ? std::move(img).value() : Image(64, 64);
+}
+
+// Tolerance: 1e-4 of the image's mean, per pixel. The kernels differ by float rounding (a few
+// ulps per lookup, tests/octree/sample_test.cpp); a march adds ~50 lookups and a pixel 6 cones,
+// and a rounding difference can move the opacity cut-off of a march by one sample. Measured:
+// largest difference 2.3e-6 of the mean.
+TEST(SimdPaths, ScalarAndAvx2FramesAreEqualWithinRounding) {
+    if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+    Scene s = makeCornellBox();
+    for (Material& m : s.materials) m.specular = vec3(0.3f), m.exponent = 40.0f;  // glossy cones too
+    for (const bool anisotropic : {true, false}) {
+        for (const int bounces : {1, 2}) {
+            const Image a = render(s, SimdPath::kScalar, anisotropic, bounces);
+            const Image b = render(s, SimdPath::kAvx2, anisotropic, bounces);
+            double mean = 0.0, largest = 0.0;
+            for (size_t i = 0; i < a.pixels.size(); ++i)
+                mean += double(a.pixels[i].x + a.pixels[i].y + a.pixels[i].z);
+            mean /= 3.0 * double(a.pixels.size());
+            ASSERT_GT(mean, 0.01);
+            for (size_t i = 0; i < a.pixels.size(); ++i)
+                for (int c = 0; c < 3; ++c)
+                    largest = std::max(largest, double(std::abs(a.pixels[i][c] - b.pixels[i][c])));
+            std::printf("[measured] %s, B=%d: largest pixel difference scalar vs avx2 %.3g of the mean\n",
+                        anisotropic ? "aniso" : "iso", bounces, largest / mean);
+            EXPECT_LE(largest, 1e-4 * mean);
+        }
+    }
+}
+
+}  // namespace
+}  // namespace vct
