@@ -54,9 +54,12 @@ import json
 import math
 import os
 import re
+import shutil
 import statistics
 import sys
+import tempfile
 import time
+import warnings
 
 import bpy
 from mathutils import Matrix, Vector
@@ -165,6 +168,7 @@ def parse_mtl(path):
 
 
 _images = {}
+LINEAR_TEXTURES = {"dir": None}  # set by --linear-textures: a temporary folder for the EXR copies
 
 
 def load_image(path, srgb):
@@ -176,8 +180,25 @@ def load_image(path, srgb):
         else:
             img = bpy.data.images.load(path, check_existing=False)
             img.colorspace_settings.name = "sRGB" if srgb else "Non-Color"
+            if srgb and LINEAR_TEXTURES["dir"] and not img.is_float:
+                img = linear_copy(img)
             _images[key] = img
     return _images[key]
+
+
+def linear_copy(img):
+    """A half-float linear copy of an 8-bit sRGB texture. Cycles keeps 8-bit sRGB textures as bytes
+    and interpolates them before decoding, which darkens contrasty textures (decode is convex);
+    vct decodes first and filters linear values. Saving as EXR decodes at C speed."""
+    scene = bpy.context.scene
+    fmt = scene.render.image_settings
+    saved = (fmt.file_format, fmt.color_mode, fmt.color_depth)
+    fmt.file_format, fmt.color_mode, fmt.color_depth = "OPEN_EXR", "RGBA", "16"
+    path = os.path.join(LINEAR_TEXTURES["dir"], f"{len(_images)}_{bpy.path.clean_name(img.name)}.exr")
+    img.save_render(path, scene=scene)
+    fmt.file_format, fmt.color_mode, fmt.color_depth = saved
+    bpy.data.images.remove(img)
+    return bpy.data.images.load(path, check_existing=False)
 
 
 def file_channels(img):
@@ -228,6 +249,33 @@ def build_material(name, albedo=(0.8,) * 3, specular=(0.0,) * 3, roughness=None,
     return mat
 
 
+def _phong_energy(nt):
+    """Scales each Glossy colour by cos(theta_o), the angle of the view to the shading normal.
+
+    vct's normalized Phong lobe about the mirror direction reflects ks*cos(theta_o) in all (the
+    cosine of the incident angle follows the mirror direction), GGX about ks at every angle: without
+    this a glossy floor seen at grazing angles is 2-4x brighter in Cycles than in vct."""
+    for g in [n for n in nt.nodes if n.bl_idname == "ShaderNodeBsdfGlossy"]:
+        geo = nt.nodes.new("ShaderNodeNewGeometry")
+        dot = nt.nodes.new("ShaderNodeVectorMath")
+        dot.operation = "DOT_PRODUCT"
+        nt.links.new(geo.outputs["Incoming"], dot.inputs[0])
+        normal = g.inputs["Normal"].links[0].from_socket if g.inputs["Normal"].links else geo.outputs["Normal"]
+        nt.links.new(normal, dot.inputs[1])
+        cos = nt.nodes.new("ShaderNodeMath")
+        cos.operation = "ABSOLUTE"
+        nt.links.new(dot.outputs["Value"], cos.inputs[0])
+        scale = nt.nodes.new("ShaderNodeVectorMath")
+        scale.operation = "SCALE"
+        colour = g.inputs["Color"]
+        if colour.links:
+            nt.links.new(colour.links[0].from_socket, scale.inputs[0])
+        else:
+            scale.inputs[0].default_value = tuple(colour.default_value[:3])
+        nt.links.new(cos.outputs[0], scale.inputs["Scale"])
+        nt.links.new(scale.outputs[0], colour)
+
+
 def _add(nt, a, b):
     add = nt.nodes.new("ShaderNodeAddShader")
     nt.links.new(a, add.inputs[0])
@@ -263,6 +311,7 @@ def mtl_material(label, m):
         t = _tex(nt, alpha_img)
         src = t.outputs["Alpha"] if file_channels(alpha_img) in (2, 4) else _first_channel(nt, t)
         _add_alpha_mask(nt, src, 0.5)
+    _phong_energy(nt)
     return mat
 
 
@@ -314,10 +363,12 @@ def _add_alpha_mask(nt, alpha_socket, cutoff):
 
 
 def override_material(label, spec):
-    return build_material(label, albedo=grey3(spec.get("albedo"), (0.8, 0.8, 0.8)),
+    mat = build_material(label, albedo=grey3(spec.get("albedo"), (0.8, 0.8, 0.8)),
                           specular=grey3(spec.get("specular"), (0.0, 0.0, 0.0)),
                           roughness=roughness_from_exponent(spec.get("exponent", 1.0)),
                           emission=grey3(spec.get("emission"), (0.0, 0.0, 0.0)))
+    _phong_energy(mat.node_tree)
+    return mat
 
 
 def gltf_material(label, src):
@@ -391,10 +442,7 @@ def gltf_material(label, src):
     if normal is not None:
         nt.links.new(normal, diffuse.inputs["Normal"])
         nt.links.new(normal, glossy.inputs["Normal"])
-    add = nt.nodes.new("ShaderNodeAddShader")
-    nt.links.new(diffuse.outputs[0], add.inputs[0])
-    nt.links.new(glossy.outputs[0], add.inputs[1])
-    shader = add.outputs[0]
+    shader = _add(nt, diffuse.outputs[0], glossy.outputs[0])
     emis_name = "Emission" if "Emission" in p.inputs else "Emission Color"
     strength = p.inputs["Emission Strength"].default_value if "Emission Strength" in p.inputs else 1.0
     emis = p.inputs[emis_name]
@@ -405,10 +453,7 @@ def gltf_material(label, src):
             nt.links.new(emis.links[0].from_socket, e.inputs["Color"])
         else:
             e.inputs["Color"].default_value = tuple(emis.default_value)
-        add2 = nt.nodes.new("ShaderNodeAddShader")
-        nt.links.new(shader, add2.inputs[0])
-        nt.links.new(e.outputs[0], add2.inputs[1])
-        shader = add2.outputs[0]
+        shader = _add(nt, shader, e.outputs[0])
     out = next(n for n in nt.nodes if n.bl_idname == "ShaderNodeOutputMaterial")
     nt.links.new(shader, out.inputs["Surface"])
     alpha = source("Alpha")
@@ -417,9 +462,11 @@ def gltf_material(label, src):
             v = nt.nodes.new("ShaderNodeValue")
             v.outputs[0].default_value = p.inputs["Alpha"].default_value
             alpha = v.outputs[0]
-        cutoff = mat.alpha_threshold if getattr(mat, "blend_method", "") == "CLIP" else 0.5
+        # The importer keeps a MASK material's cutoff there (Blender < 4.2); BLEND is cut at 0.5 by vct.
+        cutoff = getattr(mat, "alpha_threshold", 0.5) if getattr(mat, "blend_method", "") == "CLIP" else 0.5
         _add_alpha_mask(nt, alpha, cutoff)
     nt.nodes.remove(p)
+    _phong_energy(nt)
     return mat
 
 
@@ -448,6 +495,15 @@ def import_mesh(path, pointer):
         else:
             bpy.ops.import_scene.obj(filepath=path, axis_forward="-Z", axis_up="Y")
     elif ext in (".gltf", ".glb"):
+        try:
+            import numpy
+        except ImportError:
+            die(f"{pointer}/file: Blender's glTF importer needs numpy (Debian: apt-get install python3-numpy)")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            missing = not hasattr(numpy, "bool")
+        if missing:
+            numpy.bool = bool  # Blender 3.4's importer uses the alias that numpy 1.24 (Debian 12) removed
         bpy.ops.import_scene.gltf(filepath=path)
     else:
         die(f"{pointer}/file: unsupported extension {ext}")
@@ -480,8 +536,7 @@ def setup_meshes(doc, base):
             for o in meshes:
                 o.data.materials.clear()
                 o.data.materials.append(m)
-            continue
-        if gltf:
+        elif gltf:
             made = {}
             for o in meshes:
                 if not o.data.materials:
@@ -491,8 +546,6 @@ def setup_meshes(doc, base):
                     if key not in made:
                         made[key] = gltf_material(f"{label}:{key}", s.material)
                     s.material = made[key]
-                if not o.material_slots:
-                    o.data.materials.append(made.setdefault(None, build_material(f"{label}:default")))
         else:
             mtl = {}
             with open(path, encoding="utf-8", errors="replace") as f:
@@ -507,12 +560,10 @@ def setup_meshes(doc, base):
             made = {}
 
             def ours(name):
-                if name not in made:
-                    if name in mtl:
-                        made[name] = mtl_material(f"{label}:{name}", mtl[name])
-                    else:
-                        made[name] = build_material(f"{label}:default")
-                return made[name]
+                key = name if name in mtl else None  # vct: an unknown name is the default material
+                if key not in made:
+                    made[key] = mtl_material(f"{label}:{key}", mtl[key]) if key else build_material(f"{label}:default")
+                return made[key]
 
             for o in meshes:
                 for s in o.material_slots:
@@ -540,7 +591,7 @@ def world_bounds(objs):
     return Vector(lo), Vector(hi)
 
 
-def setup_camera(doc, scene, mesh_objects, gltf_cameras, width, height):
+def setup_camera(doc, scene, mesh_objects, gltf_cameras):
     if "camera" not in doc and gltf_cameras:
         warn("using the glTF file's camera as Blender's importer sets it up")
         scene.camera = gltf_cameras[0]
@@ -673,7 +724,7 @@ def setup_render(scene, args):
     cy = scene.cycles
     cy.device = "CPU"
     cy.samples = args.spp
-    cy.seed = 0
+    cy.seed = args.seed
     cy.use_animated_seed = False
     cy.use_adaptive_sampling = False
     cy.use_denoising = False
@@ -728,6 +779,9 @@ def main():
     ap.add_argument("--height", type=int)
     ap.add_argument("--threads", type=int, default=0, help="0: Blender's default (all cores)")
     ap.add_argument("--repeat", type=int, default=1, help="render calls; the later ones reuse the BVH")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--linear-textures", action="store_true",
+                    help="decode 8-bit sRGB textures to half floats before Cycles filters them, as vct does")
     ap.add_argument("--json")
     args = ap.parse_args(argv)
     with open(args.scene, encoding="utf-8") as f:
@@ -742,11 +796,13 @@ def main():
 
     t0 = time.perf_counter()
     bpy.ops.wm.read_factory_settings(use_empty=True)
+    if args.linear_textures:
+        LINEAR_TEXTURES["dir"] = tempfile.mkdtemp(prefix="cycles_scene_")
     scene = bpy.context.scene
     mesh_objects, gltf_cameras, gltf_lights = setup_meshes(doc, base)
     if not mesh_objects:
         die("/meshes: no triangles imported")
-    setup_camera(doc, scene, mesh_objects, gltf_cameras, args.width, args.height)
+    setup_camera(doc, scene, mesh_objects, gltf_cameras)
     setup_lights(doc, scene, gltf_lights)
     setup_world(doc, scene, base)
     setup_render(scene, args)
@@ -758,6 +814,8 @@ def main():
         bpy.ops.render.render(write_still=False)
         times.append(time.perf_counter() - t)
     bpy.data.images["Render Result"].save_render(os.path.abspath(args.out), scene=scene)
+    if LINEAR_TEXTURES["dir"]:
+        shutil.rmtree(LINEAR_TEXTURES["dir"], ignore_errors=True)
 
     tris = sum(sum(len(p.vertices) - 2 for p in o.data.polygons) for o in mesh_objects)
     result = {

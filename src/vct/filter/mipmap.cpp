@@ -1,6 +1,8 @@
 #include "vct/filter/mipmap.h"
 
+#include <array>
 #include <atomic>
+#include <memory>
 
 #include <tbb/parallel_for.h>
 
@@ -11,24 +13,81 @@ namespace {
 
 using svo::kNull;
 
-// A child-lattice sample: all attributes, plus the directional ones when the child is inner.
-struct LatticeValue {
-    float opacity = 0.0f;
-    vec3 color{0.0f}, normal{0.0f}, emission{0.0f}, radiance{0.0f}, lightDir{0.0f};
-};
-struct DirectionalValue {
-    float opacity = 0.0f;
-    vec3 color{0.0f}, emission{0.0f}, radiance{0.0f};
-};
+// Values travel in groups of 4 floats (GCC vector extensions: one SSE register, one FMA per tap
+// and group instead of one per component; the sums per component are the same, in the same
+// order). A light-only pass touches the first groups only.
+typedef float Float4 __attribute__((vector_size(16)));
+
+// Isotropic child-lattice groups; directional groups (per face).
+enum IsoGroup { kIsoOpacityRadiance, kIsoLightDir, kIsoColor, kIsoNormal, kIsoEmission, kIsoGroups };
+enum DirGroup { kDirOpacityRadiance, kDirColor, kDirEmission, kDirGroups };
+constexpr int kIsoLightGroups = 2;  // opacity + radiance, light direction
+constexpr int kDirLightGroups = 1;  // opacity + radiance
 
 constexpr float kTent[3] = {0.25f, 0.5f, 0.25f};
 constexpr float kLayerThickness[3] = {0.5f, 1.0f, 0.5f};
+constexpr int kBlockSamples = 343;
+
+Float4 load4(float a, vec3 v) {
+    return Float4{a, v.x, v.y, v.z};
+}
+Float4 load3(vec3 v) {
+    return Float4{v.x, v.y, v.z, 0.0f};
+}
+vec3 xyz(Float4 v) {
+    return vec3(v[0], v[1], v[2]);
+}
+vec3 yzw(Float4 v) {
+    return vec3(v[1], v[2], v[3]);
+}
 
 // The 7×7×7 child-lattice block around a parent node (global child-lattice indices 4c−1 … 4c+5).
 struct Block {
-    LatticeValue iso[343];
-    DirectionalValue dir[svo::kFaces][343];
+    Float4 iso[kIsoGroups][kBlockSamples];
+    Float4 dir[svo::kFaces][kDirGroups][kBlockSamples];
 };
+
+// Where lattice sample i of the block can be read: the child nodes (of the 4×4×4 around the
+// parent's tile) whose bricks hold it, in order of preference, with its offset in each — on a
+// node border (an even lattice index) two nodes per axis share it. The same for every parent, so
+// a table built once.
+struct LatticeSource {
+    uint8_t count = 0;
+    uint8_t node[8];
+    uint8_t offset[8];
+};
+
+const std::array<LatticeSource, kBlockSamples>& latticeSources() {
+    static const std::array<LatticeSource, kBlockSamples> table = [] {
+        std::array<LatticeSource, kBlockSamples> t{};
+        for (int bz = 0; bz < 7; ++bz)
+            for (int by = 0; by < 7; ++by)
+                for (int bx = 0; bx < 7; ++bx) {
+                    // Lattice index r = b + 1 relative to child node 2c−1: node r/2 at local r%2, or,
+                    // on a node border (r even), node r/2 − 1 at local 2.
+                    const int r[3] = {bx + 1, by + 1, bz + 1};
+                    LatticeSource& src = t[size_t(bx + 7 * by + 49 * bz)];
+                    for (int alt = 0; alt < 8; ++alt) {
+                        int node[3], local[3];
+                        bool valid = true;
+                        for (int a = 0; a < 3; ++a) {
+                            const bool useAlt = (alt >> a) & 1;
+                            if (useAlt && (r[a] & 1)) valid = false;
+                            node[a] = useAlt ? r[a] / 2 - 1 : r[a] / 2;
+                            local[a] = useAlt ? 2 : r[a] & 1;
+                            if (node[a] > 3) valid = false;
+                        }
+                        if (!valid) continue;
+                        src.node[src.count] = uint8_t(node[0] + 4 * node[1] + 16 * node[2]);
+                        src.offset[src.count] = uint8_t(svo::brickSampleOffset(
+                                uint32_t(local[0]), uint32_t(local[1]), uint32_t(local[2])));
+                        ++src.count;
+                    }
+                }
+        return t;
+    }();
+    return table;
+}
 
 void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool childDirectional, bool lightOnly,
                  Block& block) {
@@ -51,59 +110,148 @@ void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool chi
             }
     const BrickPool& b = o.bricks;
     const DirectionalPool& d = o.directional;
-    for (int bz = 0; bz < 7; ++bz)
-        for (int by = 0; by < 7; ++by)
-            for (int bx = 0; bx < 7; ++bx) {
-                // Lattice index r = b + 1 relative to child node 2c−1: node r/2 at local r%2, or, on
-                // a node border (r even), node r/2 − 1 at local 2 — the first that has a brick.
-                const int r[3] = {bx + 1, by + 1, bz + 1};
-                uint32_t brick = kNull, offset = 0;
-                for (int alt = 0; alt < 8 && brick == kNull; ++alt) {
-                    int node[3], local[3];
-                    bool valid = true;
-                    for (int a = 0; a < 3; ++a) {
-                        const bool useAlt = (alt >> a) & 1;
-                        if (useAlt && (r[a] & 1)) valid = false;
-                        node[a] = useAlt ? r[a] / 2 - 1 : r[a] / 2;
-                        local[a] = useAlt ? 2 : r[a] & 1;
-                        if (node[a] > 3) valid = false;
-                    }
-                    if (!valid) continue;
-                    const uint32_t cb = childBricks[node[0] + 4 * node[1] + 16 * node[2]];
-                    if (cb == kNull) continue;
-                    brick = cb;
-                    offset = svo::brickSampleOffset(uint32_t(local[0]), uint32_t(local[1]),
-                                                    uint32_t(local[2]));
-                }
-                const int i = bx + 7 * by + 49 * bz;
-                LatticeValue& v = block.iso[i];
-                if (brick == kNull) {
-                    v = LatticeValue{};
-                    if (o.anisotropic)
-                        for (auto& f : block.dir) f[i] = DirectionalValue{};
-                    continue;
-                }
+    const auto& sources = latticeSources();
+    const bool directional = o.anisotropic && childDirectional;  // leaf children: iso is read
+    const int isoGroups = lightOnly ? kIsoLightGroups : kIsoGroups;
+    const int dirGroups = lightOnly ? kDirLightGroups : kDirGroups;
+    for (int i = 0; i < kBlockSamples; ++i) {
+        const LatticeSource& src = sources[size_t(i)];
+        uint32_t brick = kNull, offset = 0;
+        for (int c = 0; c < src.count; ++c)
+            if (childBricks[src.node[c]] != kNull) {
+                brick = childBricks[src.node[c]];
+                offset = src.offset[c];
+                break;
+            }
+        if (brick == kNull) {
+            for (int g = 0; g < isoGroups; ++g) block.iso[g][i] = Float4{};
+            if (directional)
+                for (auto& f : block.dir)
+                    for (int g = 0; g < dirGroups; ++g) f[g][i] = Float4{};
+            continue;
+        }
+        const size_t s = svo::brickSampleIndex(brick, offset);
+        block.iso[kIsoOpacityRadiance][i] = load4(b.opacity[s], b.radiance[s]);
+        block.iso[kIsoLightDir][i] = load3(b.lightDir[s]);
+        if (!lightOnly) {
+            block.iso[kIsoColor][i] = load3(b.color[s]);
+            block.iso[kIsoNormal][i] = load3(b.normal[s]);
+            block.iso[kIsoEmission][i] = load3(b.emission[s]);
+        }
+        if (!directional) continue;
+        for (uint32_t f = 0; f < svo::kFaces; ++f) {
+            const size_t ds = svo::directionalIndex(brick, f, offset);
+            block.dir[f][kDirOpacityRadiance][i] = load4(d.opacity[ds], d.radiance[ds]);
+            if (!lightOnly) {
+                block.dir[f][kDirColor][i] = load3(d.color[ds]);
+                block.dir[f][kDirEmission][i] = load3(d.emission[ds]);
+            }
+        }
+    }
+}
+
+// The isotropic groups of the directional layers' sources on the leaf level, where children
+// have no directions (their isotropic values are read).
+constexpr int kIsoForDir[kDirGroups] = {kIsoOpacityRadiance, kIsoColor, kIsoEmission};
+
+// One parent node's brick from its children's block. Templated on the attributes and on whether
+// the children are directional, so that the group loops have constant trip counts and the
+// accumulators stay in registers (with a runtime count they went through memory: a third of the
+// filter's time in store-to-load forwarding).
+template <bool kLightOnly, bool kChildDirectional>
+void filterNode(Octree& o, uint32_t brick, const Block& block) {
+    constexpr bool lightOnly = kLightOnly;
+    constexpr bool childDirectional = kChildDirectional;
+    constexpr int isoGroups = kLightOnly ? kIsoLightGroups : kIsoGroups;
+    constexpr int dirGroups = kLightOnly ? kDirLightGroups : kDirGroups;
+    for (uint32_t kz = 0; kz < 3; ++kz)
+        for (uint32_t ky = 0; ky < 3; ++ky)
+            for (uint32_t kx = 0; kx < 3; ++kx) {
+                // Parent sample k sits at block index 2k + 1; the tent covers 2k … 2k + 2.
+                Float4 acc[kIsoGroups] = {};
+                for (int dz = 0; dz < 3; ++dz)
+                    for (int dy = 0; dy < 3; ++dy)
+                        for (int dx = 0; dx < 3; ++dx) {
+                            const float w = kTent[dx] * kTent[dy] * kTent[dz];
+                            const int bIndex =
+                                    (2 * int(kx) + dx) + 7 * (2 * int(ky) + dy) + 49 * (2 * int(kz) + dz);
+                            for (int g = 0; g < isoGroups; ++g) acc[g] += w * block.iso[g][bIndex];
+                        }
+                const uint32_t offset = svo::brickSampleOffset(kx, ky, kz);
                 const size_t s = svo::brickSampleIndex(brick, offset);
-                v.opacity = b.opacity[s];
-                v.radiance = b.radiance[s];
-                v.lightDir = b.lightDir[s];
+                o.bricks.radiance[s] = yzw(acc[kIsoOpacityRadiance]);
+                o.bricks.lightDir[s] = xyz(acc[kIsoLightDir]);
                 if (!lightOnly) {
-                    v.color = b.color[s];
-                    v.normal = b.normal[s];
-                    v.emission = b.emission[s];
-                }
-                if (!o.anisotropic || !childDirectional) continue;  // leaf children: iso is read
-                for (uint32_t f = 0; f < svo::kFaces; ++f) {
-                    DirectionalValue& dv = block.dir[f][i];
-                    const size_t ds = svo::directionalIndex(brick, f, offset);
-                    dv.opacity = d.opacity[ds];
-                    dv.radiance = d.radiance[ds];
-                    if (!lightOnly) {
-                        dv.color = d.color[ds];
-                        dv.emission = d.emission[ds];
-                    }
+                    o.bricks.opacity[s] = acc[kIsoOpacityRadiance][0];
+                    o.bricks.color[s] = xyz(acc[kIsoColor]);
+                    o.bricks.normal[s] = xyz(acc[kIsoNormal]);
+                    o.bricks.emission[s] = xyz(acc[kIsoEmission]);
                 }
             }
+    if (!o.anisotropic) return;
+    // Per face, the 2D tents across the axis of the 7 child-lattice layers along it (for the 3×3
+    // parent samples across): neighbouring parent samples share their outer layers. From the
+    // children's values for the face — their isotropic ones on the leaf level, where both faces of
+    // an axis then share the layers (computed once: the same sums).
+    Float4 layers[7][3][3][dirGroups];
+    for (uint32_t f = 0; f < svo::kFaces; ++f) {
+        const int axis = int(f / 2);
+        const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
+        const bool positive = f & 1;
+        if (childDirectional || !positive)  // faces 2a, 2a + 1: −, then +
+            for (int p = 0; p < 7; ++p)
+                for (int kv = 0; kv < 3; ++kv)
+                    for (int ku = 0; ku < 3; ++ku) {
+                        Float4* lv = layers[p][kv][ku];
+                        for (int g = 0; g < dirGroups; ++g) lv[g] = Float4{};
+                        for (int dv = 0; dv < 3; ++dv)
+                            for (int du = 0; du < 3; ++du) {
+                                int bi[3];
+                                bi[axis] = p;
+                                bi[ua] = 2 * ku + du;
+                                bi[va] = 2 * kv + dv;
+                                const int bIndex = bi[0] + 7 * bi[1] + 49 * bi[2];
+                                const float w = kTent[du] * kTent[dv];
+                                for (int g = 0; g < dirGroups; ++g)
+                                    lv[g] += w * (childDirectional ? block.dir[f][g][bIndex]
+                                                                   : block.iso[kIsoForDir[g]][bIndex]);
+                            }
+                    }
+        for (int ka = 0; ka < 3; ++ka)
+            for (int kv = 0; kv < 3; ++kv)
+                for (int ku = 0; ku < 3; ++ku) {
+                    Float4 out[dirGroups] = {};
+                    float opacity = 0.0f, transmittance = 1.0f;
+                    for (int layer = 0; layer < 3; ++layer) {
+                        const int along = positive ? layer : 2 - layer;  // front to back
+                        const Float4* lv = layers[2 * ka + along][kv][ku];
+                        const float t = kLayerThickness[along];
+                        const float a = std::min(lv[kDirOpacityRadiance][0], 1.0f);
+                        // The thicknesses are ½ and 1: (1 − a)^½ is a square root (a tenth of a full
+                        // filter's time went to powf).
+                        static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[2] == 0.5f);
+                        const float corrected = t == 1.0f ? a : 1.0f - std::sqrt(1.0f - a);
+                        // Colour scales with the corrected opacity; where there is none, with the
+                        // thickness (the limit of α'/α as α → 0).
+                        const float scale = transmittance * (a > 1e-8f ? corrected / a : t);
+                        for (int g = 0; g < dirGroups; ++g) out[g] += scale * lv[g];
+                        opacity += transmittance * corrected;
+                        transmittance *= 1.0f - corrected;
+                    }
+                    uint32_t k[3];
+                    k[axis] = uint32_t(ka);
+                    k[ua] = uint32_t(ku);
+                    k[va] = uint32_t(kv);
+                    const size_t ds =
+                            svo::directionalIndex(brick, f, svo::brickSampleOffset(k[0], k[1], k[2]));
+                    o.directional.radiance[ds] = yzw(out[kDirOpacityRadiance]);
+                    if (!lightOnly) {
+                        o.directional.opacity[ds] = opacity;
+                        o.directional.color[ds] = xyz(out[kDirColor]);
+                        o.directional.emission[ds] = xyz(out[kDirEmission]);
+                    }
+                }
+    }
 }
 
 }  // namespace
@@ -114,109 +262,15 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
     const uint32_t start = o.levelStart[size_t(level)];
     const uint32_t count = o.levelNodeCount(level);
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;
+    auto filter = lightOnly ? (childDirectional ? filterNode<true, true> : filterNode<true, false>)
+                            : (childDirectional ? filterNode<false, true> : filterNode<false, false>);
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
         auto block = std::make_unique<Block>();
         for (uint32_t i = r.begin(); i < r.end(); ++i) {
             const svo::Node& node = o.nodes[start + i];
             if (node.brick == kNull || (changed && !(*changed)[start + i])) continue;
             gatherBlock(o, hood[i], childDirectional, lightOnly, *block);
-            for (uint32_t kz = 0; kz < 3; ++kz)
-                for (uint32_t ky = 0; ky < 3; ++ky)
-                    for (uint32_t kx = 0; kx < 3; ++kx) {
-                        // Parent sample k sits at block index 2k + 1; the tent covers 2k … 2k + 2.
-                        LatticeValue acc;
-                        for (int dz = 0; dz < 3; ++dz)
-                            for (int dy = 0; dy < 3; ++dy)
-                                for (int dx = 0; dx < 3; ++dx) {
-                                    const float w = kTent[dx] * kTent[dy] * kTent[dz];
-                                    const LatticeValue& v =
-                                            block->iso[(2 * int(kx) + dx) + 7 * (2 * int(ky) + dy) +
-                                                       49 * (2 * int(kz) + dz)];
-                                    acc.opacity += w * v.opacity;
-                                    acc.color += w * v.color;
-                                    acc.normal += w * v.normal;
-                                    acc.emission += w * v.emission;
-                                    acc.radiance += w * v.radiance;
-                                    acc.lightDir += w * v.lightDir;
-                                }
-                        const uint32_t offset = svo::brickSampleOffset(kx, ky, kz);
-                        const size_t s = svo::brickSampleIndex(node.brick, offset);
-                        o.bricks.radiance[s] = acc.radiance;
-                        o.bricks.lightDir[s] = acc.lightDir;
-                        if (!lightOnly) {
-                            o.bricks.opacity[s] = acc.opacity;
-                            o.bricks.color[s] = acc.color;
-                            o.bricks.normal[s] = acc.normal;
-                            o.bricks.emission[s] = acc.emission;
-                        }
-                        if (!o.anisotropic) continue;
-                        const int k[3] = {int(kx), int(ky), int(kz)};
-                        // The 2D tent of layer `along` across `axis`, from the children's values
-                        // for face f — their isotropic ones on the leaf level, where both faces of
-                        // an axis then share the layers (computed once: the same sums).
-                        DirectionalValue layers[3];
-                        auto layerValue = [&](uint32_t f, int axis, int along) {
-                            const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
-                            DirectionalValue lv;
-                            for (int dv = 0; dv < 3; ++dv)
-                                for (int du = 0; du < 3; ++du) {
-                                    int bi[3];
-                                    bi[axis] = 2 * k[axis] + along;
-                                    bi[ua] = 2 * k[ua] + du;
-                                    bi[va] = 2 * k[va] + dv;
-                                    const int bIndex = bi[0] + 7 * bi[1] + 49 * bi[2];
-                                    const float w = kTent[du] * kTent[dv];
-                                    if (childDirectional) {
-                                        const DirectionalValue& v = block->dir[f][bIndex];
-                                        lv.opacity += w * v.opacity;
-                                        lv.color += w * v.color;
-                                        lv.emission += w * v.emission;
-                                        lv.radiance += w * v.radiance;
-                                    } else {
-                                        const LatticeValue& v = block->iso[bIndex];
-                                        lv.opacity += w * v.opacity;
-                                        lv.color += w * v.color;
-                                        lv.emission += w * v.emission;
-                                        lv.radiance += w * v.radiance;
-                                    }
-                                }
-                            return lv;
-                        };
-                        for (uint32_t f = 0; f < svo::kFaces; ++f) {
-                            const int axis = int(f / 2);
-                            const bool positive = f & 1;
-                            if (childDirectional || !positive)  // faces 2a, 2a + 1: −, then +
-                                for (int along = 0; along < 3; ++along)
-                                    layers[along] = layerValue(f, axis, along);
-                            DirectionalValue out;
-                            float transmittance = 1.0f;
-                            for (int layer = 0; layer < 3; ++layer) {
-                                const int along = positive ? layer : 2 - layer;  // front to back
-                                const DirectionalValue& lv = layers[along];
-                                const float t = kLayerThickness[along];
-                                const float a = std::min(lv.opacity, 1.0f);
-                                // The thicknesses are ½ and 1: (1 − a)^½ is a square root (a tenth of
-                                // a full filter's time went to powf).
-                                static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[2] == 0.5f);
-                                const float corrected = t == 1.0f ? a : 1.0f - std::sqrt(1.0f - a);
-                                // Colour scales with the corrected opacity; where there is none,
-                                // with the thickness (the limit of α'/α as α → 0).
-                                const float scale = a > 1e-8f ? corrected / a : t;
-                                out.color += transmittance * scale * lv.color;
-                                out.emission += transmittance * scale * lv.emission;
-                                out.radiance += transmittance * scale * lv.radiance;
-                                out.opacity += transmittance * corrected;
-                                transmittance *= 1.0f - corrected;
-                            }
-                            const size_t ds = svo::directionalIndex(node.brick, f, offset);
-                            o.directional.radiance[ds] = out.radiance;
-                            if (!lightOnly) {
-                                o.directional.opacity[ds] = out.opacity;
-                                o.directional.color[ds] = out.color;
-                                o.directional.emission[ds] = out.emission;
-                            }
-                        }
-                    }
+            filter(o, node.brick, *block);
         }
     });
 }

@@ -1,6 +1,7 @@
 #include "vct/inject/inject.h"
 
 #include <algorithm>
+#include <bit>
 
 #include <tbb/parallel_for.h>
 
@@ -21,21 +22,74 @@ uint32_t lookupCell(const Voxelization& voxels, ivec3 c) {
     return (it != voxels.cells.end() && it->morton == key) ? uint32_t(it - voxels.cells.begin()) : UINT32_MAX;
 }
 
+// The containing cell of p, or, within `slack` of a face, the cell across it.
+template <typename Lookup>
+uint32_t findCellWith(vec3 p, float slack, Lookup&& lookup) {
+    const ivec3 c(glm::floor(p));
+    uint32_t found = lookup(c);
+    if (found != UINT32_MAX) return found;
+    // On (or within rounding of) a cell face, the surface may belong to the cell across it.
+    const vec3 f = p - vec3(c);
+    for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
+        ivec3 d(0);
+        if (f[a] < slack)
+            d[a] = -1;
+        else if (f[a] > 1.0f - slack)
+            d[a] = 1;
+        if (d[a] != 0) found = lookup(c + d);
+    }
+    return found;
+}
+
+// findCell for millions of photons: the Morton-sorted cells bucketed by their top key bits (about
+// one bucket per 4 cells), so that a lookup is a table read and a short search instead of a
+// binary search over all cells — each of its ~21 steps a cache miss at R = 512.
+class CellFinder {
+  public:
+    explicit CellFinder(const Voxelization& voxels) : voxels_(voxels) {
+        const int bits = 3 * std::bit_width(uint32_t(std::max(voxels.grid.resolution, 1) - 1));
+        const int bucketBits =
+                std::clamp(int(std::bit_width(voxels.cells.size() / 4 + 1)), 1, std::max(bits, 1));
+        shift_ = std::max(0, bits - bucketBits);
+        start_.assign((size_t(1) << bucketBits) + 1, 0);
+        for (const VoxelCell& c : voxels.cells) ++start_[size_t(c.morton >> shift_) + 1];
+        for (size_t b = 1; b < start_.size(); ++b) start_[b] += start_[b - 1];
+    }
+    uint32_t find(vec3 p, float slack = 1e-3f) const {
+        return findCellWith(p, slack, [&](ivec3 c) { return lookup(c); });
+    }
+
+  private:
+    uint32_t lookup(ivec3 c) const {
+        const int r = voxels_.grid.resolution;
+        if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= r || c.y >= r || c.z >= r) return UINT32_MAX;
+        const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
+        const size_t b = key >> shift_;
+        const auto first = voxels_.cells.begin() + start_[b], last = voxels_.cells.begin() + start_[b + 1];
+        const auto it = std::lower_bound(first, last, key,
+                                         [](const VoxelCell& cell, uint32_t k) { return cell.morton < k; });
+        return (it != last && it->morton == key) ? uint32_t(it - voxels_.cells.begin()) : UINT32_MAX;
+    }
+    const Voxelization& voxels_;
+    int shift_ = 0;
+    std::vector<uint32_t> start_;
+};
+
 // Where a photon along `ray` carrying `flux` lands: its splat into the voxel cell it hits, if any.
-void land(const RayScene& rays, const Voxelization& voxels, const Ray& ray, vec3 flux, vec3 toLight,
-          float footprint, std::vector<Splat>& out) {
+void land(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const Ray& ray, vec3 flux,
+          vec3 toLight, float footprint, std::vector<Splat>& out) {
     const Hit hit = rays.intersect(ray);
     if (!hit.valid()) return;
     const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, footprint);
-    const uint32_t cell = findCell(voxels, voxels.grid.voxelFromWorld(sp.position));
+    const uint32_t cell = cells.find(grid.voxelFromWorld(sp.position));
     if (cell != UINT32_MAX) out.push_back(Splat{cell, sp.albedo * flux * kInvPi, toLight});
 }
 
 // One light view: photons (i, j) of an n×n grid, each traced by `photon(i, j, rng, ray, flux)`
 // returning false for texels outside the light's support.
 template <typename PhotonFn>
-void traceView(const RayScene& rays, const Voxelization& voxels, int n, float footprint, uint64_t seed,
-               PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
+void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, int n, float footprint,
+               uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
     std::vector<std::vector<Splat>> rows(static_cast<size_t>(n));
     std::vector<uint64_t> traced(static_cast<size_t>(n), 0);
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
@@ -47,7 +101,7 @@ void traceView(const RayScene& rays, const Voxelization& voxels, int n, float fo
                 vec3 flux;
                 if (!photon(i, j, rng, ray, flux)) continue;
                 ++traced[size_t(j)];
-                land(rays, voxels, ray, flux, -glm::normalize(ray.dir), footprint, row);
+                land(rays, cells, grid, ray, flux, -glm::normalize(ray.dir), footprint, row);
             }
         }
     });
@@ -66,9 +120,10 @@ void traceView(const RayScene& rays, const Voxelization& voxels, int n, float fo
 // solid angle of its own texel, so the light's power is the same at any m.
 constexpr int kCoarse = 8;
 
-void tracePerspective(const RayScene& rays, const Voxelization& voxels, const Light& light, vec3 forward,
-                      vec3 right, vec3 up, float extent, int n, float spacing, float farthest, uint64_t seed,
-                      std::vector<Splat>& out, InjectionStats& stats) {
+void tracePerspective(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid,
+                      const Light& light, vec3 forward, vec3 right, vec3 up, float extent, int n,
+                      float spacing, float farthest, uint64_t seed, std::vector<Splat>& out,
+                      InjectionStats& stats) {
     const int nc = (n + kCoarse - 1) / kCoarse;
     const float coarseStep = 2.0f * extent / float(nc);
     auto rayAt = [&](float u, float v) {
@@ -123,7 +178,7 @@ void tracePerspective(const RayScene& rays, const Voxelization& voxels, const Li
                         // Solid angle of the texel: step² · cos³ / 1 at unit distance.
                         const vec3 flux =
                                 light.intensity * (falloff * step * step / (len2 * std::sqrt(len2)));
-                        land(rays, voxels, Ray{light.position, unit}, flux, -unit, spacing, row);
+                        land(rays, cells, grid, Ray{light.position, unit}, flux, -unit, spacing, row);
                     }
             }
         }
@@ -137,20 +192,7 @@ void tracePerspective(const RayScene& rays, const Voxelization& voxels, const Li
 }  // namespace
 
 uint32_t findCell(const Voxelization& voxels, vec3 p, float slack) {
-    const ivec3 c(glm::floor(p));
-    uint32_t found = lookupCell(voxels, c);
-    if (found != UINT32_MAX) return found;
-    // On (or within rounding of) a cell face, the surface may belong to the cell across it.
-    const vec3 f = p - vec3(c);
-    for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
-        ivec3 d(0);
-        if (f[a] < slack)
-            d[a] = -1;
-        else if (f[a] > 1.0f - slack)
-            d[a] = 1;
-        if (d[a] != 0) found = lookupCell(voxels, c + d);
-    }
-    return found;
+    return findCellWith(p, slack, [&](ivec3 c) { return lookupCell(voxels, c); });
 }
 
 bool sameLight(const Light& a, const Light& b) {
@@ -171,6 +213,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     InjectionStats stats;
     std::vector<std::vector<Splat>> perLight(scene.lights.size());
     const bool cached = cache && cache->splats.size() == scene.lights.size();
+    const CellFinder cells(voxels);
     uint64_t keptBytes = 0;
 
     for (size_t li = 0; li < scene.lights.size(); ++li) {
@@ -190,7 +233,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             const float step = 2.0f * radius / float(n);
             const vec3 flux = light.irradiance * step * step;
             traceView(
-                    rays, voxels, n, step, seed,
+                    rays, cells, g, n, step, seed,
                     [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
                         const float u = -radius + (float(i) + rng.next()) * step;
                         const float v = -radius + (float(j) + rng.next()) * step;
@@ -231,7 +274,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         for (size_t fi = 0; fi < faces.size(); ++fi) {
             const Face& face = faces[fi];
             const int n = std::clamp(int(std::ceil(2.0f * face.extent / angular)), 1, 4096);
-            tracePerspective(rays, voxels, light, face.forward, face.right, face.up, face.extent, n, s,
+            tracePerspective(rays, cells, g, light, face.forward, face.right, face.up, face.extent, n, s,
                              farthest, hashSeed(seed, fi), splats, stats);
         }
     }
