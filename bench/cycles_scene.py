@@ -1,53 +1,75 @@
 """Render a vct scene JSON (docs/scene-format.md) with Blender Cycles, for timing and image comparisons.
 
     blender -b --factory-startup --python bench/cycles_scene.py -- SCENE.json --out OUT.png \
-        [--spp N] [--bounces B] [--width W] [--height H] [--threads T] [--repeat K] [--json times.json]
+        [--spp N] [--bounces B] [--width W] [--height H] [--threads T] [--repeat K] [--seed S] \
+        [--linear-textures] [--json times.json]
 
---width/--height/--bounces default to the scene's `render` values (640x360, 1 bounce), --spp to 1.
-OUT ending in .exr is written linear (float, comparable with `vct render -o X.exr` by `vct compare`);
-.png is 8-bit sRGB with Blender's 'Standard' view transform, as vct writes PNGs (clamp, sRGB curve).
+--width/--height/--bounces default to the scene's `render` values (640x360, 1 bounce), --spp to 1,
+--threads to all cores. OUT ending in .exr is written linear (float; `vct compare OUT.exr REF.exr`
+against `vct render SCENE --mode reference -o REF.exr`); .png is 8-bit sRGB with Blender's
+'Standard' view transform, as vct writes PNGs (clamp, sRGB curve).
 --json writes {"import_s", "render_s": [...], "first_render_s", "warm_render_s", ...}: import_s is the
 scene build in Python (mesh import, materials, lights); each render_s entry is one bpy render call.
-The first call does everything Cycles does for a frame (scene sync, BVH build, texture upload,
-sampling); with --repeat K > 1 the scene is rendered K times with persistent data, and the later calls
-reuse the BVH and textures, so warm_render_s (their median) is the sampling cost, as `vct bench`
-times frames after an untimed setup. Only the last render is written to OUT. bench/cycles-compare.sh
-drives this script for the table "vct frame time vs Cycles samples per pixel".
+The first call does everything Cycles does for a frame (scene sync, BVH build, texture loading,
+sampling); with --repeat K > 1 the scene is rendered K times with persistent data, the later calls
+reuse the BVH and the textures, so warm_render_s (their median) is the sampling cost, as `vct bench`
+times frames after an untimed setup. Only the last render is written to OUT (persistent data does not
+change it). bench/cycles-compare.sh drives this script for its table. Glossy materials from glTF files
+need numpy in Blender's Python (Debian: apt-get install python3-numpy).
 
-How the vct scene maps onto Cycles (measured on Blender 3.4.1; see bench/cycles-compare.sh):
-- Coordinates: vct is +Y up, Blender +Z up; world point (x, y, z) becomes (x, -z, y), the axis
-  conversion the OBJ and glTF importers apply to files, so mesh transforms T*R*S are conjugated by it.
+How the vct scene maps onto Cycles (Blender 3.4.1; each point checked against `vct render --mode
+reference` on small test scenes):
+- Coordinates: vct is +Y up, Blender +Z up; the world point (x, y, z) becomes (x, -z, y), the axis
+  conversion the OBJ and glTF importers apply to files, so a mesh's T*R*S is conjugated by it.
+- Camera: position/target/up as given, sensor fit VERTICAL so that fov_y_deg is the vertical field
+  of view at any aspect; without a camera, vct's framing camera from the transformed vertices.
 - Bounces: vct's --bounces B counts the reflections after the first visible surface (B = 1: light ->
-  surface -> visible surface). Cycles' max_bounces counts the same thing (0 = direct light only), so
-  max_bounces = diffuse = glossy = transmission = B. Transparent (alpha-mask) bounces are separate in
-  Cycles and set to 64, since vct's rays pass alpha holes without a limit.
+  surface -> visible surface). Cycles' max_bounces counts the same (0 = direct light only), so
+  max_bounces = diffuse = glossy = transmission = B (max_bounces = B + 1 renders untextured Sponza
+  15% brighter than vct). Alpha-mask hits are Cycles' transparent bounces, counted apart, set to
+  64: vct's rays pass holes without a limit.
 - Material: vct's model is f = albedo/pi + ks*(n+2)/(2pi)*cos^n(alpha) (Lambert + normalized Phong
-  about the mirror direction, no Fresnel). It becomes Diffuse BSDF(albedo) + Glossy BSDF(GGX, colour
-  ks) through an Add shader (not Principled, whose Fresnel and diffuse/specular energy split differ).
+  about the mirror direction, no Fresnel). It becomes Diffuse BSDF(albedo) + Glossy BSDF(GGX) +
+  Emission through Add shaders (not Principled, whose Fresnel and diffuse/specular split differ).
   Roughness: vct's own glTF conversion (exponentFromRoughness, scene.h) is n = (1/a^2 - 1)/2 with
-  GGX a = roughness^2; inverted, roughness = (2n + 1)^(-1/4) (n = 200 -> 0.224, n = 10 -> 0.466,
-  n = 1 -> 0.760); a glTF roughness thus round-trips, clamped as vct clamps n to 1..10000.
-- MTL: Kd x map_Kd (sRGB), Ks, Ns, Ke x map_Ke, map_d alpha masks (cutoff 0.5; alpha channel if the
-  file has one, else its first channel), bump/map_bump/norm used as tangent-space normal maps only
-  when the image is bluish on average (as vct's loader decides); map_Ks and height maps are ignored,
-  as by vct. Materials missing from the MTL (or faces without one) are diffuse 0.8.
-- Lights (Cycles 3.4 measured with a diffuse plane): a Sun of strength S gives irradiance S W/m^2, so
-  strength = irradiance. A point light of power P W has radiant intensity P/(4 pi) W/sr, so
-  P = 4 pi * intensity; radius 0 (Blender's default 0.25 m soft size would blur the shadows). A spot
-  has the same intensity on its axis, but Cycles 3.4 multiplies it by cos(theta) inside the cone,
-  which a light node (strength 1/cos(theta)) undoes; spot_size = 2*outer_deg and
+  GGX a = roughness^2; inverted, roughness = (2n + 1)^(-1/4) (n = 200 -> 0.224, n = 10 -> 0.467,
+  n = 1 -> 0.760), so a glTF roughness round-trips, clamped as vct clamps n to 1..10000. The Phong
+  lobe reflects ks*cos(theta_o) in all (theta_o: view to normal), GGX about ks at any angle, so the
+  Glossy colour is ks*|cos theta_o| (see _phong_energy; without it a glossy floor seen at grazing
+  angles is 2-4x brighter in Cycles). Emission strength 1: radiance = colour, W/(m^2 sr), both sides.
+- MTL (read here, with tinyobjloader's defaults, not from the importer's Principled values):
+  Kd x map_Kd (sRGB), Ks, Ns, Ke x map_Ke, map_d masks (cutoff 0.5; the alpha channel if the file
+  has one, else the first channel), bump/map_bump/norm as tangent-space normal maps only when the
+  image is bluish on average (vct's test); map_Ks and height maps are ignored, as by vct. Unknown
+  material names and faces without one are diffuse 0.8.
+- Lights (measured: a diffuse plane under each light in Cycles): a Sun of strength S gives
+  irradiance S W/m^2, so strength = irradiance. A point light of power P W has radiant intensity
+  P/(4 pi) W/sr, so P = 4 pi * intensity, with radius 0 (Blender's 0.25 m default softens shadows).
+  A spot has the same intensity on its axis, but Cycles 3.4 also scales it by cos(theta) to the
+  axis, which a light node (strength 1/cos(theta)) undoes; spot_size = 2*outer_deg and
   spot_blend = (cos inner - cos outer)/(1 - cos outer) give vct's smoothstep exactly. Colours above 1
   go into the power (colour = value / max component).
-- Environment: uniform radiance -> Background colour (strength 1 = radiance in W/(m^2 sr)); a map ->
-  Environment Texture, rotated so that vct's layout (centre column -Z, 3/4 across +X) holds, x scale.
+- Environment: uniform radiance -> Background colour, strength 1 (radiance); a map -> Environment
+  Texture turned -90 deg about Blender's Z so that vct's layout (centre column -Z, 3/4 across +X)
+  holds, strength = scale.
 - Render: Cycles CPU, fixed seed, no denoising, no adaptive sampling, no path guiding, no light tree
-  (Blender >= 3.5; vct samples its few lights without one), no clamping, no glossy blur, light
+  (Blender >= 3.5: vct samples its few lights without one), no clamping, no glossy blur, light
   threshold 0, box pixel filter 1 px (vct jitters uniformly in the pixel), 'Standard' view transform,
   no dither.
-Limitations: animations are rendered at their first key (t >= 0 only); glTF materials are rebuilt from
-the importer's Principled BSDF inputs (base colour, metallic, roughness, emission, alpha, normal) and
-glTF lights are kept as Blender's importer converts them; OBJ vertex colours are not imported;
-textures are sampled bilinearly without mip-maps (vct's path tracer filters by ray footprint).
+Agreement (`vct compare` energy_ratio, Cycles over vct, small renders of 16-256 spp): a plane under
+point, spot, sun and an emitter 1.000; a glossy floor (ks 0.5, n 200) under sun and sky 1.003;
+environment maps 1.000; Sponza, sky only, untextured, B = 0: 1.000 (every third of the image within
+0.6%); untextured Sponza with sun, sky and the glossy floor, B = 1: 0.987 (vct against itself:
+0.996); the Damaged Helmet (glTF) 0.999; bench/sponza-glossy.json B = 0: 0.995, B = 1: 0.976
+(top/middle/bottom thirds 0.954/0.937/1.002; vct against itself with another seed: 1.002, thirds
+within 0.8%).
+Limitations: what remains on textured Sponza is texture filtering and normal maps: Cycles filters
+8-bit sRGB textures before decoding them, without mip-maps (--linear-textures decodes them first:
+0.979 at B = 1), and builds its normal-map tangents with MikkTSpace; the lobe shapes of GGX and Phong
+differ at grazing angles. Animations are rendered at their first key (t >= 0 only). glTF materials
+are rebuilt from the importer's Principled BSDF inputs (base colour, metallic, roughness, emission,
+alpha, normal); glTF lights are kept as Blender's importer converts them. OBJ vertex colours are not
+imported. The spot-light compensation was measured on 3.4.1; other versions need the check again.
 """
 import argparse
 import json

@@ -75,10 +75,10 @@ class CellFinder {
     std::vector<uint32_t> start_;
 };
 
-// Where a photon along `ray` carrying `flux` lands: its splat into the voxel cell it hits, if any.
-void land(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const Ray& ray, vec3 flux,
-          vec3 toLight, float footprint, std::vector<Splat>& out) {
-    const Hit hit = rays.intersect(ray);
+// Where a photon along `ray` carrying `flux` lands, given what the ray hit: its splat into the
+// voxel cell it hits, if any.
+void landHit(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const Ray& ray,
+             const Hit& hit, vec3 flux, vec3 toLight, float footprint, std::vector<Splat>& out) {
     if (!hit.valid()) return;
     const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, footprint);
     const uint32_t cell = cells.find(grid.voxelFromWorld(sp.position));
@@ -95,13 +95,21 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
     tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
         for (int j = r.begin(); j < r.end(); ++j) {
             auto& row = rows[size_t(j)];
-            for (int i = 0; i < n; ++i) {
-                Rng rng(hashSeed(seed, uint64_t(j), uint64_t(i)), 0x1a7);
-                Ray ray;
-                vec3 flux;
-                if (!photon(i, j, rng, ray, flux)) continue;
-                ++traced[size_t(j)];
-                land(rays, cells, grid, ray, flux, -glm::normalize(ray.dir), footprint, row);
+            // 8 neighbouring photons of a row as one ray packet (parallel rays side by side).
+            for (int i0 = 0; i0 < n; i0 += 8) {
+                Ray batch[8];
+                vec3 flux[8];
+                int count = 0;
+                for (int i = i0; i < std::min(n, i0 + 8); ++i) {
+                    Rng rng(hashSeed(seed, uint64_t(j), uint64_t(i)), 0x1a7);
+                    if (photon(i, j, rng, batch[count], flux[count])) ++count;
+                }
+                traced[size_t(j)] += uint64_t(count);
+                Hit hits[8];
+                rays.intersect8(batch, count, hits);
+                for (int k = 0; k < count; ++k)
+                    landHit(rays, cells, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir),
+                            footprint, row);
             }
         }
     });
@@ -159,6 +167,17 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                 const int m = std::clamp(int(std::ceil(float(kCoarse) * d / std::max(farthest, 1e-6f))), 1,
                                          kCoarse);
                 const float step = coarseStep / float(m);
+                // The texel's photons in packets of 8 rays (they leave one point side by side).
+                Ray batch[8];
+                vec3 flux[8];
+                int count = 0;
+                auto flush = [&] {
+                    Hit hits[8];
+                    rays.intersect8(batch, count, hits);
+                    for (int k = 0; k < count; ++k)
+                        landHit(rays, cells, grid, batch[k], hits[k], flux[k], -batch[k].dir, spacing, row);
+                    count = 0;
+                };
                 for (int b = 0; b < m; ++b)
                     for (int a = 0; a < m; ++a) {
                         Rng rng(hashSeed(seed, uint64_t(cj) * uint64_t(nc) + uint64_t(ci),
@@ -176,10 +195,11 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                         }
                         ++traced[size_t(cj)];
                         // Solid angle of the texel: step² · cos³ / 1 at unit distance.
-                        const vec3 flux =
-                                light.intensity * (falloff * step * step / (len2 * std::sqrt(len2)));
-                        land(rays, cells, grid, Ray{light.position, unit}, flux, -unit, spacing, row);
+                        flux[count] = light.intensity * (falloff * step * step / (len2 * std::sqrt(len2)));
+                        batch[count++] = Ray{light.position, unit};
+                        if (count == 8) flush();
                     }
+                flush();
             }
         }
     });

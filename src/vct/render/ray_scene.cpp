@@ -1,8 +1,9 @@
 #include "vct/render/ray_scene.h"
 
 #include <embree3/rtcore.h>
-
 #include <fmt/format.h>
+
+#include "vct/core/check.h"
 
 namespace vct {
 
@@ -132,6 +133,44 @@ Hit RayScene::intersect(const Ray& ray) const {
     hit.u = rh.hit.u;
     hit.v = rh.hit.v;
     return hit;
+}
+
+void RayScene::intersect8(const Ray* rays, int count, Hit* hits) const {
+    VCT_CHECK(count >= 0 && count <= 8);
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    alignas(32) int valid[8];
+    alignas(32) RTCRayHit8 rh;
+    for (int i = 0; i < 8; ++i) {
+        valid[i] = i < count ? -1 : 0;
+        const Ray& ray = rays[i < count ? i : 0];
+        rh.ray.org_x[i] = ray.origin.x;
+        rh.ray.org_y[i] = ray.origin.y;
+        rh.ray.org_z[i] = ray.origin.z;
+        rh.ray.dir_x[i] = ray.dir.x;
+        rh.ray.dir_y[i] = ray.dir.y;
+        rh.ray.dir_z[i] = ray.dir.z;
+        rh.ray.tnear[i] = ray.tMin;
+        rh.ray.tfar[i] = ray.tMax;
+        rh.ray.time[i] = 0.0f;
+        rh.ray.mask[i] = 0xFFFFFFFFu;
+        rh.ray.id[i] = unsigned(i);
+        rh.ray.flags[i] = 0;
+        rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+        rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect8(valid, impl_->scene, &context, &rh);
+    for (int i = 0; i < count; ++i) {
+        Hit& hit = hits[i];
+        hit = Hit{};
+        if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+        hit.t = rh.ray.tfar[i];
+        hit.mesh = impl_->meshOfGeometry[rh.hit.geomID[i]];
+        hit.triangle = rh.hit.primID[i];
+        hit.u = rh.hit.u[i];
+        hit.v = rh.hit.v[i];
+    }
 }
 
 bool RayScene::occluded(const Ray& ray) const {

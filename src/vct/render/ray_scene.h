@@ -42,6 +42,9 @@ class RayScene {
     RayScene& operator=(const RayScene&) = delete;
 
     Hit intersect(const Ray& ray) const;
+    /// The same for up to 8 rays at once (count ≤ 8), as one Embree packet: rays that start near
+    /// each other and run nearly parallel (a light's view) share most of their traversal.
+    void intersect8(const Ray* rays, int count, Hit* hits) const;
     /// True if anything blocks the ray within (tMin, tMax).
     bool occluded(const Ray& ray) const;
 
