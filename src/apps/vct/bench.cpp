@@ -55,7 +55,6 @@ struct FrameTimes {
     StageTimes stages;
 };
 
-
 }  // namespace
 
 int runBench(const BenchArgs& args) {
@@ -75,6 +74,7 @@ int runBench(const BenchArgs& args) {
 
     StageTimes setup;
     std::vector<FrameTimes> frames;
+    uint64_t coneLookups = 0, gatheredSamples = 0;  // the last frame's (the same every frame)
     if (coneMode) {
         Result<CameraFrame> camera = makeCameraFrame(scene.camera, options.width, options.height);
         if (!camera) return fail(sceneName + ": " + camera.error().message);
@@ -101,6 +101,8 @@ int runBench(const BenchArgs& args) {
             if (k == 0 && f.stages.count("inject_emitters_sky"))
                 setup["inject_emitters_sky"] = f.stages["inject_emitters_sky"];
             if (k > 0) frames.push_back(std::move(f));
+            coneLookups = state->coneLookups;
+            gatheredSamples = state->gatheredSamples;
         }
     } else {
         for (int k = 0; k <= args.frames; ++k) {
@@ -146,9 +148,11 @@ int runBench(const BenchArgs& args) {
                   {"bounces", options.bounces},
                   {"scene", isBuiltInScene(ra.scene) ? std::string(kBuiltInSceneName) : ra.scene},
                   {"setup", setup}};
-        if (coneMode)
+        if (coneMode) {
             j["static_light"] = args.staticLight;
-        else
+            j["cone_lookups"] = coneLookups;
+            j["gathered_samples"] = gatheredSamples;
+        } else
             j["spp"] = options.spp > 0 ? options.spp : defaultSpp(options.mode);
         std::printf("%s\n", j.dump(2, ' ', false, json::error_handler_t::replace).c_str());
         return 0;
@@ -162,6 +166,10 @@ int runBench(const BenchArgs& args) {
     for (const auto& [stage, ms] : setup) std::printf("vct: setup  %-20s %10.1f ms\n", stage.c_str(), ms);
     for (const auto& [stage, ms] : stages.items())
         std::printf("vct: median %-20s %10.1f ms\n", stage.c_str(), ms.get<double>());
+    if (coneMode && gatheredSamples > 0)
+        std::printf("vct: gather: %llu surface samples, %.1f octree lookups each\n",
+                    static_cast<unsigned long long>(gatheredSamples),
+                    double(coneLookups) / double(gatheredSamples));
     std::printf("vct: median %-20s %10.1f ms (min %.1f, max %.1f)\n", "frame", frameMedian,
                 *std::min_element(frameMs.begin(), frameMs.end()),
                 *std::max_element(frameMs.begin(), frameMs.end()));

@@ -459,13 +459,22 @@ void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, uint32_t brick,
 
 }  // namespace
 
+namespace {
+bool anyEmission(const Voxelization& voxels) {
+    return std::any_of(voxels.cells.begin(), voxels.cells.end(),
+                       [](const VoxelCell& c) { return maxComponent(c.emission) > 0.0f; });
+}
+}  // namespace
+
 void writeLeafBricks(Octree& o, const Voxelization& voxels) {
+    o.emissive = anyEmission(voxels);
     forEachLeafBlock(o, voxels, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
         writeLeafGeometry(o.bricks, voxels, brick, block);
     });
 }
 
 void writeLeafBricks(Octree& o, const Voxelization& voxels, const std::vector<uint32_t>& leaves) {
+    o.emissive = o.emissive || anyEmission(voxels);
     forListedLeafBlocks(o, voxels, leaves,
                         [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
                             writeLeafGeometry(o.bricks, voxels, brick, block);

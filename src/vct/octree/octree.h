@@ -103,6 +103,9 @@ struct Octree {
     DirectionalPool directional;  // empty unless anisotropic
     bool anisotropic = false;
     bool shell = false;  // built with OctreeOptions::shell
+    // Some leaf brick was written with emission (writeLeafBricks; stays set after a partial
+    // write, so it may be true with none left): cones skip the emission arrays when false.
+    bool emissive = false;
     uint64_t fragments = 0;
 
     int levels() const { return leafLevel + 1; }

@@ -39,7 +39,7 @@ struct Corner {
     float weight[8];
 };
 
-Corner trilinear(vec3 p, vec3 nodeMin, float nodeSize) {
+inline Corner trilinear(vec3 p, vec3 nodeMin, float nodeSize) {
     const vec3 s = glm::clamp((p - nodeMin) * (2.0f / nodeSize), vec3(0.0f), vec3(2.0f));
     const ivec3 i0 = glm::min(ivec3(glm::floor(s)), ivec3(1));
     const vec3 f = s - vec3(i0);
@@ -141,7 +141,7 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
         out.opacity += w * b.opacity[s];
         out.normal += w * b.normal[s];
         if (!blend) {
-            out.emission += w * b.emission[s];
+            if (o.emissive) out.emission += w * b.emission[s];
             out.radiance += w * b.radiance[s];
         }
         out.lightDir += w * b.lightDir[s];
@@ -156,7 +156,7 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
             const size_t s = svo::directionalIndex(brick, blend->face[axis], c.offset[k]);
             const float w = c.weight[k] * blend->d2[axis];
             out.opacity += w * d.opacity[s];
-            out.emission += w * d.emission[s];
+            if (o.emissive) out.emission += w * d.emission[s];
             out.radiance += w * d.radiance[s];
         }
     }
@@ -226,7 +226,7 @@ VCT_AVX2 ConeSample coneBrickAvx2(const Octree& o, uint32_t brick, const Corner&
     out.normal = fold(rowSum(b.normal.data(), base, r, one, zero));
     out.lightDir = fold(rowSum(b.lightDir.data(), base, r, one, zero));
     if (!blend) {
-        out.emission = fold(rowSum(b.emission.data(), base, r, one, zero));
+        if (o.emissive) out.emission = fold(rowSum(b.emission.data(), base, r, one, zero));
         out.radiance = fold(rowSum(b.radiance.data(), base, r, one, zero));
         return out;
     }
@@ -239,7 +239,7 @@ VCT_AVX2 ConeSample coneBrickAvx2(const Octree& o, uint32_t brick, const Corner&
         const size_t faceBase = svo::directionalIndex(brick, blend->face[axis], 0);
         const __m256 scale = _mm256_set1_ps(w);
         out.opacity += rowSum1(d.opacity.data(), faceBase, r, w);
-        emission = rowSum(d.emission.data(), faceBase, r, scale, emission);
+        if (o.emissive) emission = rowSum(d.emission.data(), faceBase, r, scale, emission);
         radiance = rowSum(d.radiance.data(), faceBase, r, scale, radiance);
     }
     out.emission = fold(emission);

@@ -37,10 +37,12 @@ struct ConeSample {
 /// descent that re-uses the previous sample's path"): it keeps the node path of its last lookup
 /// and starts the next descent at the deepest node both positions share — a cone's successive
 /// samples, and the two levels of a quadrilinear sample, share most of it. It reads only what a
-/// cone composites (no colour; on anisotropic inner levels, no isotropic radiance or emission).
-/// The scalar path gives sampleOctree's fields bit for bit; the AVX2 path reads each pair of
-/// corners of a brick row with one load and sums in another order (equal within float rounding:
-/// tests/octree/sample_test.cpp). One per thread and cone: it is a small cache, not thread-safe.
+/// cone composites (no colour; on anisotropic inner levels, no isotropic radiance or emission; no
+/// emission at all in an octree without emitters, Octree::emissive).
+/// The scalar path takes sampleOctree's sums in its order (equal up to the compiler's choice of
+/// FMA contractions, an ulp); the AVX2 path reads each pair of corners of a brick row with one
+/// load and sums in another order (equal within float rounding: tests/octree/sample_test.cpp).
+/// One per thread and cone: it is a small cache, not thread-safe.
 class ConeSampler {
   public:
     explicit ConeSampler(const Octree& octree, SimdPath path = activeSimdPath());

@@ -35,6 +35,7 @@ struct GatherResult {
     vec3 radiance{0.0f};
     vec3 emissionAndSky{0.0f};
     float occlusion = 0.0f;
+    uint32_t lookups = 0;
 };
 
 // Cosine-weighted diffuse gather at voxel-space point p with normal n.
@@ -50,6 +51,7 @@ GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n
         const ConeResult r = traceCone(o, origin, d, tanHalf, co, &surface);
         g.radiance += cones.weights[k] * r.radiance;
         g.occlusion += cones.weights[k] * r.occlusion;
+        g.lookups += r.samples;
         if (sky)
             g.emissionAndSky += cones.weights[k] * (r.emission + (1.0f - r.opacity) * sky->environment(d));
     }
@@ -375,10 +377,12 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         // the full-resolution G-buffer's depth and normals (render/upsample.h).
         LowResGather low;
         const int scale = haveOctree ? std::max(1, options.cones.gatherScale) : 1;
+        std::atomic<uint64_t> lookups{0}, gathered{0};
         if (scale > 1) {
             low.resize(g.width, g.height, scale);
             tbb::parallel_for(
                     tbb::blocked_range<int>(0, low.height, 1), [&](const tbb::blocked_range<int>& r) {
+                        uint64_t localLookups = 0, localGathered = 0;
                         for (int Y = r.begin(); Y < r.end(); ++Y)
                             for (int X = 0; X < low.width; ++X) {
                                 const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
@@ -393,12 +397,17 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 low.position[i] = p;
                                 low.normal[i] = gs.surface.n;
                                 low.valid[i] = 1;
+                                localLookups += gr.lookups;
+                                ++localGathered;
                             }
+                        lookups += localLookups;
+                        gathered += localGathered;
                     });
         }
         std::atomic<int64_t> glossyNs{0};
         tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 8, 0, g.width, 8), [&](const auto& r) {
             int64_t localGlossy = 0;
+            uint64_t localLookups = 0, localGathered = 0;
             for (int y = r.rows().begin(); y < r.rows().end(); ++y)
                 for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
                     vec3 sum(0.0f);
@@ -421,10 +430,13 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 gr.occlusion = up.extra;
                             } else {
                                 gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
+                                ++localGathered;
                             }
                         } else if (diffuse) {
                             gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
+                            ++localGathered;
                         }
+                        localLookups += gr.lookups;
                         const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
                         if (options.aoOnly) {
                             sum += vec3(ao);
@@ -444,6 +456,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                             indirect += sp.specular * cr.radiance *
                                         (std::max(0.0f, glm::dot(sp.n, refl)) * (sp.exponent + 2.0f) /
                                          (sp.exponent + 1.0f));
+                            localLookups += cr.samples;
                             localGlossy +=
                                     std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - gt)
                                             .count();
@@ -453,7 +466,11 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                     image.at(x, y) += sum / float(g.samplesPerPixel);
                 }
             glossyNs += localGlossy;
+            lookups += localLookups;
+            gathered += localGathered;
         });
+        state.coneLookups = lookups.load();
+        state.gatheredSamples = gathered.load();
         const double total = msSince(t0);
         // Glossy time is summed over threads; report it as its share of the gather's wall time.
         const double glossyMs =

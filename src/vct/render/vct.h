@@ -77,6 +77,9 @@ struct VctState {
     // injected from.
     InjectionCache injectionCache;
     uint32_t refilteredNodes = 0;  // inner nodes the last frame re-filtered (all nodes: a full filter)
+    // The last frame's camera gather: octree lookups of its cones (diffuse and glossy; a
+    // quadrilinear lookup counts once) and the surface samples that gathered.
+    uint64_t coneLookups = 0, gatheredSamples = 0;
     bool dynamicGeometry = false;
     Voxelization staticVoxels;
     float reserveGrowth = 2.0f;            // dynamicReserve's growth; doubled when a reserve runs out
