@@ -48,23 +48,36 @@ GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int sampl
     g.samplesPerPixel = std::max(1, samplesPerPixel);
     g.samples.resize(size_t(g.width) * size_t(g.height) * size_t(g.samplesPerPixel));
     tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 16, 0, g.width, 16), [&](const auto& r) {
+        // Neighbouring samples of a row as 8-ray packets (primary rays are coherent).
+        Ray batch[8];
+        GSample* out[8];
+        int count = 0;
+        auto flush = [&] {
+            Hit hits[8];
+            rays.intersect8(batch, count, hits);
+            for (int k = 0; k < count; ++k) {
+                GSample& gs = *out[k];
+                gs.viewDir = batch[k].dir;
+                if (!hits[k].valid()) {
+                    gs.depth = std::numeric_limits<float>::infinity();
+                    continue;
+                }
+                gs.hit = true;
+                gs.depth = hits[k].t;
+                gs.surface = makeSurfacePoint(rays, hits[k], batch[k].dir, hits[k].t * camera.pixelSpread);
+            }
+            count = 0;
+        };
         for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
             for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
                 for (int s = 0; s < g.samplesPerPixel; ++s) {
                     const vec2 p = pixelSamplePosition(x, y, s, g.samplesPerPixel, seed);
-                    const Ray ray = camera.ray(p.x, p.y);
-                    GSample& gs = g.at(x, y, s);
-                    gs.viewDir = ray.dir;
-                    const Hit hit = rays.intersect(ray);
-                    if (!hit.valid()) {
-                        gs.depth = std::numeric_limits<float>::infinity();
-                        continue;
-                    }
-                    gs.hit = true;
-                    gs.depth = hit.t;
-                    gs.surface = makeSurfacePoint(rays, hit, ray.dir, hit.t * camera.pixelSpread);
+                    batch[count] = camera.ray(p.x, p.y);
+                    out[count++] = &g.at(x, y, s);
+                    if (count == 8) flush();
                 }
             }
+            flush();
         }
     });
     return g;
