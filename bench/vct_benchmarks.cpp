@@ -227,6 +227,9 @@ void SecondBounce(benchmark::State& st) {
     f.state.options.bounces = 2;
     double cells = 0.0;
     for (auto _ : st) {
+        // A frame whose light holds still injects nothing and so gathers no bounce: forget it.
+        f.state.lastLight.clear();
+        f.state.injectionCache.clear();
         StageTimes times;
         Result<Image> image = renderVctFrame(f.state, *f.rays, *f.lights, f.g, &times);
         VCT_CHECK(image.ok());
@@ -245,7 +248,8 @@ void VctFrame(benchmark::State& st) {
     VCT_CHECK(camera.ok());
     double pixels = 0.0;
     for (auto _ : st) {
-        f.state.lastLight.clear();
+        f.state.lastLight.clear();  // as vct bench: as if the light had moved
+        f.state.injectionCache.clear();
         const GBuffer g = renderGBuffer(*f.rays, *camera, 1, 1);
         Result<Image> image = renderVctFrame(f.state, *f.rays, *f.lights, g);
         VCT_CHECK(image.ok());

@@ -71,6 +71,7 @@ TEST(Cli, UsageErrorsExitWithOne) {
     EXPECT_EQ(runVct("").exitCode, 1);
     EXPECT_EQ(runVct("render --no-such-flag").exitCode, 1);
     EXPECT_EQ(runVct("render --mode nonsense").exitCode, 1);
+    EXPECT_EQ(runVct("render --sky-light sideways").exitCode, 1);
     EXPECT_EQ(runVct("--help").exitCode, 0);
     const auto v = runVct("--version");
     EXPECT_EQ(v.exitCode, 0);

@@ -106,6 +106,52 @@ TEST(VctFurnace, OpenPlaneUnderUniformSkySeesOnlyTheSky) {
             }
 }
 
+Image renderSky(const Scene& s, bool cones, int resolution) {
+    RenderOptions o;
+    o.mode = RenderMode::Vct;
+    o.width = s.render.width;
+    o.height = s.render.height;
+    o.spp = 256;
+    o.voxelResolution = resolution;
+    o.cones.skyFromCones = cones;
+    Result<Image> img = renderImage(s, o);
+    EXPECT_TRUE(img.ok()) << (img.ok() ? "" : img.error().message);
+    return img.ok() ? std::move(img).value() : Image(o.width, o.height);
+}
+
+// --sky-light cones: the sky's light on surfaces is what the diffuse cones see of it, (1 − α)·L_sky
+// per cone. (a) The open plane sees all of the sky: ρ·L_sky, the cosine-weighted cone set's weights
+// summing to 1 (measured 0.9999 of it at R = 32 and 64 iso and aniso; bound 2 %). (b) A black wall
+// 2 m from the viewed point, 10 m tall and 20 m wide, hides 39 % of the sky (the shadow rays: 256
+// per pixel, < 1 % noise). The cones see the wall's voxels blurred over their footprint and hide
+// more: measured cones/rays 0.865 at R = 32 (the wall 3 cells away), 0.924 at R = 64 (6 cells);
+// bounds 15 %, and closer at the finer resolution.
+TEST(VctFurnace, SkyThroughTheConesMatchesTheSampledSky) {
+    constexpr float kSky = 0.3f, kRhoPlane = 0.5f;
+    Scene open = test::makeLitPlane(kRhoPlane, 10.0f);
+    open.lights.clear();
+    open.environment.radiance = vec3(kSky);
+    Scene walled = open;
+    walled.materials.push_back(Material{.name = "black", .albedo = vec3(0.0f)});
+    test::addQuad(walled, vec3(2, 0, -10), vec3(2, 10, -10), vec3(2, 10, 10), vec3(2, 0, 10), 1);
+    float ratio[2] = {};
+    for (const int r : {32, 64}) {
+        const float openCones = meanPixel(renderSky(open, true, r)).x;
+        EXPECT_NEAR(openCones, kRhoPlane * kSky, 0.02f * kRhoPlane * kSky) << "R " << r;
+        const float rays = meanPixel(renderSky(walled, false, r)).x;
+        const float cones = meanPixel(renderSky(walled, true, r)).x;
+        std::printf(
+                "[measured] sky through the cones, R=%d: open plane %.4f of rho*L; behind a wall %.4f "
+                "(rays %.4f of rho*L), cones/rays %.3f\n",
+                r, double(openCones / (kRhoPlane * kSky)), double(cones / (kRhoPlane * kSky)),
+                double(rays / (kRhoPlane * kSky)), double(cones / rays));
+        EXPECT_LT(rays, 0.9f * kRhoPlane * kSky);  // the wall does hide a part of the sky
+        EXPECT_NEAR(cones / rays, 1.0f, 0.15f) << "R " << r;
+        ratio[r == 64] = cones / rays;
+    }
+    EXPECT_GT(ratio[1], ratio[0]);
+}
+
 TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
     // Edge 4 m: see DirectLightInASmallBoxIsNotSelfShadowed for why not 2 m.
     const Scene s = makeFurnaceBox(kRho, vec3(1.0f), 4.0f);

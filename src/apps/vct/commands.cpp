@@ -31,7 +31,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-
 std::string lowerExtension(const std::string& path) {
     std::string ext = fs::path(path).extension().string();
     for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
@@ -199,6 +198,7 @@ int prepareRender(const RenderArgs& args, Scene& scene, RenderOptions& options) 
     options.cones.maxDistance = args.maxDistance.value_or(options.cones.maxDistance);
     options.cones.aoStrength = args.aoStrength.value_or(options.cones.aoStrength);
     options.cones.gatherScale = args.gatherScale.value_or(options.cones.gatherScale);
+    if (args.skyLight) options.cones.skyFromCones = *args.skyLight == "cones";
     if (args.anisotropic) options.cones.anisotropic = *args.anisotropic == 1;
     options.voxelResolution = rs.voxelResolution;
     options.level = args.level.value_or(-1);  // -1: the leaf level

@@ -43,10 +43,14 @@ vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, con
     return sum;
 }
 
-vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo,
-                    Rng& rng) {
-    vec3 sum = directFromDeltaLights(rays, lights, sp, wo);
-    if (!lights.hasEmitters() && !lights.hasEnvironment()) return sum;
+namespace {
+
+// The sampled part of estimateDirect: emitters and (with `environment`) the sky.
+vec3 estimateSampled(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo,
+                     Rng& rng, bool environment) {
+    vec3 sum(0.0f);
+    const bool sky = environment && lights.hasEnvironment();
+    if (!lights.hasEmitters() && !sky) return sum;
 
     auto addLightSample = [&](const LightSample& ls, bool isEnvironment) {
         const float cosN = glm::dot(ls.wi, sp.n);
@@ -59,7 +63,7 @@ vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const Surf
         sum += f * ls.radiance * (cosN * w / ls.pdf);
     };
     if (lights.hasEmitters()) addLightSample(lights.sampleEmitter(sp.position, rng), false);
-    if (lights.hasEnvironment()) addLightSample(lights.sampleEnvironment(sp.n, rng), true);
+    if (sky) addLightSample(lights.sampleEnvironment(sp.n, rng), true);
 
     // One BSDF sample, weighted against whichever strategy could have produced its direction.
     const BsdfSample bs = sampleBsdf(sp, wo, rng);
@@ -68,7 +72,7 @@ vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const Surf
     const Ray ray{offsetRayOrigin(sp.position, sp.ng, bs.wi), bs.wi};
     const Hit hit = rays.intersect(ray);
     if (!hit.valid()) {
-        if (!lights.hasEnvironment()) return sum;
+        if (!sky) return sum;
         const float w = powerHeuristic(bs.pdf, lights.pdfEnvironment(sp.n, bs.wi));
         sum += bs.f * lights.environment(bs.wi) * (cosN * w / bs.pdf);
         return sum;
@@ -86,11 +90,18 @@ vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const Surf
     return sum;
 }
 
+}  // namespace
+
+vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo,
+                    Rng& rng) {
+    return directFromDeltaLights(rays, lights, sp, wo) + estimateSampled(rays, lights, sp, wo, rng, true);
+}
+
 Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffer& g, int lightSamples,
-                  uint64_t seed) {
+                  uint64_t seed, bool environment) {
     Image img(g.width, g.height);
     const int perSample = std::max(1, lightSamples / g.samplesPerPixel);
-    const bool sampled = lights.hasEmitters() || lights.hasEnvironment();
+    const bool sampled = lights.hasEmitters() || (environment && lights.hasEnvironment());
     tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 16, 0, g.width, 16), [&](const auto& r) {
         for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
             for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
@@ -102,14 +113,13 @@ Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffe
                         continue;
                     }
                     const vec3 wo = -gs.viewDir;
-                    vec3 l = gs.surface.emission;
-                    if (!sampled) {
-                        l += directFromDeltaLights(rays, lights, gs.surface, wo);
-                    } else {
+                    // Delta lights are exact: once per sample, not once per light sample.
+                    vec3 l = gs.surface.emission + directFromDeltaLights(rays, lights, gs.surface, wo);
+                    if (sampled) {
                         Rng rng(hashSeed(seed, uint64_t(y) << 32 | uint32_t(x), uint64_t(s)), 0x5eed);
                         vec3 acc(0.0f);
                         for (int k = 0; k < perSample; ++k)
-                            acc += estimateDirect(rays, lights, gs.surface, wo, rng);
+                            acc += estimateSampled(rays, lights, gs.surface, wo, rng, environment);
                         l += acc / float(perSample);
                     }
                     sum += l;

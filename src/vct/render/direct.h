@@ -20,8 +20,10 @@ vec3 estimateDirect(const RayScene& rays, const LightSampler& lights, const Surf
 vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp, vec3 wo);
 
 /// The direct-light pass over a G-buffer: emission seen + direct light, averaged over each pixel's
-/// samples; `lightSamples` per pixel for emitters and sky (delta lights are exact).
+/// samples; `lightSamples` per pixel for emitters and sky (delta lights are exact, one shadow ray
+/// per G-buffer sample). Without `environment` the sky's light on surfaces is left out (the cone
+/// tracer's --sky-light cones gathers it; the sky seen directly stays).
 Image shadeDirect(const RayScene& rays, const LightSampler& lights, const GBuffer& g, int lightSamples,
-                  uint64_t seed);
+                  uint64_t seed, bool environment = true);
 
 }  // namespace vct

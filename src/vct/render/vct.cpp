@@ -35,6 +35,7 @@ struct GatherResult {
     vec3 radiance{0.0f};
     vec3 emissionAndSky{0.0f};
     float occlusion = 0.0f;
+    vec3 sky{0.0f};  // the sky seen through the cones (with `sky`)
     uint32_t lookups = 0;
 };
 
@@ -52,8 +53,11 @@ GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n
         g.radiance += cones.weights[k] * r.radiance;
         g.occlusion += cones.weights[k] * r.occlusion;
         g.lookups += r.samples;
-        if (sky)
-            g.emissionAndSky += cones.weights[k] * (r.emission + (1.0f - r.opacity) * sky->environment(d));
+        if (sky) {
+            const vec3 seen = cones.weights[k] * (1.0f - r.opacity) * sky->environment(d);
+            g.sky += seen;
+            g.emissionAndSky += cones.weights[k] * r.emission + seen;
+        }
     }
     return g;
 }
@@ -366,9 +370,13 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
     filterGeometry();  // AO, or no light to inject
 
     Image image(g.width, g.height);
+    // The sky's light on surfaces through the cones (ConeSettings::skyFromCones) needs the gather.
+    const bool skyFromCones = options.cones.skyFromCones && haveOctree && !options.aoOnly &&
+                              options.bounces >= 1 && lights.hasEnvironment();
+    const LightSampler* coneSky = skyFromCones ? &lights : nullptr;
     if (!options.aoOnly) {
         t0 = Clock::now();
-        image = shadeDirect(rays, lights, g, options.lightSamples, options.seed);
+        image = shadeDirect(rays, lights, g, options.lightSamples, options.seed, !skyFromCones);
         times["direct"] = msSince(t0);
     }
     if (options.aoOnly || options.bounces >= 1) {
@@ -391,8 +399,8 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 const size_t i = size_t(Y) * size_t(low.width) + size_t(X);
                                 const vec3 p = state.grid.voxelFromWorld(gs.surface.position);
                                 const GatherResult gr =
-                                        gatherDiffuse(octree, cones, p, gs.surface.n, tanHalf, co, nullptr);
-                                low.value[i] = gr.radiance;
+                                        gatherDiffuse(octree, cones, p, gs.surface.n, tanHalf, co, coneSky);
+                                low.value[i] = gr.radiance + gr.sky;
                                 low.extra[i] = gr.occlusion;
                                 low.position[i] = p;
                                 low.normal[i] = gs.surface.n;
@@ -429,11 +437,13 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 gr.radiance = up.value;
                                 gr.occlusion = up.extra;
                             } else {
-                                gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
+                                gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, coneSky);
+                                gr.radiance += gr.sky;
                                 ++localGathered;
                             }
                         } else if (diffuse) {
-                            gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, nullptr);
+                            gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, coneSky);
+                            gr.radiance += gr.sky;
                             ++localGathered;
                         }
                         localLookups += gr.lookups;
@@ -453,7 +463,10 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                     traceCone(octree, p + sp.n * kConeOriginOffset, refl,
                                               glossyConeTanHalf(sp.exponent), glossyOptions, &surface);
                             // Normalized Phong: ∫ f cos dω over the lobe ≈ cos θ_r·(n+2)/(n+1).
-                            indirect += sp.specular * cr.radiance *
+                            const vec3 seen =
+                                    coneSky ? cr.radiance + (1.0f - cr.opacity) * coneSky->environment(refl)
+                                            : cr.radiance;
+                            indirect += sp.specular * seen *
                                         (std::max(0.0f, glm::dot(sp.n, refl)) * (sp.exponent + 2.0f) /
                                          (sp.exponent + 1.0f));
                             localLookups += cr.samples;

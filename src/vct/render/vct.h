@@ -86,7 +86,7 @@ struct VctState {
     std::vector<uint8_t> geometryChanged;  // the last update's flags, to be filtered (empty: none)
     DynamicUpdateStats lastUpdate;
     Voxelization spareVoxels;  // last frame's merged cells: the next merge's buffer
-    uint32_t rebuilds = 0;  // full rebuilds after the first frame (a reserve ran out)
+    uint32_t rebuilds = 0;     // full rebuilds after the first frame (a reserve ran out)
 };
 
 /// Voxelize → octree build → leaf bricks → filter (the geometry). A scene with no surface in the

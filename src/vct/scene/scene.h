@@ -126,6 +126,10 @@ struct ConeSettings {
     bool anisotropic = true;    // 6 directional values on the inner octree levels
     float aoStrength = 0.0f;    // 0..1: darken the indirect diffuse light by the cones' AO
     int gatherScale = 1;        // 1, 2, 4: the diffuse cones at 1/scale of the resolution, upsampled
+    // The sky's light on surfaces from the cones' unoccluded part (1 − opacity) × sky, as the
+    // diffuse and glossy cones already see it, instead of sampled with shadow rays by the direct
+    // pass (16 rays per pixel: most of a sky-lit frame's time).
+    bool skyFromCones = false;
 };
 
 struct RenderSettings {
