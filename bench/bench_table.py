@@ -13,6 +13,7 @@ with a message.
 """
 import argparse
 import json
+import os
 import sys
 
 # Stages in pipeline order; others follow alphabetically.
@@ -75,9 +76,16 @@ def plot(runs, stages, path):
         print(f"bench_table: matplotlib is not installed: {path} not written", file=sys.stderr)
         return False
     # One bar per file, its stages stacked ("total" is the only stage of direct / reference).
-    labels = [f"{i + 1}: {r['mode']} {r['width']}×{r['height']}" +
-              ("" if r.get("voxel_res") is None else f" R={r['voxel_res']} {light(r)} light")
-              for i, r in enumerate(runs)]
+    def label(i, r):
+        text = f"{i + 1}: {os.path.basename(str(r.get('scene', '')))} {r['mode']} {r['width']}×{r['height']}"
+        if r.get("voxel_res") is not None:
+            text += f" R={r['voxel_res']} {light(r)} light"
+        if r.get("gather_scale", 1) != 1:
+            text += f" gather 1/{r['gather_scale']}"
+        if r.get("sky_light") == "cones":
+            text += " sky by cones"
+        return text
+    labels = [label(i, r) for i, r in enumerate(runs)]
     fig, ax = plt.subplots(figsize=(8, 1.0 + 0.6 * len(runs)))
     left = [0.0] * len(runs)
     for s in stages:

@@ -35,7 +35,11 @@ done
 for side in old new; do
   dir=$old; [[ $side == new ]] && dir=$new
   if [[ -x "$dir/bench/vct_benchmarks" ]]; then
-    "$dir/bench/vct_benchmarks" --benchmark_format=json >"$out/gbench.$side.json" 2>/dev/null || true
+    # Before 2026-12-12's fix, SecondBounce did not forget the light between iterations: no bounce
+    # was gathered, its manual time was ~0 and it ran for many minutes. Leave it to the new build.
+    filter=.; [[ $side == old ]] && filter=-SecondBounce
+    "$dir/bench/vct_benchmarks" --benchmark_format=json --benchmark_filter="$filter" >"$out/gbench.$side.json" \
+      2>/dev/null || true
   fi
 done
 

@@ -205,17 +205,27 @@ TEST(Cli, BenchPrintsMedianStageTimesAsJson) {
         EXPECT_FALSE(j["stages"].contains(stage)) << stage;
     }
     EXPECT_FALSE(j["static_light"].get<bool>());
+    EXPECT_EQ(j["gather_scale"].get<int>(), 1);
+    EXPECT_EQ(j["sky_light"].get<std::string>(), "rays");
+    // The gather's octree lookups: every gathered surface sample (at most the 32×32 pixels) costs
+    // at least one lookup per cone.
+    const auto samples = j["gathered_samples"].get<uint64_t>();
+    EXPECT_GT(samples, 0u);
+    EXPECT_LE(samples, 32u * 32u);
+    EXPECT_GE(j["cone_lookups"].get<uint64_t>(), 6u * samples);
 
     // The built-in scene by name, a second bounce.
-    const auto b = runVct("bench cornell --width 16 --height 16 --voxel-res 16 --bounces 2 --frames 1 --json");
+    const auto b =
+            runVct("bench cornell --width 16 --height 16 --voxel-res 16 --bounces 2 --frames 1 --json");
     ASSERT_EQ(b.exitCode, 0) << b.err;
     const auto jb = nlohmann::json::parse(b.out);
     expectBenchJson(jb, "vct", 1);
     EXPECT_TRUE(jb["stages"].contains("bounce"));
     // The light kept between frames: a frame whose lights and geometry hold still (a moving
     // camera) re-uses the octree's light, no injection.
-    const auto s = runVct("bench cornell --width 16 --height 16 --voxel-res 16 --bounces 2 --frames 1 "
-                          "--static-light --json");
+    const auto s =
+            runVct("bench cornell --width 16 --height 16 --voxel-res 16 --bounces 2 --frames 1 "
+                   "--static-light --json");
     ASSERT_EQ(s.exitCode, 0) << s.err;
     const auto js = nlohmann::json::parse(s.out);
     expectBenchJson(js, "vct", 1);

@@ -150,6 +150,8 @@ int runBench(const BenchArgs& args) {
                   {"setup", setup}};
         if (coneMode) {
             j["static_light"] = args.staticLight;
+            j["gather_scale"] = options.cones.gatherScale;
+            j["sky_light"] = options.cones.skyFromCones ? "cones" : "rays";
             j["cone_lookups"] = coneLookups;
             j["gathered_samples"] = gatheredSamples;
         } else
