@@ -86,7 +86,7 @@ def plot(runs, stages, path):
             text += " sky by cones"
         return text
     labels = [label(i, r) for i, r in enumerate(runs)]
-    fig, ax = plt.subplots(figsize=(8, 1.0 + 0.6 * len(runs)))
+    fig, ax = plt.subplots(figsize=(10, 1.6 + 0.6 * len(runs)))
     left = [0.0] * len(runs)
     for s in stages:
         widths = [r["stages"].get(s, 0.0) for r in runs]
@@ -94,7 +94,8 @@ def plot(runs, stages, path):
         left = [a + b for a, b in zip(left, widths)]
     ax.set_xlabel("median ms per frame")
     ax.invert_yaxis()
-    ax.legend(fontsize="small", ncol=3, loc="lower right")
+    ax.legend(fontsize="small", ncol=min(4, len(stages)), loc="upper center", bbox_to_anchor=(0.5, -0.12 - 0.3 / len(runs)),
+              frameon=False)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     return True

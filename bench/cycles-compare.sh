@@ -11,7 +11,8 @@
 # Sponza scene of ../shared/scenes); skips with exit 0 without either.
 # Usage: bench/cycles-compare.sh [path/to/vct] [scene.json]
 #   (default build/dev/src/apps/vct, bench/sponza-glossy.json at 1280x720, R = 512, 1 bounce;
-#   WIDTH, HEIGHT, RES, BOUNCES, SPPS="1 4", REPEAT=3 override the settings)
+#   WIDTH, HEIGHT, RES, BOUNCES, SPPS="1 4", REPEAT=3 override the settings; VCT_ARGS adds options
+#   to vct bench, e.g. VCT_ARGS="--sky-light cones")
 set -euo pipefail
 cd "$(dirname "$0")/.."
 vct=${1:-build/dev/src/apps/vct}
@@ -21,6 +22,7 @@ height=${HEIGHT:-720}
 res=${RES:-512}
 bounces=${BOUNCES:-1}
 spps=${SPPS:-1 4}
+read -r -a vctArgs <<<"${VCT_ARGS:-}"
 repeat=${REPEAT:-3}
 
 if ! command -v blender >/dev/null 2>&1; then
@@ -53,7 +55,7 @@ out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 
 "$vct" bench "$scene" --width "$width" --height "$height" --voxel-res "$res" --bounces "$bounces" \
-  --frames 3 --json >"$out/vct.json" 2>"$out/vct.log" || { cat "$out/vct.log" >&2; exit 1; }
+  --frames 3 "${vctArgs[@]}" --json >"$out/vct.json" 2>"$out/vct.log" || { cat "$out/vct.log" >&2; exit 1; }
 for spp in $spps; do
   blender -b --factory-startup --python bench/cycles_scene.py -- "$scene" --out "$out/cycles_$spp.png" \
     --spp "$spp" --bounces "$bounces" --width "$width" --height "$height" --repeat "$repeat" \
@@ -75,7 +77,7 @@ print(f"scene: {scene}, {v['width']}x{v['height']}, {v['bounces']} bounce(s), {f
 print(f"{'renderer':28s} {'frame ms':>10s} {'ms/spp':>9s} {'x vct':>7s} {'first ms':>10s} {'setup ms':>10s} {'threads':>7s}")
 vf = v["frame_ms"]
 setup = sum(v["setup"].values())
-print(f"{'vct (R=' + str(v['voxel_res']) + ', cone tracing)':28s} {vf:10.1f} {'':>9s} {1.0:7.2f} {'':>10s} "
+print(f"{'vct (R=' + str(v['voxel_res']) + ', sky ' + v.get('sky_light', 'rays') + ')':28s} {vf:10.1f} {'':>9s} {1.0:7.2f} {'':>10s} "
       f"{setup:10.1f} {v['threads']:7d}")
 for s, c in cy.items():
     warm = c["warm_render_s"] if c["warm_render_s"] is not None else c["first_render_s"]
