@@ -96,11 +96,13 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
     return out;
 }
 
-VoxelSample lerp(const VoxelSample& a, const VoxelSample& b, float t) {
-    VoxelSample r;
+// Between two levels, for both sample kinds (ConeSample has no colour).
+template <typename Sample>
+Sample lerp(const Sample& a, const Sample& b, float t) {
+    Sample r;
     r.opacity = a.opacity + (b.opacity - a.opacity) * t;
     r.isoOpacity = a.isoOpacity + (b.isoOpacity - a.isoOpacity) * t;
-    r.color = glm::mix(a.color, b.color, t);
+    if constexpr (requires { r.color; }) r.color = glm::mix(a.color, b.color, t);
     r.normal = glm::mix(a.normal, b.normal, t);
     r.emission = glm::mix(a.emission, b.emission, t);
     r.radiance = glm::mix(a.radiance, b.radiance, t);
@@ -248,17 +250,6 @@ VCT_AVX2 ConeSample coneBrickAvx2(const Octree& o, uint32_t brick, const Corner&
 }
 #undef VCT_AVX2
 #endif
-
-ConeSample lerp(const ConeSample& a, const ConeSample& b, float t) {
-    ConeSample r;
-    r.opacity = a.opacity + (b.opacity - a.opacity) * t;
-    r.isoOpacity = a.isoOpacity + (b.isoOpacity - a.isoOpacity) * t;
-    r.normal = glm::mix(a.normal, b.normal, t);
-    r.emission = glm::mix(a.emission, b.emission, t);
-    r.radiance = glm::mix(a.radiance, b.radiance, t);
-    r.lightDir = glm::mix(a.lightDir, b.lightDir, t);
-    return r;
-}
 
 }  // namespace
 

@@ -137,6 +137,7 @@ Hit RayScene::intersect(const Ray& ray) const {
 
 void RayScene::intersect8(const Ray* rays, int count, Hit* hits) const {
     VCT_CHECK(count >= 0 && count <= 8);
+    if (count == 0) return;
     RTCIntersectContext context;
     rtcInitIntersectContext(&context);
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
