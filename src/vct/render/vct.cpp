@@ -388,11 +388,12 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         std::atomic<uint64_t> lookups{0}, gathered{0};
         if (scale > 1) {
             low.resize(g.width, g.height, scale);
+            // In 8×8 tiles, as the full-resolution gather: neighbouring samples' cones share bricks.
             tbb::parallel_for(
-                    tbb::blocked_range<int>(0, low.height, 1), [&](const tbb::blocked_range<int>& r) {
+                    tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8), [&](const auto& r) {
                         uint64_t localLookups = 0, localGathered = 0;
-                        for (int Y = r.begin(); Y < r.end(); ++Y)
-                            for (int X = 0; X < low.width; ++X) {
+                        for (int Y = r.rows().begin(); Y < r.rows().end(); ++Y)
+                            for (int X = r.cols().begin(); X < r.cols().end(); ++X) {
                                 const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
                                 const GSample& gs = g.at(px.x, px.y, 0);
                                 if (!gs.hit) continue;
