@@ -122,7 +122,9 @@ struct Octree {
     }
     size_t nodeBytes() const;
 
-    /// levelNeighborhood of every level, derived on first use and kept until forgetDerived().
+    /// levelNeighborhood of every level, derived on first use and kept until forgetDerived(). The
+    /// first use fills the cache: not from two threads at once (the passes call it before their
+    /// parallel loops).
     const std::vector<LevelNeighborhood>& neighborhoods() const;
     /// The leaves' cell runs in `voxels` (re-derived when called with another voxelization).
     const DerivedStructure& leafCells(const Voxelization& voxels) const;
