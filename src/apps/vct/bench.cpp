@@ -27,6 +27,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "vct/core/simd.h"
 #include "vct/render/camera.h"
 #include "vct/render/gbuffer.h"
 #include "vct/render/lights.h"
@@ -141,6 +142,7 @@ int runBench(const BenchArgs& args) {
                   {"stages", stages},
                   {"frames", args.frames},
                   {"threads", threads},
+                  {"simd", simdPathName(activeSimdPath())},
                   {"mode", ra.mode},
                   {"width", options.width},
                   {"height", options.height},
@@ -162,9 +164,9 @@ int runBench(const BenchArgs& args) {
     const std::string res = coneMode ? fmt::format(", R = {}", options.voxelResolution) : std::string();
     std::printf(
             "vct bench: %s, --mode %s, %dx%d%s, %d bounce(s), %d timed frame(s) after 1 warm-up, "
-            "%d threads\n",
+            "%d threads, %s kernels\n",
             sceneName.c_str(), ra.mode.c_str(), options.width, options.height, res.c_str(), options.bounces,
-            args.frames, threads);
+            args.frames, threads, simdPathName(activeSimdPath()));
     for (const auto& [stage, ms] : setup) std::printf("vct: setup  %-20s %10.1f ms\n", stage.c_str(), ms);
     for (const auto& [stage, ms] : stages.items())
         std::printf("vct: median %-20s %10.1f ms\n", stage.c_str(), ms.get<double>());

@@ -71,8 +71,8 @@ struct DynamicPart {
     std::vector<uint32_t> cells;     // Morton codes of the dynamic cells inserted
 };
 
-/// Per node of a level, its 27 same-level neighbours (levelNeighborhood); on huge pages (27 words
-/// per node: 114 MB for Crytek Sponza at R = 512).
+/// Per node of a level, its 27 same-level neighbours (levelNeighborhood); on huge pages (108 B per
+/// node: about 115 MB for Crytek Sponza at R = 512).
 using LevelNeighborhood = PoolVector<std::array<uint32_t, 27>>;
 
 /// What the passes that gather across node borders derive from the nodes alone (and, for the
