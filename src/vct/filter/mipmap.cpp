@@ -160,8 +160,6 @@ constexpr int kIsoForDir[kDirGroups] = {kIsoOpacityRadiance, kIsoColor, kIsoEmis
 // filter's time in store-to-load forwarding).
 template <bool kLightOnly, bool kChildDirectional>
 void filterNode(Octree& o, uint32_t brick, const Block& block) {
-    constexpr bool lightOnly = kLightOnly;
-    constexpr bool childDirectional = kChildDirectional;
     constexpr int isoGroups = kLightOnly ? kIsoLightGroups : kIsoGroups;
     constexpr int dirGroups = kLightOnly ? kDirLightGroups : kDirGroups;
     for (uint32_t kz = 0; kz < 3; ++kz)
@@ -181,7 +179,7 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                 const size_t s = svo::brickSampleIndex(brick, offset);
                 o.bricks.radiance[s] = yzw(acc[kIsoOpacityRadiance]);
                 o.bricks.lightDir[s] = xyz(acc[kIsoLightDir]);
-                if (!lightOnly) {
+                if constexpr (!kLightOnly) {
                     o.bricks.opacity[s] = acc[kIsoOpacityRadiance][0];
                     o.bricks.color[s] = xyz(acc[kIsoColor]);
                     o.bricks.normal[s] = xyz(acc[kIsoNormal]);
@@ -198,7 +196,7 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
         const int axis = int(f / 2);
         const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
         const bool positive = f & 1;
-        if (childDirectional || !positive)  // faces 2a, 2a + 1: −, then +
+        if (kChildDirectional || !positive)  // faces 2a, 2a + 1: −, then +
             for (int p = 0; p < 7; ++p)
                 for (int kv = 0; kv < 3; ++kv)
                     for (int ku = 0; ku < 3; ++ku) {
@@ -213,8 +211,8 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                                 const int bIndex = bi[0] + 7 * bi[1] + 49 * bi[2];
                                 const float w = kTent[du] * kTent[dv];
                                 for (int g = 0; g < dirGroups; ++g)
-                                    lv[g] += w * (childDirectional ? block.dir[f][g][bIndex]
-                                                                   : block.iso[kIsoForDir[g]][bIndex]);
+                                    lv[g] += w * (kChildDirectional ? block.dir[f][g][bIndex]
+                                                                    : block.iso[kIsoForDir[g]][bIndex]);
                             }
                     }
         for (int ka = 0; ka < 3; ++ka)
@@ -245,7 +243,7 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                     const size_t ds =
                             svo::directionalIndex(brick, f, svo::brickSampleOffset(k[0], k[1], k[2]));
                     o.directional.radiance[ds] = yzw(out[kDirOpacityRadiance]);
-                    if (!lightOnly) {
+                    if constexpr (!kLightOnly) {
                         o.directional.opacity[ds] = opacity;
                         o.directional.color[ds] = xyz(out[kDirColor]);
                         o.directional.emission[ds] = xyz(out[kDirEmission]);

@@ -13,37 +13,11 @@ namespace {
 
 using Splat = PhotonSplat;
 
-uint32_t lookupCell(const Voxelization& voxels, ivec3 c) {
-    const int r = voxels.grid.resolution;
-    if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= r || c.y >= r || c.z >= r) return UINT32_MAX;
-    const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
-    const auto it = std::lower_bound(voxels.cells.begin(), voxels.cells.end(), key,
-                                     [](const VoxelCell& cell, uint32_t k) { return cell.morton < k; });
-    return (it != voxels.cells.end() && it->morton == key) ? uint32_t(it - voxels.cells.begin()) : UINT32_MAX;
-}
-
-// The containing cell of p, or, within `slack` of a face, the cell across it.
-template <typename Lookup>
-uint32_t findCellWith(vec3 p, float slack, Lookup&& lookup) {
-    const ivec3 c(glm::floor(p));
-    uint32_t found = lookup(c);
-    if (found != UINT32_MAX) return found;
-    // On (or within rounding of) a cell face, the surface may belong to the cell across it.
-    const vec3 f = p - vec3(c);
-    for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
-        ivec3 d(0);
-        if (f[a] < slack)
-            d[a] = -1;
-        else if (f[a] > 1.0f - slack)
-            d[a] = 1;
-        if (d[a] != 0) found = lookup(c + d);
-    }
-    return found;
-}
-
-// findCell for millions of photons: the Morton-sorted cells bucketed by their top key bits (about
-// one bucket per 4 cells), so that a lookup is a table read and a short search instead of a
-// binary search over all cells — each of its ~21 steps a cache miss at R = 512.
+// Where photons land: the index in voxels.cells of the cell containing a voxel-space point, or
+// UINT32_MAX; a point within `slack` cells of a face also tries the cell across it (a hit on a cell
+// face may belong to either). The Morton-sorted cells are bucketed by their top key bits (about one
+// bucket per 4 cells), so that a lookup is a table read and a short search instead of a binary
+// search over all cells — each of its ~21 steps a cache miss at R = 512.
 class CellFinder {
   public:
     explicit CellFinder(const Voxelization& voxels) : voxels_(voxels) {
@@ -56,7 +30,18 @@ class CellFinder {
         for (size_t b = 1; b < start_.size(); ++b) start_[b] += start_[b - 1];
     }
     uint32_t find(vec3 p, float slack = 1e-3f) const {
-        return findCellWith(p, slack, [&](ivec3 c) { return lookup(c); });
+        const ivec3 c(glm::floor(p));
+        uint32_t found = lookup(c);
+        const vec3 f = p - vec3(c);
+        for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
+            ivec3 d(0);
+            if (f[a] < slack)
+                d[a] = -1;
+            else if (f[a] > 1.0f - slack)
+                d[a] = 1;
+            if (d[a] != 0) found = lookup(c + d);
+        }
+        return found;
     }
 
   private:
@@ -210,10 +195,6 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
 }
 
 }  // namespace
-
-uint32_t findCell(const Voxelization& voxels, vec3 p, float slack) {
-    return findCellWith(p, slack, [&](ivec3 c) { return lookupCell(voxels, c); });
-}
 
 bool sameLight(const Light& a, const Light& b) {
     return a.type == b.type && a.position == b.position && a.direction == b.direction &&

@@ -67,8 +67,4 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
 /// The same light (every field injection reads).
 bool sameLight(const Light& a, const Light& b);
 
-/// Index of the cell containing voxel-space point p in voxels.cells, or UINT32_MAX. Points within
-/// `slack` cells of a face also try the neighbour across it (a hit on a cell face).
-uint32_t findCell(const Voxelization& voxels, vec3 p, float slack = 1e-3f);
-
 }  // namespace vct

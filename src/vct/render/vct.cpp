@@ -386,32 +386,37 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         LowResGather low;
         const int scale = haveOctree ? std::max(1, options.cones.gatherScale) : 1;
         std::atomic<uint64_t> lookups{0}, gathered{0};
+        // A surface sample's diffuse gather; the sky it sees through the cones is its light too.
+        auto gatherAt = [&](vec3 p, vec3 n) {
+            GatherResult gr = gatherDiffuse(octree, cones, p, n, tanHalf, co, coneSky);
+            gr.radiance += gr.sky;
+            return gr;
+        };
         if (scale > 1) {
             low.resize(g.width, g.height, scale);
             // In 8×8 tiles, as the full-resolution gather: neighbouring samples' cones share bricks.
-            tbb::parallel_for(
-                    tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8), [&](const auto& r) {
-                        uint64_t localLookups = 0, localGathered = 0;
-                        for (int Y = r.rows().begin(); Y < r.rows().end(); ++Y)
-                            for (int X = r.cols().begin(); X < r.cols().end(); ++X) {
-                                const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
-                                const GSample& gs = g.at(px.x, px.y, 0);
-                                if (!gs.hit) continue;
-                                const size_t i = size_t(Y) * size_t(low.width) + size_t(X);
-                                const vec3 p = state.grid.voxelFromWorld(gs.surface.position);
-                                const GatherResult gr =
-                                        gatherDiffuse(octree, cones, p, gs.surface.n, tanHalf, co, coneSky);
-                                low.value[i] = gr.radiance + gr.sky;
-                                low.extra[i] = gr.occlusion;
-                                low.position[i] = p;
-                                low.normal[i] = gs.surface.n;
-                                low.valid[i] = 1;
-                                localLookups += gr.lookups;
-                                ++localGathered;
-                            }
-                        lookups += localLookups;
-                        gathered += localGathered;
-                    });
+            tbb::parallel_for(tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8),
+                              [&](const auto& r) {
+                                  uint64_t localLookups = 0, localGathered = 0;
+                                  for (int Y = r.rows().begin(); Y < r.rows().end(); ++Y)
+                                      for (int X = r.cols().begin(); X < r.cols().end(); ++X) {
+                                          const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
+                                          const GSample& gs = g.at(px.x, px.y, 0);
+                                          if (!gs.hit) continue;
+                                          const size_t i = size_t(Y) * size_t(low.width) + size_t(X);
+                                          const vec3 p = state.grid.voxelFromWorld(gs.surface.position);
+                                          const GatherResult gr = gatherAt(p, gs.surface.n);
+                                          low.value[i] = gr.radiance;
+                                          low.extra[i] = gr.occlusion;
+                                          low.position[i] = p;
+                                          low.normal[i] = gs.surface.n;
+                                          low.valid[i] = 1;
+                                          localLookups += gr.lookups;
+                                          ++localGathered;
+                                      }
+                                  lookups += localLookups;
+                                  gathered += localGathered;
+                              });
         }
         std::atomic<int64_t> glossyNs{0};
         tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 8, 0, g.width, 8), [&](const auto& r) {
@@ -438,13 +443,11 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 gr.radiance = up.value;
                                 gr.occlusion = up.extra;
                             } else {
-                                gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, coneSky);
-                                gr.radiance += gr.sky;
+                                gr = gatherAt(p, sp.n);
                                 ++localGathered;
                             }
                         } else if (diffuse) {
-                            gr = gatherDiffuse(octree, cones, p, sp.n, tanHalf, co, coneSky);
-                            gr.radiance += gr.sky;
+                            gr = gatherAt(p, sp.n);
                             ++localGathered;
                         }
                         localLookups += gr.lookups;
