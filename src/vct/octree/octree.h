@@ -72,7 +72,7 @@ struct DynamicPart {
 };
 
 /// Per node of a level, its 27 same-level neighbours (levelNeighborhood); on huge pages (108 B per
-/// node: about 115 MB for Crytek Sponza at R = 512).
+/// node: 113 MB for the 1,045,737 nodes of Crytek Sponza at R = 512).
 using LevelNeighborhood = PoolVector<std::array<uint32_t, 27>>;
 
 /// What the passes that gather across node borders derive from the nodes alone (and, for the
