@@ -32,9 +32,8 @@ std::string caseName(const Case& c) {
 }
 
 // Every stored inner sample (isotropic and all 6 directional values) equals the dense pyramid at
-// its global lattice index. Tolerance 1e-5 relative to max(1, |value|): the octree sums 27 float
-// terms per level (weights summing to 1) and raises to powers in float, the reference in double;
-// the error is a few float ulps per level, over at most 4 levels.
+// its global lattice index, within test::storedTolerance: one half rounding per level from the
+// leaves up (the pools store halves), relative to max(1, |value|).
 TEST(OctreeFilter, InnerBricksEqualTheDensePyramid) {
     for (const Case& tc : kCases) {
         SCOPED_TRACE(caseName(tc));
@@ -45,15 +44,16 @@ TEST(OctreeFilter, InnerBricksEqualTheDensePyramid) {
         for (int level = 0; level < o.leafLevel; ++level) {
             SCOPED_TRACE("level " + std::to_string(level));
             size_t nonzero = 0;
+            const float tol = test::storedTolerance(o.leafLevel, level);
             test::forEachBrickSample(o, level, [&](uint32_t node, uint32_t brick, uint32_t offset, ivec3 g) {
                 const Attributes got = test::brickSample(o, brick, offset);
-                ASSERT_LE(test::maxRelativeDifference(got, dense.iso[size_t(level)].at(g)), 1e-5f)
+                ASSERT_LE(test::maxRelativeDifference(got, dense.iso[size_t(level)].at(g)), tol)
                         << "node " << node << " offset " << offset;
                 nonzero += got.opacity > 0.0f;
                 for (uint32_t f = 0; f < svo::kFaces; ++f)
                     ASSERT_LE(test::maxRelativeDifference(test::directionalSample(o, brick, f, offset),
                                                           dense.dir[size_t(level)][f].at(g)),
-                              1e-5f)
+                              tol)
                             << "node " << node << " offset " << offset << " face " << f;
             });
             EXPECT_GT(nonzero, 0u);
@@ -63,7 +63,7 @@ TEST(OctreeFilter, InnerBricksEqualTheDensePyramid) {
 
 // Light injection: writeLeafRadiance fills the leaves' radiance and light direction with the
 // same box filter, and filtering again carries them (and the directional radiance) up the
-// levels. Same reference and tolerance as above (1e-6 on the leaves, 1e-5 above).
+// levels. Same reference and tolerance as above.
 TEST(OctreeFilter, InjectedRadianceFollowsTheSameFilters) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 15, 0.05f));
     Octree o = test::buildTestOctree(v);
@@ -79,7 +79,7 @@ TEST(OctreeFilter, InjectedRadianceFollowsTheSameFilters) {
     const test::DensePyramid dense = test::buildDensePyramid(v, &light);
     for (int level = 0; level <= o.leafLevel; ++level) {
         SCOPED_TRACE("level " + std::to_string(level));
-        const float tol = level == o.leafLevel ? 1e-6f : 1e-5f;
+        const float tol = test::storedTolerance(o.leafLevel, level);
         size_t lit = 0;
         test::forEachBrickSample(o, level, [&](uint32_t node, uint32_t brick, uint32_t offset, ivec3 g) {
             const Attributes got = test::brickSample(o, brick, offset);
@@ -90,7 +90,7 @@ TEST(OctreeFilter, InjectedRadianceFollowsTheSameFilters) {
             for (uint32_t f = 0; f < svo::kFaces; ++f)
                 ASSERT_LE(test::maxRelativeDifference(test::directionalSample(o, brick, f, offset),
                                                       dense.dir[size_t(level)][f].at(g)),
-                          1e-5f)
+                          tol)
                         << "node " << node << " offset " << offset << " face " << f;
         });
         EXPECT_GT(lit, 0u);
@@ -151,8 +151,10 @@ TEST(OctreeFilter, DenseSamplesHeldByNoBrickAreZero) {
 // A solid block of cells of opacity 1 and one colour: every sample whose filter support lies in
 // the block equals the constant. The support of a level-L sample at cell position X (spacing h)
 // is the cells [X − h, X + h) per axis: a leaf corner reads the cells [X − 1, X + 1), and each
-// level adds its child spacing h/2 on both sides, 1 + 1 + 2 + … + h/2 = h. Tolerance 1e-6
-// relative: the weights are dyadic and sum to exactly 1, the values are not (float rounding).
+// level adds its child spacing h/2 on both sides, 1 + 1 + 2 + … + h/2 = h. The constant is the
+// stored one, rounded to half (core/half.h) once on the leaves; above, the weights are dyadic and
+// sum to exactly 1, so the weighted sums of equal halves are exact and round back to the same
+// half. Tolerance 1e-6 relative.
 TEST(OctreeFilter, SolidBlockInteriorIsTheConstantAtEveryLevel) {
     const vec3 albedo(0.2f, 0.5f, 0.8f), normal(0.0f, 1.0f, 0.0f), emission(1.5f, 0.25f, 0.0f);
     struct Block {
@@ -168,8 +170,9 @@ TEST(OctreeFilter, SolidBlockInteriorIsTheConstantAtEveryLevel) {
                     cells.push_back(test::makeCell(ivec3(x, y, z), 1.0f, albedo, normal, emission));
         const Voxelization v = test::makeVoxelization(blk.resolution, std::move(cells));
         const Octree o = test::buildTestOctree(v);
-        const Attributes want{1.0f, albedo, normal, emission, vec3(0.0f), vec3(0.0f)};
-        const Directional wantDir{1.0f, albedo, emission, vec3(0.0f)};
+        const vec3 storedAlbedo = Half3(albedo), storedEmission = Half3(emission);
+        const Attributes want{1.0f, storedAlbedo, normal, storedEmission, vec3(0.0f), vec3(0.0f)};
+        const Directional wantDir{1.0f, storedAlbedo, storedEmission, vec3(0.0f)};
         for (int level = 0; level <= o.leafLevel; ++level) {
             SCOPED_TRACE("level " + std::to_string(level));
             const int h = int(test::spacing(blk.resolution, level));
@@ -204,7 +207,8 @@ TEST(OctreeFilter, SolidBlockInteriorIsTheConstantAtEveryLevel) {
 // (cell volume 1), since each cell gives 1/8 of its value to each of its 8 corners. This sum ×
 // h³ is the integral of the trilinear (hat-function) reconstruction of the zero-extended lattice.
 // The sums here run over the unique global samples stored in the bricks (all the nonzero ones,
-// see DenseSamplesHeldByNoBrickAreZero). Tolerance 1e-4 relative: float samples, double sums.
+// see DenseSamplesHeldByNoBrickAreZero). Tolerance relative, test::storedTolerance: every stored
+// value (all are ≥ 0) is within one half rounding per level of its exact value, so their sum is.
 TEST(OctreeFilter, TentConservesTheTotalOfPremultipliedValues) {
     for (const Case& tc : kCases) {
         SCOPED_TRACE(caseName(tc));
@@ -235,10 +239,11 @@ TEST(OctreeFilter, TentConservesTheTotalOfPremultipliedValues) {
                 color += glm::dvec3(a.color) * volume;
                 emission += glm::dvec3(a.emission) * volume;
             });
-            EXPECT_NEAR(opacity, cellOpacity, 1e-4 * cellOpacity);
+            const double tol = test::storedTolerance(o.leafLevel, level);
+            EXPECT_NEAR(opacity, cellOpacity, tol * cellOpacity);
             for (int c = 0; c < 3; ++c) {
-                EXPECT_NEAR(color[c], cellColor[c], 1e-4 * cellColor[c]);
-                EXPECT_NEAR(emission[c], cellEmission[c], 1e-4 * cellEmission[c] + 1e-9);
+                EXPECT_NEAR(color[c], cellColor[c], tol * cellColor[c]);
+                EXPECT_NEAR(emission[c], cellEmission[c], tol * cellEmission[c] + 1e-9);
             }
         }
     }
@@ -259,10 +264,10 @@ Stored stored(const Octree& o, int level, ivec3 g) {
     return s;
 }
 
-// The values derived in docs/octree.md ("Anisotropic values"). Tolerance 1e-6: the expected
-// values are written with float sqrt where the code uses float pow(·, 0.5); both are within an
-// ulp or two of the exact value.
-constexpr float kTol = 1e-6f;
+// The values derived in docs/octree.md ("Anisotropic values"). Tolerance 2⁻¹⁰: the values (all
+// below 2) are stored as halves, rounded on level 2 and again on level 1 from level 2's stored
+// values, each rounding within half an ulp, 2⁻¹¹ (the leaves' ½ and 1 are exact).
+constexpr float kTol = 1.0f / 1024.0f;
 
 void expectDir(const Directional& got, float opacity, vec3 color, const char* what) {
     EXPECT_NEAR(got.opacity, opacity, kTol) << what;

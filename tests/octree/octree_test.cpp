@@ -187,8 +187,8 @@ TEST(OctreeStructure, FindNodeOutsideTheLevelsIsNull) {
 }
 
 TEST(OctreeLeaves, EqualTheDenseCornerLattice) {
-    // Tolerance 1e-6 absolute (values are at most a few units): the reference sums the 8 cells in
-    // double, the octree in float, in the same order; the difference is a few float ulps.
+    // Tolerance: the stored halves' rounding, 2⁻¹¹ relative to max(1, |value|) (test::storedTolerance
+    // of the leaf level); the reference sums the 8 cells in double, the octree in float.
     for (const Case& tc : kCases) {
         SCOPED_TRACE(caseName(tc));
         const Voxelization v =
@@ -201,7 +201,8 @@ TEST(OctreeLeaves, EqualTheDenseCornerLattice) {
                                  [&](uint32_t node, uint32_t brick, uint32_t offset, ivec3 g) {
                                      const test::Attributes got = test::brickSample(o, brick, offset);
                                      const test::Attributes& want = leaf.at(g);
-                                     ASSERT_LE(test::maxRelativeDifference(got, want), 1e-6f)
+                                     ASSERT_LE(test::maxRelativeDifference(got, want),
+                                               test::storedTolerance(o.leafLevel, o.leafLevel))
                                              << "node " << node << " offset " << offset;
                                      // Light injection fills these later; the static build leaves them zero
                                      // (exactly).
@@ -255,10 +256,10 @@ TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 5, 0.02f));
     const Octree full = test::buildTestOctree(v);
     // The build's own accounting (build.cpp): per node its word pair and key; per brick 27
-    // samples × 64 B; per inner brick 27 × 6 × 40 B of directional values.
+    // samples × 32 B (16 halves); per inner brick 27 × 6 × 20 B (10 halves) of directional values.
     const uint64_t nodeRecord = sizeof(svo::Node) + 4;
-    const uint64_t need = uint64_t(full.nodes.size()) * nodeRecord + uint64_t(full.bricks.count) * 27 * 64 +
-                          uint64_t(full.directional.count) * 27 * 6 * 40;
+    const uint64_t need = uint64_t(full.nodes.size()) * nodeRecord + uint64_t(full.bricks.count) * 27 * 32 +
+                          uint64_t(full.directional.count) * 27 * 6 * 20;
     EXPECT_EQ(need, full.nodes.size() * nodeRecord + full.bricks.bytes() + full.directional.bytes());
 
     OctreeOptions options;

@@ -303,6 +303,10 @@ float maxRelativeDifference(const Directional& value, const Directional& referen
                      relDiff(value.radiance, reference.radiance)});
 }
 
+float storedTolerance(int leafLevel, int level) {
+    return float(leafLevel - level + 1) * (1.0f / 2048.0f) + 1e-5f;
+}
+
 bool isZero(const Attributes& a) {
     const vec3 z(0.0f);
     return a.opacity == 0.0f && a.color == z && a.normal == z && a.emission == z && a.radiance == z &&

@@ -107,6 +107,13 @@ Attributes mix(const Attributes& a, const Attributes& b, float t);
 float maxRelativeDifference(const Attributes& value, const Attributes& reference);
 float maxRelativeDifference(const Directional& value, const Directional& reference);
 
+/// What maxRelativeDifference allows between a stored value of `level` and the dense pyramid. The
+/// pools store halves (core/half.h): one rounding moves a value by at most half an ulp, 2⁻¹¹ of
+/// max(1, |v|). A level's values are weighted sums (weights adding up to 1) of the level below's
+/// stored values, rounded again: from the leaves up, one rounding per level — plus 1e-5 for the
+/// float sums and powers against the reference's double ones.
+float storedTolerance(int leafLevel, int level);
+
 /// True if every attribute is zero.
 bool isZero(const Attributes& a);
 

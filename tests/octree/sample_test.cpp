@@ -62,8 +62,8 @@ Attributes reference(const Octree& o, const test::DensePyramid& dense, vec3 p, i
 
 // Random points (half of them near cells, so that both levels tend to have bricks) at random
 // fractional levels: sampleOctree equals the quadrilinear interpolation of the dense pyramid.
-// Tolerance 1e-5 relative to max(1, |value|): float trilinear weights and sums in the sampler,
-// double in the reference, on values that already differ by ~1e-6 (InnerBricksEqualTheDensePyramid).
+// Tolerance: that of the stored values of the coarser level (test::storedTolerance, the halves'
+// rounding; InnerBricksEqualTheDensePyramid), which trilinear weights summing to 1 carry over.
 TEST(OctreeSample, EqualsQuadrilinearInterpolationOfTheDensePyramid) {
     for (const int resolution : {16, 32}) {
         SCOPED_TRACE("R=" + std::to_string(resolution));
@@ -89,7 +89,7 @@ TEST(OctreeSample, EqualsQuadrilinearInterpolationOfTheDensePyramid) {
                                                       : test::mix(reference(o, dense, p, l0),
                                                                   reference(o, dense, p, l0 + 1), t);
             const Attributes got = toAttributes(sampleOctree(o, p, level));
-            ASSERT_LE(test::maxRelativeDifference(got, want), 1e-5f)
+            ASSERT_LE(test::maxRelativeDifference(got, want), test::storedTolerance(o.leafLevel, l0))
                     << "p = (" << p.x << ", " << p.y << ", " << p.z << ") level " << level;
             if (hasBrick(o, p, l0) && (l0 >= o.leafLevel || hasBrick(o, p, l0 + 1))) ++both;
             if (!hasBrick(o, p, l0)) ++empty;

@@ -66,7 +66,7 @@ Measured runMeasured(const std::vector<std::string>& args) {
 
 TEST(ResourceLimits, TooFineAVoxelResolutionFailsBeforeAllocatingWithEstimateAndLimit) {
     // The built-in Cornell box at R = 512: its voxelization takes about 100 MiB of cells and keys
-    // (peak RSS 191 MiB), its octree pools about 1.7 GiB. A limit of 400 MiB lets the voxelization
+    // (peak RSS 191 MiB), its octree pools about 850 MiB (halves). A limit of 400 MiB lets the voxelization
     // through and stops the pools; 50 MiB stops the voxelization itself.
     TempDir out;
     const Measured pools =
@@ -78,7 +78,7 @@ TEST(ResourceLimits, TooFineAVoxelResolutionFailsBeforeAllocatingWithEstimateAnd
             std::regex(R"(pools would need ([0-9.]+) MiB, over the limit of 400\.0 MiB \(--max-memory\))")))
             << pools.err;
     const double needMiB = std::stod(match[1]);
-    EXPECT_GT(needMiB, 1000.0);
+    EXPECT_GT(needMiB, 700.0);
     // Had the pools been allocated, their resize (which value-initializes every byte) would have
     // made the process at least that large; it stays below (voxelization takes ~190 MiB, ASan more).
     EXPECT_LT(double(pools.maxRssKiB) / 1024.0, needMiB) << "peak RSS " << pools.maxRssKiB << " KiB";

@@ -20,23 +20,23 @@ using svo::kNull;
 void BrickPool::resize(uint32_t bricks) {
     count = bricks;
     const size_t n = size_t(bricks) * svo::kBrickSamples;
-    opacity.assign(n, 0.0f);
-    for (auto* a : {&color, &normal, &emission, &radiance, &lightDir}) a->assign(n, vec3(0.0f));
+    opacity.assign(n, Half());
+    for (auto* a : {&color, &normal, &emission, &radiance, &lightDir}) a->assign(n, Half3());
 }
 
 size_t BrickPool::bytes() const {
-    return opacity.size() * sizeof(float) + 5 * color.size() * sizeof(vec3);
+    return opacity.size() * sizeof(Half) + 5 * color.size() * sizeof(Half3);
 }
 
 void DirectionalPool::resize(uint32_t bricks) {
     count = bricks;
     const size_t n = size_t(bricks) * svo::kFaces * svo::kBrickSamples;
-    opacity.assign(n, 0.0f);
-    for (auto* a : {&color, &emission, &radiance}) a->assign(n, vec3(0.0f));
+    opacity.assign(n, Half());
+    for (auto* a : {&color, &emission, &radiance}) a->assign(n, Half3());
 }
 
 size_t DirectionalPool::bytes() const {
-    return opacity.size() * sizeof(float) + 3 * color.size() * sizeof(vec3);
+    return opacity.size() * sizeof(Half) + 3 * color.size() * sizeof(Half3);
 }
 
 size_t Octree::nodeBytes() const {

@@ -11,6 +11,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "vct/core/half.h"
+
 namespace vct::svo {
 
 inline constexpr uint32_t kNull = 0xFFFFFFFFu;
@@ -47,28 +49,30 @@ enum Face : uint32_t { kNegX = 0, kPosX = 1, kNegY = 2, kPosY = 3, kNegZ = 4, kP
 inline constexpr int kFaces = 6;
 
 /// Voxel attributes, per brick sample, one flat array each (one "3D texture" per attribute on the
-/// GPU). Colour-like values are premultiplied by opacity, so empty space is zero and filtering is a
-/// plain weighted sum; directions (normal, light direction) are opacity-weighted sums: divide by
-/// opacity to read the averaged, non-normalized direction (its length says how spread it is).
+/// GPU), stored as IEEE binary16 halves (core/half.h: an RGB16F texture's texel, unpackHalf2x16 in
+/// GLSL; 2⁻¹¹ relative precision, magnitudes clamped to 65504). Colour-like values are
+/// premultiplied by opacity, so empty space is zero and filtering is a plain weighted sum;
+/// directions (normal, light direction) are opacity-weighted sums: divide by opacity to read the
+/// averaged, non-normalized direction (its length says how spread it is).
 struct SampleAttributes {
-    float opacity;
-    float color[3];     // opacity × albedo
-    float normal[3];    // opacity × averaged unit normal
-    float emission[3];  // opacity × emission, W/(m²·sr)
-    float radiance[3];  // opacity × outgoing diffuse radiance, W/(m²·sr) (light injection)
-    float lightDir[3];  // opacity × averaged unit direction towards the light (light injection)
+    Half opacity;
+    Half3 color;     // opacity × albedo
+    Half3 normal;    // opacity × averaged unit normal
+    Half3 emission;  // opacity × emission, W/(m²·sr)
+    Half3 radiance;  // opacity × outgoing diffuse radiance, W/(m²·sr) (light injection)
+    Half3 lightDir;  // opacity × averaged unit direction towards the light (light injection)
 };
-static_assert(sizeof(SampleAttributes) == 16 * sizeof(float));
+static_assert(sizeof(SampleAttributes) == 16 * sizeof(Half));
 
 /// Anisotropic inner levels: per sample and per face direction, the values seen looking along
 /// that direction (composited front to back), for the attributes that cones composite.
 struct DirectionalAttributes {
-    float opacity;
-    float color[3];
-    float emission[3];
-    float radiance[3];
+    Half opacity;
+    Half3 color;
+    Half3 emission;
+    Half3 radiance;
 };
-static_assert(sizeof(DirectionalAttributes) == 10 * sizeof(float));
+static_assert(sizeof(DirectionalAttributes) == 10 * sizeof(Half));
 
 /// Index of direction `face` of sample `offset` of inner brick `brick` in the anisotropic arrays.
 inline constexpr size_t directionalIndex(uint32_t brick, uint32_t face, uint32_t offset) {

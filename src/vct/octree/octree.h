@@ -41,21 +41,23 @@ struct OctreeOptions {
     bool shell = false;       // data leaves include the one-cell shell (dataNodeKeys)
 };
 
-/// Flat arrays, one per attribute, indexed by brickSampleIndex (layout.h).
+/// Flat arrays, one per attribute, indexed by brickSampleIndex, in the formats of
+/// svo::SampleAttributes (layout.h).
 struct BrickPool {
     uint32_t count = 0;
-    PoolVector<float> opacity;
-    PoolVector<vec3> color, normal, emission, radiance, lightDir;
+    PoolVector<Half> opacity;
+    PoolVector<Half3> color, normal, emission, radiance, lightDir;
     void resize(uint32_t bricks);
     size_t bytes() const;
 };
 
 /// Directional values of the inner bricks (bricks [0, count) are the inner ones: bricks are
-/// allocated level by level from the root), indexed by directionalIndex (layout.h).
+/// allocated level by level from the root), indexed by directionalIndex, in the formats of
+/// svo::DirectionalAttributes (layout.h).
 struct DirectionalPool {
     uint32_t count = 0;
-    PoolVector<float> opacity;
-    PoolVector<vec3> color, emission, radiance;
+    PoolVector<Half> opacity;
+    PoolVector<Half3> color, emission, radiance;
     void resize(uint32_t bricks);
     size_t bytes() const;
 };

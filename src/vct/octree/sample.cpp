@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstring>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -65,11 +66,11 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
         const size_t s = svo::brickSampleIndex(brick, c.offset[k]);
         const float w = c.weight[k];
         out.opacity += w * b.opacity[s];
-        out.color += w * b.color[s];
-        out.normal += w * b.normal[s];
-        out.emission += w * b.emission[s];
-        out.radiance += w * b.radiance[s];
-        out.lightDir += w * b.lightDir[s];
+        out.color += w * vec3(b.color[s]);
+        out.normal += w * vec3(b.normal[s]);
+        out.emission += w * vec3(b.emission[s]);
+        out.radiance += w * vec3(b.radiance[s]);
+        out.lightDir += w * vec3(b.lightDir[s]);
     }
     out.isoOpacity = out.opacity;
     if (dir && o.anisotropic && level < o.leafLevel) {
@@ -87,9 +88,9 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
                 const size_t s = svo::directionalIndex(brick, faces[axis], c.offset[k]);
                 const float w = c.weight[k] * d2[axis];
                 out.opacity += w * d.opacity[s];
-                out.color += w * d.color[s];
-                out.emission += w * d.emission[s];
-                out.radiance += w * d.radiance[s];
+                out.color += w * vec3(d.color[s]);
+                out.emission += w * vec3(d.emission[s]);
+                out.radiance += w * vec3(d.radiance[s]);
             }
         }
     }
@@ -141,12 +142,12 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
         const size_t s = svo::brickSampleIndex(brick, c.offset[k]);
         const float w = c.weight[k];
         out.opacity += w * b.opacity[s];
-        out.normal += w * b.normal[s];
+        out.normal += w * vec3(b.normal[s]);
         if (!blend) {
-            if (o.emissive) out.emission += w * b.emission[s];
-            out.radiance += w * b.radiance[s];
+            if (o.emissive) out.emission += w * vec3(b.emission[s]);
+            out.radiance += w * vec3(b.radiance[s]);
         }
-        out.lightDir += w * b.lightDir[s];
+        out.lightDir += w * vec3(b.lightDir[s]);
     }
     out.isoOpacity = out.opacity;
     if (!blend) return out;
@@ -158,23 +159,23 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
             const size_t s = svo::directionalIndex(brick, blend->face[axis], c.offset[k]);
             const float w = c.weight[k] * blend->d2[axis];
             out.opacity += w * d.opacity[s];
-            if (o.emissive) out.emission += w * d.emission[s];
-            out.radiance += w * d.radiance[s];
+            if (o.emissive) out.emission += w * vec3(d.emission[s]);
+            out.radiance += w * vec3(d.radiance[s]);
         }
     }
     return out;
 }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define VCT_AVX2 __attribute__((target("avx2,fma")))
+#define VCT_AVX2 __attribute__((target("avx2,fma,f16c")))
 
 // The 8 corners are 4 rows (dy, dz) of 2 x-neighbours; a row of a vec3 attribute is 6
-// consecutive floats, read with one masked load (the mask keeps the load inside the row, so it
-// never reads past a pool's end) and weighted by (w_x0 ×3, w_x1 ×3, 0, 0).
+// consecutive halves, read with one masked load (the mask keeps the load inside the row, so it
+// never reads past a pool's end), widened to floats and weighted by (w_x0 ×3, w_x1 ×3, 0, 0).
 struct Rows {
     uint32_t offset[4];  // sample offset of the row's x0 corner
     __m256 weight[4];
-    float w[4][2];
+    __m256 pairs;  // (w_x0, w_x1) of the 4 rows, for the opacity rows
 };
 
 VCT_AVX2 Rows rows(const Corner& c) {
@@ -182,22 +183,26 @@ VCT_AVX2 Rows rows(const Corner& c) {
     for (int row = 0; row < 4; ++row) {
         const int k = 2 * row;  // corners k (x0) and k + 1 (x1) of Corner
         r.offset[row] = c.offset[k];
-        r.w[row][0] = c.weight[k];
-        r.w[row][1] = c.weight[k + 1];
         const float a = c.weight[k], b = c.weight[k + 1];
         r.weight[row] = _mm256_setr_ps(a, a, a, b, b, b, 0.0f, 0.0f);
     }
+    r.pairs = _mm256_loadu_ps(c.weight);
     return r;
 }
 
-VCT_AVX2 inline __m256 rowSum(const vec3* attr, size_t base, const Rows& r, __m256 scale, __m256 acc) {
-    const __m256i mask = _mm256_setr_epi32(-1, -1, -1, -1, -1, -1, 0, 0);
+VCT_AVX2 inline __m256 rowSum(const Half3* attr, size_t base, const Rows& r, __m256 scale, __m256 acc) {
+    const __m128i mask = _mm_setr_epi32(-1, -1, -1, 0);
     for (int row = 0; row < 4; ++row) {
-        const __m256 v =
-                _mm256_maskload_ps(reinterpret_cast<const float*>(attr + base + r.offset[row]), mask);
-        acc = _mm256_fmadd_ps(v, _mm256_mul_ps(r.weight[row], scale), acc);
+        const __m128i h = _mm_maskload_epi32(reinterpret_cast<const int*>(attr + base + r.offset[row]), mask);
+        acc = _mm256_fmadd_ps(_mm256_cvtph_ps(h), _mm256_mul_ps(r.weight[row], scale), acc);
     }
     return acc;
+}
+
+VCT_AVX2 inline float horizontalSum(__m256 v) {
+    const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+    const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    return _mm_cvtss_f32(_mm_add_ss(t, _mm_movehdup_ps(t)));
 }
 
 VCT_AVX2 inline vec3 fold(__m256 acc) {
@@ -209,13 +214,12 @@ VCT_AVX2 inline vec3 fold(__m256 acc) {
     return vec3(f[0], f[1], f[2]);
 }
 
-VCT_AVX2 float rowSum1(const float* attr, size_t base, const Rows& r, float scale) {
-    float sum = 0.0f;
-    for (int row = 0; row < 4; ++row) {
-        const float* a = attr + base + r.offset[row];
-        sum += (r.w[row][0] * scale) * a[0] + (r.w[row][1] * scale) * a[1];
-    }
-    return sum;
+// The 4 rows of a scalar attribute: 2 halves each, the 8 corners in one register.
+VCT_AVX2 float rowSum1(const Half* attr, size_t base, const Rows& r, float scale) {
+    int32_t pair[4];
+    for (int row = 0; row < 4; ++row) std::memcpy(&pair[row], attr + base + r.offset[row], sizeof(int32_t));
+    const __m256 v = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(pair)));
+    return horizontalSum(_mm256_mul_ps(v, r.pairs)) * scale;
 }
 
 VCT_AVX2 ConeSample coneBrickAvx2(const Octree& o, uint32_t brick, const Corner& c, const FaceBlend* blend) {
