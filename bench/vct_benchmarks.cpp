@@ -106,7 +106,7 @@ void OctreeBuild(benchmark::State& st) {
         VCT_CHECK(o.ok());
         writeLeafBricks(*o, f.state.voxels);
         nodes += double(o->nodes.size());
-        benchmark::DoNotOptimize(o->bricks.opacity.data());
+        benchmark::DoNotOptimize(o->bricks.surface.data());
     }
     st.counters["nodes/s"] = rate(nodes);
     st.counters["nodes"] = double(f.state.octree.nodes.size());

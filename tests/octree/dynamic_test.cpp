@@ -119,19 +119,15 @@ void expectSameByKey(const Octree& a, const Octree& b) {
             ASSERT_NE(bb, kNull);
             for (uint32_t s = 0; s < uint32_t(svo::kBrickSamples); ++s) {
                 const size_t ia = svo::brickSampleIndex(ba, s), ib = svo::brickSampleIndex(bb, s);
-                ASSERT_EQ(a.bricks.opacity[ia], b.bricks.opacity[ib]) << "level " << level << " sample " << s;
+                ASSERT_EQ(a.bricks.surface[ia], b.bricks.surface[ib]) << "level " << level << " sample " << s;
+                ASSERT_EQ(a.bricks.light[ia], b.bricks.light[ib]);
                 ASSERT_EQ(a.bricks.color[ia], b.bricks.color[ib]);
-                ASSERT_EQ(a.bricks.normal[ia], b.bricks.normal[ib]);
-                ASSERT_EQ(a.bricks.emission[ia], b.bricks.emission[ib]);
-                ASSERT_EQ(a.bricks.radiance[ia], b.bricks.radiance[ib]);
-                ASSERT_EQ(a.bricks.lightDir[ia], b.bricks.lightDir[ib]);
                 if (level == a.leafLevel || !a.anisotropic) continue;
                 for (uint32_t f = 0; f < uint32_t(svo::kFaces); ++f) {
                     const size_t da = svo::directionalIndex(ba, f, s), db = svo::directionalIndex(bb, f, s);
-                    ASSERT_EQ(a.directional.opacity[da], b.directional.opacity[db]);
+                    ASSERT_EQ(a.directional.opacityRadiance[da], b.directional.opacityRadiance[db]);
                     ASSERT_EQ(a.directional.color[da], b.directional.color[db]);
                     ASSERT_EQ(a.directional.emission[da], b.directional.emission[db]);
-                    ASSERT_EQ(a.directional.radiance[da], b.directional.radiance[db]);
                 }
             }
         }

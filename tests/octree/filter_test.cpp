@@ -380,10 +380,12 @@ TEST(OctreeFilter, FilteringAgainGivesTheSameValues) {
     const BrickPool before = o.bricks;
     const DirectionalPool dirBefore = o.directional;
     filterOctree(o);
-    EXPECT_EQ(o.bricks.opacity, before.opacity);
+    EXPECT_EQ(o.bricks.surface, before.surface);
+    EXPECT_EQ(o.bricks.light, before.light);
     EXPECT_EQ(o.bricks.color, before.color);
-    EXPECT_EQ(o.directional.opacity, dirBefore.opacity);
+    EXPECT_EQ(o.directional.opacityRadiance, dirBefore.opacityRadiance);
     EXPECT_EQ(o.directional.color, dirBefore.color);
+    EXPECT_EQ(o.directional.emission, dirBefore.emission);
 }
 
 // Random light on the cells (premultiplied by their opacity), scaled by `scale`.

@@ -123,17 +123,16 @@ TEST(OctreeStructure, MatchesTheCellSet) {
             }
             // Pools: one 27-sample brick per data node, directional values for the inner ones.
             const size_t samples = size_t(o.bricks.count) * svo::kBrickSamples;
-            EXPECT_EQ(o.bricks.opacity.size(), samples);
-            for (const auto* a : {&o.bricks.color, &o.bricks.normal, &o.bricks.emission, &o.bricks.radiance,
-                                  &o.bricks.lightDir})
-                EXPECT_EQ(a->size(), samples);
+            EXPECT_EQ(o.bricks.surface.size(), samples);
+            EXPECT_EQ(o.bricks.light.size(), samples);
+            EXPECT_EQ(o.bricks.color.size(), samples);
             EXPECT_EQ(o.directional.count, o.levelBrickStart[size_t(leaf)]);
             const size_t dirSamples = size_t(o.directional.count) * svo::kFaces * svo::kBrickSamples;
-            EXPECT_EQ(o.directional.opacity.size(), dirSamples);
-            for (const auto* a : {&o.directional.color, &o.directional.emission, &o.directional.radiance})
+            EXPECT_EQ(o.directional.opacityRadiance.size(), dirSamples);
+            for (const auto* a : {&o.directional.color, &o.directional.emission})
                 EXPECT_EQ(a->size(), dirSamples);
-            EXPECT_EQ(o.bricks.bytes(), samples * sizeof(svo::SampleAttributes));
-            EXPECT_EQ(o.directional.bytes(), dirSamples * sizeof(svo::DirectionalAttributes));
+            EXPECT_EQ(o.bricks.bytes(), samples * 38);          // 16 + 16 + 6 (layout.h)
+            EXPECT_EQ(o.directional.bytes(), dirSamples * 20);  // 8 + 6 + 6
         }
 }
 
@@ -256,9 +255,9 @@ TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 5, 0.02f));
     const Octree full = test::buildTestOctree(v);
     // The build's own accounting (build.cpp): per node its word pair and key; per brick 27
-    // samples × 32 B (16 halves); per inner brick 27 × 6 × 20 B (10 halves) of directional values.
+    // samples × 38 B (layout.h's records); per inner brick 27 × 6 × 20 B of directional values.
     const uint64_t nodeRecord = sizeof(svo::Node) + 4;
-    const uint64_t need = uint64_t(full.nodes.size()) * nodeRecord + uint64_t(full.bricks.count) * 27 * 32 +
+    const uint64_t need = uint64_t(full.nodes.size()) * nodeRecord + uint64_t(full.bricks.count) * 27 * 38 +
                           uint64_t(full.directional.count) * 27 * 6 * 20;
     EXPECT_EQ(need, full.nodes.size() * nodeRecord + full.bricks.bytes() + full.directional.bytes());
 
@@ -316,12 +315,11 @@ TEST(OctreeIsotropic, HasTheSameIsotropicValuesAndNoDirectionalPool) {
     const Octree a = test::buildTestOctree(v, true), i = test::buildTestOctree(v, false);
     EXPECT_FALSE(i.anisotropic);
     EXPECT_EQ(i.directional.count, 0u);
-    EXPECT_TRUE(i.directional.opacity.empty());
+    EXPECT_TRUE(i.directional.opacityRadiance.empty());
     ASSERT_EQ(a.bricks.count, i.bricks.count);
-    EXPECT_EQ(a.bricks.opacity, i.bricks.opacity);
+    EXPECT_EQ(a.bricks.surface, i.bricks.surface);
+    EXPECT_EQ(a.bricks.light, i.bricks.light);
     EXPECT_EQ(a.bricks.color, i.bricks.color);
-    EXPECT_EQ(a.bricks.normal, i.bricks.normal);
-    EXPECT_EQ(a.bricks.emission, i.bricks.emission);
 }
 
 }  // namespace

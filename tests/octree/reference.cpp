@@ -240,13 +240,15 @@ DensePyramid buildDensePyramid(const Voxelization& voxels, const std::vector<Cel
 Attributes brickSample(const Octree& octree, uint32_t brick, uint32_t offset) {
     const size_t s = svo::brickSampleIndex(brick, offset);
     const BrickPool& b = octree.bricks;
-    return Attributes{b.opacity[s], b.color[s], b.normal[s], b.emission[s], b.radiance[s], b.lightDir[s]};
+    return Attributes{b.surface[s].opacity, b.color[s],          b.surface[s].normal,
+                      b.light[s].emission,  b.light[s].radiance, b.surface[s].lightDir};
 }
 
 Directional directionalSample(const Octree& octree, uint32_t brick, uint32_t face, uint32_t offset) {
     const size_t s = svo::directionalIndex(brick, face, offset);
     const DirectionalPool& d = octree.directional;
-    return Directional{d.opacity[s], d.color[s], d.emission[s], d.radiance[s]};
+    return Directional{d.opacityRadiance[s].opacity, d.color[s], d.emission[s],
+                       d.opacityRadiance[s].radiance};
 }
 
 bool findBrickSample(const Octree& octree, int level, ivec3 g, uint32_t& brick, uint32_t& offset) {
@@ -314,16 +316,12 @@ bool isZero(const Attributes& a) {
 }
 
 void expectSamePools(const Octree& a, const Octree& b) {
-    EXPECT_EQ(a.bricks.opacity, b.bricks.opacity);
+    EXPECT_EQ(a.bricks.surface, b.bricks.surface);
+    EXPECT_EQ(a.bricks.light, b.bricks.light);
     EXPECT_EQ(a.bricks.color, b.bricks.color);
-    EXPECT_EQ(a.bricks.normal, b.bricks.normal);
-    EXPECT_EQ(a.bricks.emission, b.bricks.emission);
-    EXPECT_EQ(a.bricks.radiance, b.bricks.radiance);
-    EXPECT_EQ(a.bricks.lightDir, b.bricks.lightDir);
-    EXPECT_EQ(a.directional.opacity, b.directional.opacity);
+    EXPECT_EQ(a.directional.opacityRadiance, b.directional.opacityRadiance);
     EXPECT_EQ(a.directional.color, b.directional.color);
     EXPECT_EQ(a.directional.emission, b.directional.emission);
-    EXPECT_EQ(a.directional.radiance, b.directional.radiance);
 }
 
 Octree buildTestOctree(const Voxelization& v, bool anisotropic) {

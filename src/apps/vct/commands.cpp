@@ -74,16 +74,16 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
         bricks += b;
     }
     const BrickPool& b = o.bricks;
-    const size_t samples = b.opacity.size();
-    json attributes = {{"opacity", samples * sizeof(float)},  {"color", samples * sizeof(vec3)},
-                       {"normal", samples * sizeof(vec3)},    {"emission", samples * sizeof(vec3)},
-                       {"radiance", samples * sizeof(vec3)},  {"light_dir", samples * sizeof(vec3)},
+    const size_t samples = b.surface.size();
+    json attributes = {{"surface", samples * sizeof(svo::SurfaceRecord)},
+                       {"light", samples * sizeof(svo::LightRecord)},
+                       {"color", samples * sizeof(Half3)},
                        {"directional", o.directional.bytes()}};
-    // A dense R³ grid of the same attributes (one 64-byte sample per cell) with its mip pyramid
-    // (×8/7), plus for anisotropic octrees 6 directional 40-byte values per inner-level sample.
+    // A dense R³ grid of the same records (one sample per cell) with its mip pyramid (×8/7), plus
+    // for anisotropic octrees 6 directional values per inner-level sample.
     const double r3 = std::pow(double(o.grid.resolution), 3.0);
-    double dense = r3 * double(sizeof(svo::SampleAttributes)) * 8.0 / 7.0;
-    if (o.anisotropic) dense += r3 / 7.0 * svo::kFaces * double(sizeof(svo::DirectionalAttributes));
+    double dense = r3 * double(svo::kSampleBytes) * 8.0 / 7.0;
+    if (o.anisotropic) dense += r3 / 7.0 * svo::kFaces * double(svo::kDirectionalSampleBytes);
     const size_t brickBytes = b.bytes() + o.directional.bytes();
     return {{"resolution", o.grid.resolution},
             {"levels", o.levels()},

@@ -98,4 +98,25 @@ inline Half::operator float() const {
 #endif
 }
 
+/// Four floats to halves at once (as Half(float) each: rounded to nearest even, clamped, NaN kept).
+inline void narrow4(const float in[4], Half out[4]) {
+#if defined(__F16C__)
+    // min/max return their second operand where either is NaN: the NaN passes through.
+    __m128 v = _mm_min_ps(_mm_set1_ps(kHalfMax), _mm_loadu_ps(in));
+    v = _mm_max_ps(_mm_set1_ps(-kHalfMax), v);
+    _mm_storel_epi64(reinterpret_cast<__m128i*>(out), _mm_cvtps_ph(v, _MM_FROUND_TO_NEAREST_INT));
+#else
+    for (int i = 0; i < 4; ++i) out[i] = Half(in[i]);
+#endif
+}
+
+/// Eight consecutive halves (a 16-byte record) to floats at once.
+inline void widen8(const Half in[8], float out[8]) {
+#if defined(__F16C__)
+    _mm256_storeu_ps(out, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(in))));
+#else
+    for (int i = 0; i < 8; ++i) out[i] = float(in[i]);
+#endif
+}
+
 }  // namespace vct

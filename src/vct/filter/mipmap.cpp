@@ -7,6 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include "vct/core/check.h"
+#include "vct/core/half.h"
 
 namespace vct {
 namespace {
@@ -28,17 +29,33 @@ constexpr float kTent[3] = {0.25f, 0.5f, 0.25f};
 constexpr float kLayerThickness[3] = {0.5f, 1.0f, 0.5f};
 constexpr int kBlockSamples = 343;
 
-Float4 load4(float a, vec3 v) {
-    return Float4{a, v.x, v.y, v.z};
+typedef int Int4 __attribute__((vector_size(16)));
+
+// Four consecutive halves (core/half.h) as a group; one instruction with F16C.
+Float4 widen4(const Half* h) {
+#if defined(__F16C__)
+    return Float4(_mm_cvtph_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(h))));
+#else
+    return Float4{float(h[0]), float(h[1]), float(h[2]), float(h[3])};
+#endif
 }
-Float4 load3(vec3 v) {
-    return Float4{v.x, v.y, v.z, 0.0f};
+template <typename Record>
+const Half* halves(const Record& r) {
+    return reinterpret_cast<const Half*>(&r);
 }
-vec3 xyz(Float4 v) {
-    return vec3(v[0], v[1], v[2]);
+Float4 load3(Half3 v) {
+    const vec3 f = v;
+    return Float4{f.x, f.y, f.z, 0.0f};
 }
-vec3 yzw(Float4 v) {
-    return vec3(v[1], v[2], v[3]);
+// A group's lanes [first, first + 3) as stored halves.
+Half3 narrow3(Float4 v, int first) {
+    alignas(16) float f[4];
+    Half h[4];
+    *reinterpret_cast<Float4*>(f) = v;
+    narrow4(f, h);
+    Half3 out;
+    for (int c = 0; c < 3; ++c) out.c[c] = h[first + c];
+    return out;
 }
 
 // The 7×7×7 child-lattice block around a parent node (global child-lattice indices 4c−1 … 4c+5).
@@ -131,17 +148,21 @@ void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool chi
             continue;
         }
         const size_t s = svo::brickSampleIndex(brick, offset);
-        block.iso[kIsoOpacityRadiance][i] = load4(b.opacity[s], b.radiance[s]);
-        block.iso[kIsoLightDir][i] = load3(b.lightDir[s]);
+        // The records' halves 0–3 and 4–7: (α, n), (l, 0); (L, e.x), (e.y, e.z, 0, 0).
+        const Float4 surfaceLo = widen4(halves(b.surface[s])), surfaceHi = widen4(halves(b.surface[s]) + 4);
+        const Float4 lightLo = widen4(halves(b.light[s]));
+        block.iso[kIsoOpacityRadiance][i] = __builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6});
+        block.iso[kIsoLightDir][i] = surfaceHi;
         if (!lightOnly) {
+            const Float4 lightHi = widen4(halves(b.light[s]) + 4);
             block.iso[kIsoColor][i] = load3(b.color[s]);
-            block.iso[kIsoNormal][i] = load3(b.normal[s]);
-            block.iso[kIsoEmission][i] = load3(b.emission[s]);
+            block.iso[kIsoNormal][i] = __builtin_shuffle(surfaceLo, Float4{}, Int4{1, 2, 3, 4});
+            block.iso[kIsoEmission][i] = __builtin_shuffle(lightLo, lightHi, Int4{3, 4, 5, 6});
         }
         if (!directional) continue;
         for (uint32_t f = 0; f < svo::kFaces; ++f) {
             const size_t ds = svo::directionalIndex(brick, f, offset);
-            block.dir[f][kDirOpacityRadiance][i] = load4(d.opacity[ds], d.radiance[ds]);
+            block.dir[f][kDirOpacityRadiance][i] = widen4(halves(d.opacityRadiance[ds]));
             if (!lightOnly) {
                 block.dir[f][kDirColor][i] = load3(d.color[ds]);
                 block.dir[f][kDirEmission][i] = load3(d.emission[ds]);
@@ -177,13 +198,13 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                         }
                 const uint32_t offset = svo::brickSampleOffset(kx, ky, kz);
                 const size_t s = svo::brickSampleIndex(brick, offset);
-                o.bricks.radiance[s] = yzw(acc[kIsoOpacityRadiance]);
-                o.bricks.lightDir[s] = xyz(acc[kIsoLightDir]);
+                o.bricks.light[s].radiance = narrow3(acc[kIsoOpacityRadiance], 1);
+                o.bricks.surface[s].lightDir = narrow3(acc[kIsoLightDir], 0);
                 if constexpr (!kLightOnly) {
-                    o.bricks.opacity[s] = acc[kIsoOpacityRadiance][0];
-                    o.bricks.color[s] = xyz(acc[kIsoColor]);
-                    o.bricks.normal[s] = xyz(acc[kIsoNormal]);
-                    o.bricks.emission[s] = xyz(acc[kIsoEmission]);
+                    o.bricks.surface[s].opacity = acc[kIsoOpacityRadiance][0];
+                    o.bricks.color[s] = narrow3(acc[kIsoColor], 0);
+                    o.bricks.surface[s].normal = narrow3(acc[kIsoNormal], 0);
+                    o.bricks.light[s].emission = narrow3(acc[kIsoEmission], 0);
                 }
             }
     if (!o.anisotropic) return;
@@ -242,11 +263,11 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                     k[va] = uint32_t(kv);
                     const size_t ds =
                             svo::directionalIndex(brick, f, svo::brickSampleOffset(k[0], k[1], k[2]));
-                    o.directional.radiance[ds] = yzw(out[kDirOpacityRadiance]);
+                    o.directional.opacityRadiance[ds].radiance = narrow3(out[kDirOpacityRadiance], 1);
                     if constexpr (!kLightOnly) {
-                        o.directional.opacity[ds] = opacity;
-                        o.directional.color[ds] = xyz(out[kDirColor]);
-                        o.directional.emission[ds] = xyz(out[kDirEmission]);
+                        o.directional.opacityRadiance[ds].opacity = opacity;
+                        o.directional.color[ds] = narrow3(out[kDirColor], 0);
+                        o.directional.emission[ds] = narrow3(out[kDirEmission], 0);
                     }
                 }
     }

@@ -280,27 +280,35 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         }
     }
 
-    // Reduce in a fixed order (the splat list is in light, row, column order).
-    // Per-cell arrays of hundreds of MB at R = 512, new every frame: on huge pages (core/memory.h).
+    // Reduce in a fixed order (the splat list is in light, row, column order), summing into the
+    // output itself. Per-cell arrays of hundreds of MB at R = 512: the cache's spare buffer (the
+    // last frame's light) is re-used, as fresh memory every frame costs its page faults.
     std::vector<CellLight> out;
-    out.reserve(voxels.cells.size());
-    adviseHugePages(out.data(), out.capacity() * sizeof(CellLight));
-    out.resize(voxels.cells.size());
-    PoolVector<vec3> sum(voxels.cells.size(), vec3(0.0f)), dir(voxels.cells.size(), vec3(0.0f));
+    if (cache) out = std::move(cache->spare);
+    if (out.capacity() < voxels.cells.size()) {
+        out = {};
+        out.reserve(voxels.cells.size());
+        adviseHugePages(out.data(), out.capacity() * sizeof(CellLight));
+    }
+    out.assign(voxels.cells.size(), CellLight{});
     for (const std::vector<Splat>& splats : perLight) {
         for (const Splat& sp : splats) {
-            sum[sp.cell] += sp.radianceArea;
-            dir[sp.cell] += luminance(sp.radianceArea) * sp.toLight;
+            out[sp.cell].radiance += sp.radianceArea;
+            out[sp.cell].lightDir += luminance(sp.radianceArea) * sp.toLight;
         }
         stats.splatted += splats.size();
     }
     const float h2 = h * h;
     tbb::parallel_for(size_t(0), out.size(), [&](size_t c) {
         const VoxelCell& cell = voxels.cells[c];
-        if (cell.area <= 0.0f) return;
-        out[c].radiance = cell.opacity * sum[c] / (cell.area * h2);
-        const float len = glm::length(dir[c]);
-        if (len > 0.0f) out[c].lightDir = cell.opacity * dir[c] / len;
+        CellLight& l = out[c];
+        if (cell.area <= 0.0f) {
+            l = CellLight{};
+            return;
+        }
+        l.radiance = cell.opacity * l.radiance / (cell.area * h2);
+        const float len = glm::length(l.lightDir);
+        l.lightDir = len > 0.0f ? cell.opacity * l.lightDir / len : vec3(0.0f);
     });
     if (cache) {
         cache->lights = scene.lights;

@@ -51,6 +51,9 @@ struct InjectionCache {
     std::vector<Light> lights;                     // as injected
     std::vector<std::vector<PhotonSplat>> splats;  // per light (empty: not kept)
     uint64_t maxBytes = uint64_t(1) << 30;         // photons kept at most (later lights traced anew)
+    // A buffer the next injection writes its result into (give it the last result once done with
+    // it): at R = 512 hundreds of MB that would otherwise be fresh memory, page faults, each frame.
+    std::vector<CellLight> spare;
     void clear() {
         lights.clear();
         splats.clear();

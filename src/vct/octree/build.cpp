@@ -20,23 +20,25 @@ using svo::kNull;
 void BrickPool::resize(uint32_t bricks) {
     count = bricks;
     const size_t n = size_t(bricks) * svo::kBrickSamples;
-    opacity.assign(n, Half());
-    for (auto* a : {&color, &normal, &emission, &radiance, &lightDir}) a->assign(n, Half3());
+    surface = PoolArray<svo::SurfaceRecord>(n);
+    light = PoolArray<svo::LightRecord>(n);
+    color = PoolArray<Half3>(n);
 }
 
 size_t BrickPool::bytes() const {
-    return opacity.size() * sizeof(Half) + 5 * color.size() * sizeof(Half3);
+    return surface.size() * svo::kSampleBytes;
 }
 
 void DirectionalPool::resize(uint32_t bricks) {
     count = bricks;
     const size_t n = size_t(bricks) * svo::kFaces * svo::kBrickSamples;
-    opacity.assign(n, Half());
-    for (auto* a : {&color, &emission, &radiance}) a->assign(n, Half3());
+    opacityRadiance = PoolArray<svo::OpacityRadiance>(n);
+    color = PoolArray<Half3>(n);
+    emission = PoolArray<Half3>(n);
 }
 
 size_t DirectionalPool::bytes() const {
-    return opacity.size() * sizeof(Half) + 3 * color.size() * sizeof(Half3);
+    return opacityRadiance.size() * svo::kDirectionalSampleBytes;
 }
 
 size_t Octree::nodeBytes() const {
@@ -70,9 +72,8 @@ uint32_t Octree::findNode(int level, ivec3 c) const {
 namespace {
 
 constexpr size_t kNodeRecordBytes = sizeof(svo::Node) + sizeof(uint32_t);
-constexpr size_t kBrickBytes = svo::kBrickSamples * sizeof(svo::SampleAttributes);
-constexpr size_t kDirectionalBrickBytes =
-        svo::kBrickSamples * svo::kFaces * sizeof(svo::DirectionalAttributes);
+constexpr size_t kBrickBytes = svo::kBrickSamples * svo::kSampleBytes;
+constexpr size_t kDirectionalBrickBytes = svo::kBrickSamples * svo::kFaces * svo::kDirectionalSampleBytes;
 
 // First index of the cells inside the node with `key` at `level` (cells are Morton-sorted).
 size_t firstCell(const std::vector<VoxelCell>& cells, uint32_t key, int shift) {
@@ -450,10 +451,10 @@ void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, uint32_t brick,
                     em += w * cell.emission;
                 });
                 const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
-                b.opacity[s] = a;
+                b.surface[s].opacity = a;
+                b.surface[s].normal = nrm;
                 b.color[s] = col;
-                b.normal[s] = nrm;
-                b.emission[s] = em;
+                b.light[s].emission = em;
             }
 }
 
@@ -508,8 +509,8 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                         dir += w * light[c].lightDir;
                     });
                     const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
-                    b.radiance[s] = rad;
-                    b.lightDir[s] = dir;
+                    b.light[s].radiance = rad;
+                    b.surface[s].lightDir = dir;
                 }
     });
 }

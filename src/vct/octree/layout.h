@@ -48,31 +48,50 @@ inline constexpr size_t brickSampleIndex(uint32_t brick, uint32_t offset) {
 enum Face : uint32_t { kNegX = 0, kPosX = 1, kNegY = 2, kPosY = 3, kNegZ = 4, kPosZ = 5 };
 inline constexpr int kFaces = 6;
 
-/// Voxel attributes, per brick sample, one flat array each (one "3D texture" per attribute on the
-/// GPU), stored as IEEE binary16 halves (core/half.h: an RGB16F texture's texel, unpackHalf2x16 in
-/// GLSL; 2⁻¹¹ relative precision, magnitudes clamped to 65504). Colour-like values are
-/// premultiplied by opacity, so empty space is zero and filtering is a plain weighted sum;
-/// directions (normal, light direction) are opacity-weighted sums: divide by opacity to read the
-/// averaged, non-normalized direction (its length says how spread it is).
-struct SampleAttributes {
+/// Voxel attributes, per brick sample, stored as IEEE binary16 halves (core/half.h: a 16-bit float
+/// texture's texels, unpackHalf2x16 in GLSL; 2⁻¹¹ relative precision, magnitudes clamped to
+/// 65504). Colour-like values are premultiplied by opacity, so empty space is zero and filtering is
+/// a plain weighted sum; directions (normal, light direction) are opacity-weighted sums: divide by
+/// opacity to read the averaged, non-normalized direction (its length says how spread it is).
+///
+/// The attributes are grouped into records by who reads them together, one flat array per record
+/// (on a GPU, one 3D texture of RGBA16F texels per 4 halves): every cone lookup reads a
+/// SurfaceRecord; an isotropic lookup (the leaves, isotropic octrees) also a LightRecord; colour
+/// (its own array of Half3) only the filter and the voxel views. A lookup's pair of x-neighbours
+/// is then 2 records of 16 bytes, two loads, where one array per attribute took 6 (the lookups'
+/// instructions are their time: docs/PERFORMANCE.md). Unused halves are zero.
+struct SurfaceRecord {
     Half opacity;
-    Half3 color;     // opacity × albedo
     Half3 normal;    // opacity × averaged unit normal
-    Half3 emission;  // opacity × emission, W/(m²·sr)
-    Half3 radiance;  // opacity × outgoing diffuse radiance, W/(m²·sr) (light injection)
     Half3 lightDir;  // opacity × averaged unit direction towards the light (light injection)
+    Half unused;
+    friend bool operator==(const SurfaceRecord&, const SurfaceRecord&) = default;
 };
-static_assert(sizeof(SampleAttributes) == 16 * sizeof(Half));
+static_assert(sizeof(SurfaceRecord) == 16);
+
+struct LightRecord {
+    Half3 radiance;  // opacity × outgoing diffuse radiance, W/(m²·sr) (light injection)
+    Half3 emission;  // opacity × emission, W/(m²·sr)
+    Half unused[2];
+    friend bool operator==(const LightRecord&, const LightRecord&) = default;
+};
+static_assert(sizeof(LightRecord) == 16);
 
 /// Anisotropic inner levels: per sample and per face direction, the values seen looking along
-/// that direction (composited front to back), for the attributes that cones composite.
-struct DirectionalAttributes {
+/// that direction (composited front to back), for the attributes that cones composite: opacity
+/// and radiance in one record (one RGBA16F texel) that a lookup reads for 3 faces; colour and
+/// emission in arrays of Half3.
+struct OpacityRadiance {
     Half opacity;
-    Half3 color;
-    Half3 emission;
     Half3 radiance;
+    friend bool operator==(const OpacityRadiance&, const OpacityRadiance&) = default;
 };
-static_assert(sizeof(DirectionalAttributes) == 10 * sizeof(Half));
+static_assert(sizeof(OpacityRadiance) == 8);
+
+/// Bytes per sample: isotropic (all levels), and per face of an inner sample.
+inline constexpr size_t kSampleBytes = sizeof(SurfaceRecord) + sizeof(LightRecord) + sizeof(Half3);
+inline constexpr size_t kDirectionalSampleBytes = sizeof(OpacityRadiance) + 2 * sizeof(Half3);
+static_assert(kSampleBytes == 38 && kDirectionalSampleBytes == 20);
 
 /// Index of direction `face` of sample `offset` of inner brick `brick` in the anisotropic arrays.
 inline constexpr size_t directionalIndex(uint32_t brick, uint32_t face, uint32_t offset) {

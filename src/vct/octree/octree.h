@@ -41,23 +41,22 @@ struct OctreeOptions {
     bool shell = false;       // data leaves include the one-cell shell (dataNodeKeys)
 };
 
-/// Flat arrays, one per attribute, indexed by brickSampleIndex, in the formats of
-/// svo::SampleAttributes (layout.h).
+/// Flat arrays, one per record (layout.h), indexed by brickSampleIndex.
 struct BrickPool {
     uint32_t count = 0;
-    PoolVector<Half> opacity;
-    PoolVector<Half3> color, normal, emission, radiance, lightDir;
+    PoolArray<svo::SurfaceRecord> surface;  // opacity, normal, light direction
+    PoolArray<svo::LightRecord> light;      // radiance, emission
+    PoolArray<Half3> color;                 // opacity × albedo
     void resize(uint32_t bricks);
     size_t bytes() const;
 };
 
 /// Directional values of the inner bricks (bricks [0, count) are the inner ones: bricks are
-/// allocated level by level from the root), indexed by directionalIndex, in the formats of
-/// svo::DirectionalAttributes (layout.h).
+/// allocated level by level from the root), indexed by directionalIndex (layout.h).
 struct DirectionalPool {
     uint32_t count = 0;
-    PoolVector<Half> opacity;
-    PoolVector<Half3> color, emission, radiance;
+    PoolArray<svo::OpacityRadiance> opacityRadiance;
+    PoolArray<Half3> color, emission;
     void resize(uint32_t bricks);
     size_t bytes() const;
 };
@@ -75,7 +74,7 @@ struct DynamicPart {
 
 /// Per node of a level, its 27 same-level neighbours (levelNeighborhood); on huge pages (108 B per
 /// node: 113 MB for the 1,045,737 nodes of Crytek Sponza at R = 512).
-using LevelNeighborhood = PoolVector<std::array<uint32_t, 27>>;
+using LevelNeighborhood = PoolArray<std::array<uint32_t, 27>>;
 
 /// What the passes that gather across node borders derive from the nodes alone (and, for the
 /// leaves' cell runs, from one voxelization): kept while neither changes, so that the frames of a

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <bit>
-#include <cstring>
 
 #if defined(__x86_64__)
 #include <immintrin.h>
@@ -65,12 +64,12 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
     for (int k = 0; k < 8; ++k) {
         const size_t s = svo::brickSampleIndex(brick, c.offset[k]);
         const float w = c.weight[k];
-        out.opacity += w * b.opacity[s];
+        out.opacity += w * b.surface[s].opacity;
         out.color += w * vec3(b.color[s]);
-        out.normal += w * vec3(b.normal[s]);
-        out.emission += w * vec3(b.emission[s]);
-        out.radiance += w * vec3(b.radiance[s]);
-        out.lightDir += w * vec3(b.lightDir[s]);
+        out.normal += w * vec3(b.surface[s].normal);
+        out.emission += w * vec3(b.light[s].emission);
+        out.radiance += w * vec3(b.light[s].radiance);
+        out.lightDir += w * vec3(b.surface[s].lightDir);
     }
     out.isoOpacity = out.opacity;
     if (dir && o.anisotropic && level < o.leafLevel) {
@@ -87,10 +86,10 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
             for (int k = 0; k < 8; ++k) {
                 const size_t s = svo::directionalIndex(brick, faces[axis], c.offset[k]);
                 const float w = c.weight[k] * d2[axis];
-                out.opacity += w * d.opacity[s];
+                out.opacity += w * d.opacityRadiance[s].opacity;
                 out.color += w * vec3(d.color[s]);
                 out.emission += w * vec3(d.emission[s]);
-                out.radiance += w * vec3(d.radiance[s]);
+                out.radiance += w * vec3(d.opacityRadiance[s].radiance);
             }
         }
     }
@@ -141,13 +140,13 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
     for (int k = 0; k < 8; ++k) {
         const size_t s = svo::brickSampleIndex(brick, c.offset[k]);
         const float w = c.weight[k];
-        out.opacity += w * b.opacity[s];
-        out.normal += w * vec3(b.normal[s]);
+        out.opacity += w * b.surface[s].opacity;
+        out.normal += w * vec3(b.surface[s].normal);
         if (!blend) {
-            if (o.emissive) out.emission += w * vec3(b.emission[s]);
-            out.radiance += w * vec3(b.radiance[s]);
+            if (o.emissive) out.emission += w * vec3(b.light[s].emission);
+            out.radiance += w * vec3(b.light[s].radiance);
         }
-        out.lightDir += w * vec3(b.lightDir[s]);
+        out.lightDir += w * vec3(b.surface[s].lightDir);
     }
     out.isoOpacity = out.opacity;
     if (!blend) return out;
@@ -158,9 +157,9 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
         for (int k = 0; k < 8; ++k) {
             const size_t s = svo::directionalIndex(brick, blend->face[axis], c.offset[k]);
             const float w = c.weight[k] * blend->d2[axis];
-            out.opacity += w * d.opacity[s];
+            out.opacity += w * d.opacityRadiance[s].opacity;
             if (o.emissive) out.emission += w * vec3(d.emission[s]);
-            out.radiance += w * vec3(d.radiance[s]);
+            out.radiance += w * vec3(d.opacityRadiance[s].radiance);
         }
     }
     return out;
@@ -169,13 +168,16 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define VCT_AVX2 __attribute__((target("avx2,fma,f16c")))
 
-// The 8 corners are 4 rows (dy, dz) of 2 x-neighbours; a row of a vec3 attribute is 6
+// The 8 corners are 4 rows (dy, dz) of 2 x-neighbours. A 16-byte record (8 halves) widens to one
+// register, weighted by its corner's weight; a row of 8-byte records (OpacityRadiance) is one
+// 16-byte load, weighted by (w_x0 ×4, w_x1 ×4); a row of Half3 (directional emission) is 6
 // consecutive halves, read with one masked load (the mask keeps the load inside the row, so it
-// never reads past a pool's end), widened to floats and weighted by (w_x0 ×3, w_x1 ×3, 0, 0).
+// never reads past a pool's end), weighted by (w_x0 ×3, w_x1 ×3, 0, 0).
 struct Rows {
     uint32_t offset[4];  // sample offset of the row's x0 corner
-    __m256 weight[4];
-    __m256 pairs;  // (w_x0, w_x1) of the 4 rows, for the opacity rows
+    __m256 corner[8];    // each corner's weight in all lanes
+    __m256 pair4[4];     // (w_x0 ×4, w_x1 ×4)
+    __m256 pair3[4];     // (w_x0 ×3, w_x1 ×3, 0, 0)
 };
 
 VCT_AVX2 Rows rows(const Corner& c) {
@@ -184,28 +186,51 @@ VCT_AVX2 Rows rows(const Corner& c) {
         const int k = 2 * row;  // corners k (x0) and k + 1 (x1) of Corner
         r.offset[row] = c.offset[k];
         const float a = c.weight[k], b = c.weight[k + 1];
-        r.weight[row] = _mm256_setr_ps(a, a, a, b, b, b, 0.0f, 0.0f);
+        r.corner[k] = _mm256_set1_ps(a);
+        r.corner[k + 1] = _mm256_set1_ps(b);
+        r.pair4[row] = _mm256_setr_ps(a, a, a, a, b, b, b, b);
+        r.pair3[row] = _mm256_setr_ps(a, a, a, b, b, b, 0.0f, 0.0f);
     }
-    r.pairs = _mm256_loadu_ps(c.weight);
     return r;
 }
 
-VCT_AVX2 inline __m256 rowSum(const Half3* attr, size_t base, const Rows& r, __m256 scale, __m256 acc) {
-    const __m128i mask = _mm_setr_epi32(-1, -1, -1, 0);
+// Σ over the 8 corners of weight × record, for 16-byte records: lane i is half i of the record.
+template <typename Record>
+VCT_AVX2 inline __m256 recordSum(const Record* records, size_t base, const Rows& r) {
+    static_assert(sizeof(Record) == 16);
+    __m256 acc = _mm256_setzero_ps();
     for (int row = 0; row < 4; ++row) {
-        const __m128i h = _mm_maskload_epi32(reinterpret_cast<const int*>(attr + base + r.offset[row]), mask);
-        acc = _mm256_fmadd_ps(_mm256_cvtph_ps(h), _mm256_mul_ps(r.weight[row], scale), acc);
+        const Record* p = records + base + r.offset[row];
+        const __m256 x0 = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+        const __m256 x1 = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 1)));
+        acc = _mm256_fmadd_ps(x0, r.corner[2 * row], acc);
+        acc = _mm256_fmadd_ps(x1, r.corner[2 * row + 1], acc);
     }
     return acc;
 }
 
-VCT_AVX2 inline float horizontalSum(__m256 v) {
-    const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-    const __m128 t = _mm_add_ps(s, _mm_movehl_ps(s, s));
-    return _mm_cvtss_f32(_mm_add_ss(t, _mm_movehdup_ps(t)));
+// Σ of weight × scale × OpacityRadiance over the corners, added to acc: lanes 0..3 the x0
+// corners' (opacity, radiance), 4..7 the x1 corners'.
+VCT_AVX2 inline __m256 opacityRadianceSum(const svo::OpacityRadiance* records, size_t base, const Rows& r,
+                                          __m256 scale, __m256 acc) {
+    static_assert(sizeof(svo::OpacityRadiance) == 8);
+    for (int row = 0; row < 4; ++row) {
+        const __m128i h = _mm_loadu_si128(reinterpret_cast<const __m128i*>(records + base + r.offset[row]));
+        acc = _mm256_fmadd_ps(_mm256_cvtph_ps(h), _mm256_mul_ps(r.pair4[row], scale), acc);
+    }
+    return acc;
 }
 
-VCT_AVX2 inline vec3 fold(__m256 acc) {
+VCT_AVX2 inline __m256 half3Sum(const Half3* attr, size_t base, const Rows& r, __m256 scale, __m256 acc) {
+    const __m128i mask = _mm_setr_epi32(-1, -1, -1, 0);
+    for (int row = 0; row < 4; ++row) {
+        const __m128i h = _mm_maskload_epi32(reinterpret_cast<const int*>(attr + base + r.offset[row]), mask);
+        acc = _mm256_fmadd_ps(_mm256_cvtph_ps(h), _mm256_mul_ps(r.pair3[row], scale), acc);
+    }
+    return acc;
+}
+
+VCT_AVX2 inline vec3 fold3(__m256 acc) {
     // lanes 0..2 hold the x0 corners' sums, 3..5 the x1 corners'
     const __m256 shifted = _mm256_permutevar8x32_ps(acc, _mm256_setr_epi32(3, 4, 5, 7, 7, 7, 7, 7));
     const __m128 s = _mm_add_ps(_mm256_castps256_ps128(acc), _mm256_castps256_ps128(shifted));
@@ -214,42 +239,38 @@ VCT_AVX2 inline vec3 fold(__m256 acc) {
     return vec3(f[0], f[1], f[2]);
 }
 
-// The 4 rows of a scalar attribute: 2 halves each, the 8 corners in one register.
-VCT_AVX2 float rowSum1(const Half* attr, size_t base, const Rows& r, float scale) {
-    int32_t pair[4];
-    for (int row = 0; row < 4; ++row) std::memcpy(&pair[row], attr + base + r.offset[row], sizeof(int32_t));
-    const __m256 v = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(pair)));
-    return horizontalSum(_mm256_mul_ps(v, r.pairs)) * scale;
-}
-
 VCT_AVX2 ConeSample coneBrickAvx2(const Octree& o, uint32_t brick, const Corner& c, const FaceBlend* blend) {
     const BrickPool& b = o.bricks;
     const Rows r = rows(c);
     const size_t base = svo::brickSampleIndex(brick, 0);
-    const __m256 one = _mm256_set1_ps(1.0f), zero = _mm256_setzero_ps();
+    alignas(32) float f[8];
     ConeSample out;
-    out.opacity = out.isoOpacity = rowSum1(b.opacity.data(), base, r, 1.0f);
-    out.normal = fold(rowSum(b.normal.data(), base, r, one, zero));
-    out.lightDir = fold(rowSum(b.lightDir.data(), base, r, one, zero));
+    _mm256_store_ps(f, recordSum(b.surface.data(), base, r));  // opacity, normal, light direction
+    out.opacity = out.isoOpacity = f[0];
+    out.normal = vec3(f[1], f[2], f[3]);
+    out.lightDir = vec3(f[4], f[5], f[6]);
     if (!blend) {
-        if (o.emissive) out.emission = fold(rowSum(b.emission.data(), base, r, one, zero));
-        out.radiance = fold(rowSum(b.radiance.data(), base, r, one, zero));
+        _mm256_store_ps(f, recordSum(b.light.data(), base, r));  // radiance, emission
+        out.radiance = vec3(f[0], f[1], f[2]);
+        out.emission = vec3(f[3], f[4], f[5]);
         return out;
     }
     const DirectionalPool& d = o.directional;
-    __m256 emission = zero, radiance = zero;
-    out.opacity = 0.0f;
+    __m256 opacityRadiance = _mm256_setzero_ps(), emission = _mm256_setzero_ps();
     for (int axis = 0; axis < 3; ++axis) {
         const float w = blend->d2[axis];
         if (w == 0.0f) continue;
         const size_t faceBase = svo::directionalIndex(brick, blend->face[axis], 0);
         const __m256 scale = _mm256_set1_ps(w);
-        out.opacity += rowSum1(d.opacity.data(), faceBase, r, w);
-        if (o.emissive) emission = rowSum(d.emission.data(), faceBase, r, scale, emission);
-        radiance = rowSum(d.radiance.data(), faceBase, r, scale, radiance);
+        opacityRadiance = opacityRadianceSum(d.opacityRadiance.data(), faceBase, r, scale, opacityRadiance);
+        if (o.emissive) emission = half3Sum(d.emission.data(), faceBase, r, scale, emission);
     }
-    out.emission = fold(emission);
-    out.radiance = fold(radiance);
+    const __m128 sum =
+            _mm_add_ps(_mm256_castps256_ps128(opacityRadiance), _mm256_extractf128_ps(opacityRadiance, 1));
+    _mm_store_ps(f, sum);
+    out.opacity = f[0];
+    out.radiance = vec3(f[1], f[2], f[3]);
+    out.emission = fold3(emission);
     return out;
 }
 #undef VCT_AVX2

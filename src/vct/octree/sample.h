@@ -40,8 +40,9 @@ struct ConeSample {
 /// cone composites (no colour; on anisotropic inner levels, no isotropic radiance or emission; no
 /// emission at all in an octree without emitters, Octree::emissive).
 /// The scalar path takes sampleOctree's sums in its order (equal up to the compiler's choice of
-/// FMA contractions, an ulp); the AVX2 path reads each pair of corners of a brick row with one
-/// load and sums in another order (equal within float rounding: tests/octree/sample_test.cpp).
+/// FMA contractions, an ulp); the AVX2 path reads each corner's record (layout.h) with one load,
+/// a brick row's pair of directional records with one, and sums in another order (equal within
+/// float rounding: tests/octree/sample_test.cpp).
 /// One per thread and cone: it is a small cache, not thread-safe.
 class ConeSampler {
   public:

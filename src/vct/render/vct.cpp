@@ -3,6 +3,7 @@
 #include <atomic>
 #include <bit>
 #include <chrono>
+#include <utility>
 
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
@@ -364,7 +365,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             state.refilteredNodes += refilterChanged(octree, changed, what);
         }
         geometryPending = false;
-        state.lastLight = std::move(light);
+        state.injectionCache.spare = std::exchange(state.lastLight, std::move(light));
         times["filter"] += msSince(t0);
     }
     filterGeometry();  // AO, or no light to inject
