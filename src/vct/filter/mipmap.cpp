@@ -106,10 +106,9 @@ const std::array<LatticeSource, kBlockSamples>& latticeSources() {
     return table;
 }
 
-void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool childDirectional, bool lightOnly,
-                 Block& block) {
-    // Child nodes 2c−1 … 2c+2 per axis (t = 0..3): children of the parent's neighbourhood.
-    uint32_t childBricks[64];
+// The bricks of child nodes 2c−1 … 2c+2 per axis (t = 0..3) of a parent c: the children of its
+// neighbourhood, kNull where there is none.
+void childBricksOf(const Octree& o, const std::array<uint32_t, 27>& hood, uint32_t childBricks[64]) {
     for (int tz = 0; tz < 4; ++tz)
         for (int ty = 0; ty < 4; ++ty)
             for (int tx = 0; tx < 4; ++tx) {
@@ -125,6 +124,32 @@ void gatherBlock(const Octree& o, const std::array<uint32_t, 27>& hood, bool chi
                 }
                 childBricks[tx + 4 * ty + 16 * tz] = brick;
             }
+}
+
+// Asks for the cache lines of the child bricks that gatherBlock will read, while the previous
+// parent is filtered: the block's loads were a third of the light filter's time, waiting on
+// memory (the computation of one parent hides the next one's latency).
+void prefetchChildBricks(const Octree& o, const uint32_t childBricks[64], bool directional, bool lightOnly) {
+    constexpr size_t kLine = 64;
+    const auto prefetch = [](const void* p, size_t bytes) {
+        const char* c = static_cast<const char*>(p);
+        for (size_t off = 0; off < bytes; off += kLine) __builtin_prefetch(c + off);
+    };
+    for (int k = 0; k < 64; ++k) {
+        const uint32_t brick = childBricks[k];
+        if (brick == kNull) continue;
+        const size_t s = svo::brickSampleIndex(brick, 0);
+        prefetch(&o.bricks.surface[s], svo::kBrickSamples * sizeof(svo::SurfaceRecord));
+        prefetch(&o.bricks.light[s], svo::kBrickSamples * sizeof(svo::LightRecord));
+        if (!lightOnly) prefetch(&o.bricks.color[s], svo::kBrickSamples * sizeof(Half3));
+        if (directional)
+            prefetch(&o.directional.opacityRadiance[svo::directionalIndex(brick, 0, 0)],
+                     svo::kFaces * svo::kBrickSamples * sizeof(svo::OpacityRadiance));
+    }
+}
+
+void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDirectional, bool lightOnly,
+                 Block& block) {
     const BrickPool& b = o.bricks;
     const DirectionalPool& d = o.directional;
     const auto& sources = latticeSources();
@@ -285,11 +310,23 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
                             : (childDirectional ? filterNode<false, true> : filterNode<false, false>);
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
         auto block = std::make_unique<Block>();
-        for (uint32_t i = r.begin(); i < r.end(); ++i) {
-            const svo::Node& node = o.nodes[start + i];
-            if (node.brick == kNull || (changed && !(*changed)[start + i])) continue;
-            gatherBlock(o, hood[i], childDirectional, lightOnly, *block);
-            filter(o, node.brick, *block);
+        const auto filtered = [&](uint32_t i) {
+            return o.nodes[start + i].brick != kNull && !(changed && !(*changed)[start + i]);
+        };
+        uint32_t bricks[2][64];
+        uint32_t i = r.begin();
+        while (i < r.end() && !filtered(i)) ++i;
+        if (i < r.end()) childBricksOf(o, hood[i], bricks[0]);
+        for (int cur = 0; i < r.end(); cur ^= 1) {
+            uint32_t next = i + 1;
+            while (next < r.end() && !filtered(next)) ++next;
+            if (next < r.end()) {
+                childBricksOf(o, hood[next], bricks[cur ^ 1]);
+                prefetchChildBricks(o, bricks[cur ^ 1], childDirectional, lightOnly);
+            }
+            gatherBlock(o, bricks[cur], childDirectional, lightOnly, *block);
+            filter(o, o.nodes[start + i].brick, *block);
+            i = next;
         }
     });
 }

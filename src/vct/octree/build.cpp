@@ -218,26 +218,25 @@ const std::vector<LevelNeighborhood>& Octree::neighborhoods() const {
 const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
     neighborhoods();
     DerivedStructure& d = *derived;
-    if (d.cellsData == voxels.cells.data() && d.cellsSize == voxels.cells.size() && !d.leafCellBegin.empty())
+    if (d.cellsData == voxels.cells.data() && d.cellsSize == voxels.cells.size() && !d.leafCellAt.empty())
         return d;
     const uint32_t start = levelStart[size_t(leafLevel)];
     const uint32_t count = levelNodeCount(leafLevel);
-    d.leafCellBegin.assign(count, 0);
-    d.leafCellCount.assign(count, 0);
+    d.leafCellAt.assign(size_t(count) * 8, kNull);
     // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
                       [&](const tbb::blocked_range<uint32_t>& r) {
                           for (uint32_t i = r.begin(); i < r.end(); ++i) {
                               const uint32_t key = nodeKey[start + i];
                               if (key == kNull) continue;  // a free reserve slot
-                              const size_t first = firstCell(voxels.cells, key, 3);
-                              size_t last = first;
-                              while (last < voxels.cells.size() && (voxels.cells[last].morton >> 3) == key)
-                                  ++last;
-                              d.leafCellBegin[i] = uint32_t(first);
-                              d.leafCellCount[i] = uint32_t(last - first);
+                              for (size_t c = firstCell(voxels.cells, key, 3);
+                                   c < voxels.cells.size() && (voxels.cells[c].morton >> 3) == key; ++c)
+                                  d.leafCellAt[size_t(i) * 8 + (voxels.cells[c].morton & 7u)] = uint32_t(c);
                           }
                       });
+    d.cellCentroid.resize(voxels.cells.size());
+    tbb::parallel_for(size_t(0), voxels.cells.size(),
+                      [&](size_t c) { d.cellCentroid[c] = voxels.cells[c].centroid; });
     d.cellsData = voxels.cells.data();
     d.cellsSize = voxels.cells.size();
     return d;
@@ -352,32 +351,34 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
     const int leaf = o.leafLevel;
     const DerivedStructure& derived = o.leafCells(voxels);
     const LevelNeighborhood& hood = derived.neighborhoods[size_t(leaf)];
-    const std::vector<uint32_t>& cellBegin = derived.leafCellBegin;
-    const std::vector<uint32_t>& cellCount = derived.leafCellCount;
+    const std::vector<uint32_t>& cellAt = derived.leafCellAt;
     const uint32_t start = o.levelStart[size_t(leaf)];
     const uint32_t count = o.levelNodeCount(leaf);
+    // Block coordinate b ∈ [0, 4) per axis = 2·offset + local bit + 1: the neighbour (offset
+    // ∈ {−1, 0, 1}³, index k of the neighbourhood) and local cell position of each block cell.
+    static const std::array<std::array<uint8_t, 2>, 64> source = [] {
+        std::array<std::array<uint8_t, 2>, 64> t{};
+        for (int i = 0; i < 64; ++i) {
+            const int b[3] = {i & 3, (i >> 2) & 3, i >> 4};
+            int k = 0, local = 0;
+            for (int a = 2; a >= 0; --a) {
+                k = 3 * k + (b[a] + 1) / 2;          // offset + 1
+                local = 2 * local + (b[a] + 1) % 2;  // the bit within the neighbour
+            }
+            t[size_t(i)] = {uint8_t(k), uint8_t(local)};
+        }
+        return t;
+    }();
     tbb::parallel_for(
             tbb::blocked_range<uint32_t>(0, count, 256), [&](const tbb::blocked_range<uint32_t>& r) {
                 std::array<uint32_t, 64> block;
                 for (uint32_t i = r.begin(); i < r.end(); ++i) {
                     const svo::Node& node = o.nodes[start + i];
                     if (node.brick == kNull) continue;
-                    block.fill(kNull);
-                    for (int k = 0; k < 27; ++k) {
-                        const uint32_t nb = hood[i][size_t(k)];
-                        if (nb == kNull) continue;
-                        const ivec3 off(k % 3 - 1, (k / 3) % 3 - 1, k / 9 - 1);
-                        const uint32_t j = nb - start;
-                        for (uint32_t c = cellBegin[j]; c < cellBegin[j] + cellCount[j]; ++c) {
-                            const uint32_t local = voxels.cells[c].morton & 7u;
-                            // Block coordinate: 2·offset + local bit + 1, keep those in [0, 4).
-                            const ivec3 bc = 2 * off +
-                                             ivec3(int(local & 1), int((local >> 1) & 1), int(local >> 2)) +
-                                             1;
-                            if (bc.x < 0 || bc.y < 0 || bc.z < 0 || bc.x > 3 || bc.y > 3 || bc.z > 3)
-                                continue;
-                            block[size_t(bc.x + 4 * bc.y + 16 * bc.z)] = c;
-                        }
+                    for (int c = 0; c < 64; ++c) {
+                        const uint32_t nb = hood[i][source[size_t(c)][0]];
+                        block[size_t(c)] =
+                                nb == kNull ? kNull : cellAt[size_t(nb - start) * 8 + source[size_t(c)][1]];
                     }
                     fn(start + i, node.brick, block);
                 }
@@ -419,15 +420,17 @@ void forListedLeafBlocks(const Octree& o, const Voxelization& voxels, const std:
 // trilinear weight at the corner for its centroid (voxelize.h): the corner is at cell-local
 // 1 − c on each axis, so the weight is Π (c = 0 ? centroid : 1 − centroid); 1/8 for a centroid at
 // the cell's centre.
-template <typename Fn>
-void forCornerCells(const Voxelization& voxels, const std::array<uint32_t, 64>& block, uint32_t sx,
-                    uint32_t sy, uint32_t sz, Fn&& fn) {
+// `centroid(c)`: cell c's centroid (from DerivedStructure::cellCentroid where it is derived: 12
+// bytes a cell instead of a 60-byte VoxelCell's cache line).
+template <typename Centroid, typename Fn>
+void forCornerCells(const Centroid& centroid, const std::array<uint32_t, 64>& block, uint32_t sx, uint32_t sy,
+                    uint32_t sz, Fn&& fn) {
     for (uint32_t cz = 0; cz < 2; ++cz)
         for (uint32_t cy = 0; cy < 2; ++cy)
             for (uint32_t cx = 0; cx < 2; ++cx) {
                 const uint32_t c = block[(sx + cx) + 4 * (sy + cy) + 16 * (sz + cz)];
                 if (c == kNull) continue;
-                const vec3 g = voxels.cells[c].centroid;
+                const vec3 g = centroid(c);
                 fn(c, (cx ? 1.0f - g.x : g.x) * (cy ? 1.0f - g.y : g.y) * (cz ? 1.0f - g.z : g.z));
             }
 }
@@ -436,14 +439,15 @@ void forCornerCells(const Voxelization& voxels, const std::array<uint32_t, 64>& 
 
 namespace {
 
-void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, uint32_t brick,
+template <typename Centroid>
+void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, const Centroid& centroid, uint32_t brick,
                        const std::array<uint32_t, 64>& block) {
     for (uint32_t sz = 0; sz < 3; ++sz)
         for (uint32_t sy = 0; sy < 3; ++sy)
             for (uint32_t sx = 0; sx < 3; ++sx) {
                 float a = 0.0f;
                 vec3 col(0.0f), nrm(0.0f), em(0.0f);
-                forCornerCells(voxels, block, sx, sy, sz, [&](uint32_t c, float w) {
+                forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
                     const VoxelCell& cell = voxels.cells[c];
                     a += w * cell.opacity;
                     col += w * cell.color;
@@ -469,16 +473,19 @@ bool anyEmission(const Voxelization& voxels) {
 
 void writeLeafBricks(Octree& o, const Voxelization& voxels) {
     o.emissive = anyEmission(voxels);
+    const vec3* centroids = o.leafCells(voxels).cellCentroid.data();
+    const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
     forEachLeafBlock(o, voxels, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-        writeLeafGeometry(o.bricks, voxels, brick, block);
+        writeLeafGeometry(o.bricks, voxels, centroid, brick, block);
     });
 }
 
 void writeLeafBricks(Octree& o, const Voxelization& voxels, const std::vector<uint32_t>& leaves) {
     o.emissive = o.emissive || anyEmission(voxels);
+    const auto centroid = [&voxels](uint32_t c) { return voxels.cells[c].centroid; };
     forListedLeafBlocks(o, voxels, leaves,
                         [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-                            writeLeafGeometry(o.bricks, voxels, brick, block);
+                            writeLeafGeometry(o.bricks, voxels, centroid, brick, block);
                         });
 }
 
@@ -488,6 +495,8 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     if (previous) VCT_CHECK_EQ(previous->size(), light.size());
     if (changed) VCT_CHECK_EQ(changed->size(), o.nodes.size());
     BrickPool& b = o.bricks;
+    const vec3* centroids = o.leafCells(voxels).cellCentroid.data();
+    const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
     forEachLeafBlock(o, voxels, [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
         if (previous && !(changed && (*changed)[node])) {
             bool differs = false;
@@ -504,7 +513,7 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
             for (uint32_t sy = 0; sy < 3; ++sy)
                 for (uint32_t sx = 0; sx < 3; ++sx) {
                     vec3 rad(0.0f), dir(0.0f);
-                    forCornerCells(voxels, block, sx, sy, sz, [&](uint32_t c, float w) {
+                    forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
                         rad += w * light[c].radiance;
                         dir += w * light[c].lightDir;
                     });

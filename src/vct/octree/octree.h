@@ -81,11 +81,13 @@ using LevelNeighborhood = PoolArray<std::array<uint32_t, 27>>;
 /// static scene derive them once (a moving light re-filters every frame).
 struct DerivedStructure {
     std::vector<LevelNeighborhood> neighborhoods;  // per level 0..leafLevel
-    // Per leaf-level node (index − levelStart[leafLevel]): its cells, a run of the Morton-sorted
-    // cells of the voxelization they were derived for.
+    // Per leaf-level node (index i − levelStart[leafLevel]), the index of its cell at local
+    // position c = x + 2y + 4z (the low 3 Morton bits) in the voxelization they were derived for,
+    // at leafCellAt[8i + c], or kNull: 32 B per leaf, read instead of the 60-byte cells themselves.
     const VoxelCell* cellsData = nullptr;
     size_t cellsSize = 0;
-    std::vector<uint32_t> leafCellBegin, leafCellCount;
+    std::vector<uint32_t> leafCellAt;
+    std::vector<vec3> cellCentroid;  // per cell of that voxelization (a compact copy)
 };
 
 struct Octree {
