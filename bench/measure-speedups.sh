@@ -2,8 +2,10 @@
 # Before/after figures of docs/PERFORMANCE.md ("Speedups"): the same vct bench runs and Google
 # Benchmark stages with two builds, one after the other (run it on a quiet machine: every figure is
 # a wall-clock median on all cores). Needs ../shared/scenes for the Sponza rows (skips them without).
-# Usage: bench/measure-speedups.sh OLD_BUILD_DIR NEW_BUILD_DIR
+# Usage: [ROUNDS=N] bench/measure-speedups.sh OLD_BUILD_DIR NEW_BUILD_DIR
 #   each dir holds src/apps/vct and (optionally) bench/vct_benchmarks, e.g. build/dev
+#   ROUNDS (default 3): each row runs old, new, old, new, … and reports the median over the rounds
+#   of each run's medians (this VM's speed drifts by 10–20 % over minutes; alternating shares it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 old=${1:?usage: bench/measure-speedups.sh OLD_BUILD_DIR NEW_BUILD_DIR}
@@ -24,12 +26,15 @@ else
   echo "measure-speedups.sh: $sponza is absent; only the Cornell rows (the shared scenes are not in the repo)"
 fi
 
+rounds=${ROUNDS:-3}
 for run in "${runs[@]}"; do
   name=${run%%|*}
   read -r -a args <<<"${run#*|}"
-  for side in old new; do
-    dir=$old; [[ $side == new ]] && dir=$new
-    "$dir/src/apps/vct" bench "${args[@]}" --json >"$out/$name.$side.json" 2>/dev/null
+  for ((k = 0; k < rounds; ++k)); do
+    for side in old new; do
+      dir=$old; [[ $side == new ]] && dir=$new
+      "$dir/src/apps/vct" bench "${args[@]}" --json >"$out/$name.$side.$k.json" 2>/dev/null
+    done
   done
 done
 for side in old new; do
@@ -43,17 +48,28 @@ for side in old new; do
   fi
 done
 
-python3 - "$out" "${runs[@]}" <<'PY'
-import json, os, sys
-out, runs = sys.argv[1], [r.split("|")[0] for r in sys.argv[2:]]
-cols = ["frame", "gbuffer", "inject", "filter", "direct", "gather_diffuse", "gather_glossy", "setup build"]
+python3 - "$out" "$rounds" "${runs[@]}" <<'PY'
+import json, os, statistics, sys
+out, rounds, runs = sys.argv[1], int(sys.argv[2]), [r.split("|")[0] for r in sys.argv[3:]]
+
+def merged(name, side):
+    # The median over the rounds of every figure (frame, stages, setup); counts from round 0.
+    js = [json.load(open(os.path.join(out, f"{name}.{side}.{k}.json"))) for k in range(rounds)]
+    j = dict(js[0])
+    j["frame_ms"] = statistics.median(x["frame_ms"] for x in js)
+    for key in ("stages", "setup"):
+        j[key] = {s: statistics.median(x.get(key, {}).get(s, 0.0) for x in js) for s in js[0].get(key, {})}
+    return j
+
+cols = ["frame", "gbuffer", "inject", "filter", "direct", "gather_diffuse", "gather_glossy", "setup voxelize",
+        "setup build"]
 print("| run | build | " + " | ".join(cols) + " | lookups/sample |")
 print("| --- | --- | " + " | ".join("---" for _ in cols) + " | --- |")
 for name in runs:
     for side in ("old", "new"):
-        j = json.load(open(os.path.join(out, f"{name}.{side}.json")))
+        j = merged(name, side)
         st, setup = j["stages"], j.get("setup", {})
-        vals = [j["frame_ms"]] + [st.get(c, 0.0) for c in cols[1:-1]] + [setup.get("build", 0.0)]
+        vals = [j["frame_ms"]] + [setup.get(c[6:], 0.0) if c.startswith("setup ") else st.get(c, 0.0) for c in cols[1:]]
         look = j.get("cone_lookups", 0) / max(1, j.get("gathered_samples", 0)) if "cone_lookups" in j else None
         cells = " | ".join(f"{v:,.0f}" for v in vals)
         print(f"| {name} | {side} | {cells} | {'' if look is None else f'{look:.1f}'} |")

@@ -3,6 +3,7 @@
 // must equal a render of the same instant from scratch.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "support/test_scenes.h"
@@ -112,8 +113,9 @@ TEST(VctFrames, AFrameEqualsTheSameInstantFromScratchAndRefiltersOnlyWhatChanged
 }
 
 // Two lights, one moves: only that one is traced again (the other's photons are re-used: the very
-// same buffer), and the frame still equals the instant from scratch bit for bit (the photons of
-// all lights are reduced in light order either way). Then nothing moves: no injection at all.
+// same buffer; the moved one's are new photons, in its old memory), and the frame still equals the instant
+// from scratch bit for bit (the photons of all lights are reduced in light order either way). Then nothing
+// moves: no injection at all.
 TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     Scene a = makeCornellBox();
     ASSERT_EQ(a.lights.size(), 1u);
@@ -127,7 +129,13 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     ASSERT_EQ(state->injectionCache.splats.size(), 2u);
     ASSERT_FALSE(state->injectionCache.splats[0].empty());
     const PhotonSplat* kept = state->injectionCache.splats[0].data();
-    const PhotonSplat* moved = state->injectionCache.splats[1].data();
+    const std::vector<PhotonSplat> movedBefore = state->injectionCache.splats[1];
+    const auto samePhotons = [](const std::vector<PhotonSplat>& x, const std::vector<PhotonSplat>& y) {
+        return x.size() == y.size() &&
+               std::equal(x.begin(), x.end(), y.begin(), [](const PhotonSplat& p, const PhotonSplat& q) {
+                   return p.cell == q.cell && p.radianceArea == q.radianceArea && p.toLight == q.toLight;
+               });
+    };
 
     Scene b = a;
     b.lights[1].position += vec3(0.1f, 0.0f, 0.05f);
@@ -139,8 +147,8 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     const GBuffer g = renderGBuffer(rays, *cam, 1, 1);
     Result<Image> img = renderVctFrame(*state, rays, lights, g, &times);
     ASSERT_TRUE(img.ok());
-    EXPECT_EQ(state->injectionCache.splats[0].data(), kept);   // light 0: its photons re-used
-    EXPECT_NE(state->injectionCache.splats[1].data(), moved);  // light 1: traced again
+    EXPECT_EQ(state->injectionCache.splats[0].data(), kept);                  // light 0: its photons re-used
+    EXPECT_FALSE(samePhotons(state->injectionCache.splats[1], movedBefore));  // light 1: traced again
     EXPECT_TRUE(times.count("inject"));
     expectSameImage(*img, fromScratch(b));
 

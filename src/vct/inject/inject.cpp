@@ -220,9 +220,17 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     for (size_t li = 0; li < scene.lights.size(); ++li) {
         const Light& light = scene.lights[li];
         std::vector<Splat>& splats = perLight[li];
-        if (cached && !cache->splats[li].empty() && sameLight(cache->lights[li], light)) {
+        if (cached && !cache->splats[li].empty() && li < cache->lights.size() &&
+            sameLight(cache->lights[li], light)) {
             splats = std::move(cache->splats[li]);  // the light holds still: its photons too
             continue;
+        }
+        if (cached) {
+            // A light that moved (or cells that changed): the old photons' memory is re-used
+            // (fresh memory for millions of photons every frame cost the page faults of its
+            // growth, 10 % of a Cornell frame's injection).
+            splats = std::move(cache->splats[li]);
+            splats.clear();
         }
         const uint64_t seed = hashSeed(options.seed, li);
         if (light.type == LightType::Directional) {

@@ -54,9 +54,10 @@ struct InjectionCache {
     // A buffer the next injection writes its result into (give it the last result once done with
     // it): at R = 512 hundreds of MB that would otherwise be fresh memory, page faults, each frame.
     std::vector<CellLight> spare;
+    /// Forgets the photons (for cells that changed) and keeps their memory for the next injection.
     void clear() {
         lights.clear();
-        splats.clear();
+        for (auto& s : splats) s.clear();
     }
 };
 

@@ -5,6 +5,8 @@
 
 #include <fmt/format.h>
 
+#include "vct/core/memory.h"
+
 namespace vct {
 
 Result<CameraFrame> makeCameraFrame(const Camera& camera, int width, int height) {
@@ -46,7 +48,12 @@ GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int sampl
     g.width = camera.width;
     g.height = camera.height;
     g.samplesPerPixel = std::max(1, samplesPerPixel);
-    g.samples.resize(size_t(g.width) * size_t(g.height) * size_t(g.samplesPerPixel));
+    // ~100 B per sample, 100 MB at 720p, new every frame: on huge pages (core/memory.h), as its
+    // first touch in 4 KB pages cost a fifth of the stage.
+    const size_t sampleCount = size_t(g.width) * size_t(g.height) * size_t(g.samplesPerPixel);
+    g.samples.reserve(sampleCount);
+    adviseHugePages(g.samples.data(), sampleCount * sizeof(GSample));
+    g.samples.resize(sampleCount);
     tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 16, 0, g.width, 16), [&](const auto& r) {
         // Neighbouring samples of a row as 8-ray packets (primary rays are coherent).
         Ray batch[8];
