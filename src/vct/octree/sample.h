@@ -38,7 +38,8 @@ struct ConeSample {
 /// and starts the next descent at the deepest node both positions share — a cone's successive
 /// samples, and the two levels of a quadrilinear sample, share most of it. It reads only what a
 /// cone composites (no colour; on anisotropic inner levels, no isotropic radiance or emission; no
-/// emission at all in an octree without emitters, Octree::emissive).
+/// directional emission in an octree without emitters, Octree::emissive — the isotropic emission
+/// shares its record, and the AVX2 path its load, with the radiance).
 /// The scalar path takes sampleOctree's sums in its order (equal up to the compiler's choice of
 /// FMA contractions, an ulp); the AVX2 path reads each corner's record (layout.h) with one load,
 /// a brick row's pair of directional records with one, and sums in another order (equal within
