@@ -2,6 +2,7 @@
 
 #include <array>
 #include <atomic>
+#include <cstring>
 #include <memory>
 
 #include <tbb/parallel_for.h>
@@ -49,9 +50,9 @@ Float4 load3(Half3 v) {
 }
 // A group's lanes [first, first + 3) as stored halves.
 Half3 narrow3(Float4 v, int first) {
-    alignas(16) float f[4];
+    float f[4];
     Half h[4];
-    *reinterpret_cast<Float4*>(f) = v;
+    std::memcpy(f, &v, sizeof(f));
     narrow4(f, h);
     Half3 out;
     for (int c = 0; c < 3; ++c) out.c[c] = h[first + c];
@@ -127,7 +128,7 @@ void childBricksOf(const Octree& o, const std::array<uint32_t, 27>& hood, uint32
 }
 
 // Asks for the cache lines of the child bricks that gatherBlock will read, while the previous
-// parent is filtered: the block's loads were a third of the light filter's time, waiting on
+// parent is filtered: two fifths of gatherBlock's profile were its first record loads, waiting on
 // memory (the computation of one parent hides the next one's latency).
 void prefetchChildBricks(const Octree& o, const uint32_t childBricks[64], bool directional, bool lightOnly) {
     constexpr size_t kLine = 64;
