@@ -110,13 +110,4 @@ inline void narrow4(const float in[4], Half out[4]) {
 #endif
 }
 
-/// Eight consecutive halves (a 16-byte record) to floats at once.
-inline void widen8(const Half in[8], float out[8]) {
-#if defined(__F16C__)
-    _mm256_storeu_ps(out, _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(in))));
-#else
-    for (int i = 0; i < 8; ++i) out[i] = float(in[i]);
-#endif
-}
-
 }  // namespace vct

@@ -220,8 +220,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     for (size_t li = 0; li < scene.lights.size(); ++li) {
         const Light& light = scene.lights[li];
         std::vector<Splat>& splats = perLight[li];
-        if (cached && !cache->splats[li].empty() && li < cache->lights.size() &&
-            sameLight(cache->lights[li], light)) {
+        if (cached && !cache->splats[li].empty() && sameLight(cache->lights[li], light)) {
             splats = std::move(cache->splats[li]);  // the light holds still: its photons too
             continue;
         }
