@@ -201,101 +201,204 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
 // have no directions (their isotropic values are read).
 constexpr int kIsoForDir[kDirGroups] = {kIsoOpacityRadiance, kIsoColor, kIsoEmission};
 
-// One parent node's brick from its children's block. Templated on the attributes and on whether
-// the children are directional, so that the group loops have constant trip counts and the
-// accumulators stay in registers (with a runtime count they went through memory: a third of the
-// filter's time in store-to-load forwarding).
+// The tent along one axis of a child-lattice row: parent sample k (0..2) of 7 values at stride
+// `stride`, the values 2k, 2k + 1, 2k + 2 (the tent is separable: the 3D filter is three of
+// these, and the directional layers are two).
+inline Float4 tent(const Float4* row, int stride, int k) {
+    return kTent[0] * row[2 * k * stride] + kTent[1] * row[(2 * k + 1) * stride] +
+           kTent[2] * row[(2 * k + 2) * stride];
+}
+
+// The block's values filtered along x: [z][y][kx], 7 × 7 × 3; along y: [z][ky][x], 7 × 3 × 7.
+struct AlongX {
+    Float4 v[7][7][3];
+};
+struct AlongY {
+    Float4 v[7][3][7];
+};
+void filterAlongX(const Float4* block, AlongX& out) {
+    for (int z = 0; z < 7; ++z)
+        for (int y = 0; y < 7; ++y)
+            for (int k = 0; k < 3; ++k) out.v[z][y][k] = tent(block + 7 * y + 49 * z, 1, k);
+}
+void filterAlongY(const Float4* block, AlongY& out) {
+    for (int z = 0; z < 7; ++z)
+        for (int k = 0; k < 3; ++k)
+            for (int x = 0; x < 7; ++x) out.v[z][k][x] = tent(block + x + 49 * z, 7, k);
+}
+
+// A face's layers (mipmap.h): for axis a, the 7 child-lattice layers along a, each tent-filtered
+// across to the 3×3 parent samples [v][u], u and v the other axes in order (x before y before z).
+typedef Float4 Layers[7][3][3];
+
+// From the block filtered along one of the axes across: axis x from AlongY (then z), axis y from
+// AlongX (then z), axis z from AlongX (then y).
+void layersX(const AlongY& ay, Layers& l) {
+    for (int x = 0; x < 7; ++x)
+        for (int kz = 0; kz < 3; ++kz)
+            for (int ky = 0; ky < 3; ++ky) l[x][kz][ky] = tent(&ay.v[0][ky][x], 21, kz);
+}
+void layersY(const AlongX& ax, Layers& l) {
+    for (int y = 0; y < 7; ++y)
+        for (int kz = 0; kz < 3; ++kz)
+            for (int kx = 0; kx < 3; ++kx) l[y][kz][kx] = tent(&ax.v[0][y][kx], 21, kz);
+}
+void layersZ(const AlongX& ax, Layers& l) {
+    for (int z = 0; z < 7; ++z)
+        for (int ky = 0; ky < 3; ++ky)
+            for (int kx = 0; kx < 3; ++kx) l[z][ky][kx] = tent(&ax.v[z][0][kx], 3, ky);
+}
+
+// The isotropic parent samples [kz][ky][kx] from the z layers (the block filtered in x and y).
+void isoFromLayersZ(const Layers& lz, Float4 out[27]) {
+    for (int kz = 0; kz < 3; ++kz)
+        for (int ky = 0; ky < 3; ++ky)
+            for (int kx = 0; kx < 3; ++kx) out[kx + 3 * ky + 9 * kz] = tent(&lz[0][ky][kx], 9, kz);
+}
+
+// Per layer of an axis and parent sample across, its opacity corrected to its thickness and the
+// factor that takes its colour-like values along (mipmap.h): the layers at even indices are the
+// outer ones, half a child spacing thick, of every parent sample they touch (on either face), the
+// odd ones the middle ones, a whole spacing.
+struct LayerOpacity {
+    float corrected[7][3][3];
+    float colorScale[7][3][3];
+};
+
+void layerOpacity(const Layers& opacityRadiance, LayerOpacity& out) {
+    static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[1] == 1.0f && kLayerThickness[2] == 0.5f);
+    for (int p = 0; p < 7; ++p)
+        for (int v = 0; v < 3; ++v)
+            for (int u = 0; u < 3; ++u) {
+                const float a = std::min(opacityRadiance[p][v][u][0], 1.0f);
+                if (p & 1) {
+                    out.corrected[p][v][u] = a;
+                    out.colorScale[p][v][u] = 1.0f;
+                } else {
+                    // α' = 1 − (1 − α)^½, a square root (powf was a tenth of a full filter's time);
+                    // colour scales by α'/α = 1 / (1 + √(1 − α)), which is the thickness ½ in the
+                    // limit α → 0 (no division by a vanishing opacity).
+                    const float root = std::sqrt(1.0f - a);
+                    out.corrected[p][v][u] = 1.0f - root;
+                    out.colorScale[p][v][u] = 1.0f / (1.0f + root);
+                }
+            }
+}
+
+// Composites one face's layers front to back into its 27 directional samples (mipmap.h).
+template <int kGroups>
+void compositeFace(const Layers* const layers[], const LayerOpacity& lo, uint32_t face, Float4 out[][27],
+                   float opacity[27]) {
+    const int axis = int(face / 2);
+    const bool positive = face & 1;
+    for (int ka = 0; ka < 3; ++ka)
+        for (int kv = 0; kv < 3; ++kv)
+            for (int ku = 0; ku < 3; ++ku) {
+                Float4 sum[kGroups] = {};
+                float alpha = 0.0f, transmittance = 1.0f;
+                for (int layer = 0; layer < 3; ++layer) {
+                    const int p = 2 * ka + (positive ? layer : 2 - layer);  // front to back
+                    const float corrected = lo.corrected[p][kv][ku];
+                    const float scale = transmittance * lo.colorScale[p][kv][ku];
+                    for (int g = 0; g < kGroups; ++g) sum[g] += scale * (*layers[g])[p][kv][ku];
+                    alpha += transmittance * corrected;
+                    transmittance *= 1.0f - corrected;
+                }
+                int k[3];
+                k[axis] = ka;
+                k[axis == 0 ? 1 : 0] = ku;
+                k[axis == 2 ? 1 : 2] = kv;
+                const int i = k[0] + 3 * k[1] + 9 * k[2];
+                for (int g = 0; g < kGroups; ++g) out[g][i] = sum[g];
+                opacity[i] = alpha;
+            }
+}
+
+// One parent node's brick from its children's block, by separable tents (three 1D passes for
+// the isotropic values; the directional layers are two of them, shared between axes: the block
+// filtered along x gives the y and z layers and the isotropic sums). Templated on the attributes
+// and on whether the children are directional, so that the group loops have constant trip
+// counts. Replaced a direct 27-tap sum per sample with run-time axis indexing, whose index
+// arithmetic through the stack was most of the filter's time (perf, 2026-12-13).
 template <bool kLightOnly, bool kChildDirectional>
 void filterNode(Octree& o, uint32_t brick, const Block& block) {
     constexpr int isoGroups = kLightOnly ? kIsoLightGroups : kIsoGroups;
     constexpr int dirGroups = kLightOnly ? kDirLightGroups : kDirGroups;
+    const bool anisotropic = o.anisotropic;
+    AlongX ax;
+    AlongY ay;
+    Layers lz;
+    Float4 iso[kIsoGroups][27];
+    // Leaf children: the directional layers come from the isotropic groups (kIsoForDir), per
+    // axis, and both faces of an axis share them.
+    Layers shared[3][kDirGroups];
+    for (int g = 0; g < isoGroups; ++g) {
+        filterAlongX(block.iso[g], ax);
+        int dirGroup = -1;
+        if (!kChildDirectional && anisotropic)
+            for (int dg = 0; dg < dirGroups; ++dg)
+                if (kIsoForDir[dg] == g) dirGroup = dg;
+        Layers& z = dirGroup >= 0 ? shared[2][dirGroup] : lz;
+        layersZ(ax, z);
+        isoFromLayersZ(z, iso[g]);
+        if (dirGroup >= 0) {
+            layersY(ax, shared[1][dirGroup]);
+            filterAlongY(block.iso[g], ay);
+            layersX(ay, shared[0][dirGroup]);
+        }
+    }
     for (uint32_t kz = 0; kz < 3; ++kz)
         for (uint32_t ky = 0; ky < 3; ++ky)
             for (uint32_t kx = 0; kx < 3; ++kx) {
-                // Parent sample k sits at block index 2k + 1; the tent covers 2k … 2k + 2.
-                Float4 acc[kIsoGroups] = {};
-                for (int dz = 0; dz < 3; ++dz)
-                    for (int dy = 0; dy < 3; ++dy)
-                        for (int dx = 0; dx < 3; ++dx) {
-                            const float w = kTent[dx] * kTent[dy] * kTent[dz];
-                            const int bIndex =
-                                    (2 * int(kx) + dx) + 7 * (2 * int(ky) + dy) + 49 * (2 * int(kz) + dz);
-                            for (int g = 0; g < isoGroups; ++g) acc[g] += w * block.iso[g][bIndex];
-                        }
                 const uint32_t offset = svo::brickSampleOffset(kx, ky, kz);
                 const size_t s = svo::brickSampleIndex(brick, offset);
-                o.bricks.light[s].radiance = narrow3(acc[kIsoOpacityRadiance], 1);
-                o.bricks.surface[s].lightDir = narrow3(acc[kIsoLightDir], 0);
+                o.bricks.light[s].radiance = narrow3(iso[kIsoOpacityRadiance][offset], 1);
+                o.bricks.surface[s].lightDir = narrow3(iso[kIsoLightDir][offset], 0);
                 if constexpr (!kLightOnly) {
-                    o.bricks.surface[s].opacity = acc[kIsoOpacityRadiance][0];
-                    o.bricks.color[s] = narrow3(acc[kIsoColor], 0);
-                    o.bricks.surface[s].normal = narrow3(acc[kIsoNormal], 0);
-                    o.bricks.light[s].emission = narrow3(acc[kIsoEmission], 0);
+                    o.bricks.surface[s].opacity = iso[kIsoOpacityRadiance][offset][0];
+                    o.bricks.color[s] = narrow3(iso[kIsoColor][offset], 0);
+                    o.bricks.surface[s].normal = narrow3(iso[kIsoNormal][offset], 0);
+                    o.bricks.light[s].emission = narrow3(iso[kIsoEmission][offset], 0);
                 }
             }
-    if (!o.anisotropic) return;
-    // Per face, the 2D tents across the axis of the 7 child-lattice layers along it (for the 3×3
-    // parent samples across): neighbouring parent samples share their outer layers. From the
-    // children's values for the face — their isotropic ones on the leaf level, where both faces of
-    // an axis then share the layers (computed once: the same sums).
-    Float4 layers[7][3][3][dirGroups];
+    if (!anisotropic) return;
+    Layers own[kDirGroups];
+    Float4 out[kDirGroups][27];
+    float opacity[27];
+    LayerOpacity lo;
     for (uint32_t f = 0; f < svo::kFaces; ++f) {
         const int axis = int(f / 2);
-        const int ua = (axis + 1) % 3, va = (axis + 2) % 3;
-        const bool positive = f & 1;
-        if (kChildDirectional || !positive)  // faces 2a, 2a + 1: −, then +
-            for (int p = 0; p < 7; ++p)
-                for (int kv = 0; kv < 3; ++kv)
-                    for (int ku = 0; ku < 3; ++ku) {
-                        Float4* lv = layers[p][kv][ku];
-                        for (int g = 0; g < dirGroups; ++g) lv[g] = Float4{};
-                        for (int dv = 0; dv < 3; ++dv)
-                            for (int du = 0; du < 3; ++du) {
-                                int bi[3];
-                                bi[axis] = p;
-                                bi[ua] = 2 * ku + du;
-                                bi[va] = 2 * kv + dv;
-                                const int bIndex = bi[0] + 7 * bi[1] + 49 * bi[2];
-                                const float w = kTent[du] * kTent[dv];
-                                for (int g = 0; g < dirGroups; ++g)
-                                    lv[g] += w * (kChildDirectional ? block.dir[f][g][bIndex]
-                                                                    : block.iso[kIsoForDir[g]][bIndex]);
-                            }
-                    }
-        for (int ka = 0; ka < 3; ++ka)
-            for (int kv = 0; kv < 3; ++kv)
-                for (int ku = 0; ku < 3; ++ku) {
-                    Float4 out[dirGroups] = {};
-                    float opacity = 0.0f, transmittance = 1.0f;
-                    for (int layer = 0; layer < 3; ++layer) {
-                        const int along = positive ? layer : 2 - layer;  // front to back
-                        const Float4* lv = layers[2 * ka + along][kv][ku];
-                        const float t = kLayerThickness[along];
-                        const float a = std::min(lv[kDirOpacityRadiance][0], 1.0f);
-                        // The thicknesses are ½ and 1: (1 − a)^½ is a square root (a tenth of a full
-                        // filter's time went to powf).
-                        static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[2] == 0.5f);
-                        const float corrected = t == 1.0f ? a : 1.0f - std::sqrt(1.0f - a);
-                        // Colour scales with the corrected opacity; where there is none, with the
-                        // thickness (the limit of α'/α as α → 0).
-                        const float scale = transmittance * (a > 1e-8f ? corrected / a : t);
-                        for (int g = 0; g < dirGroups; ++g) out[g] += scale * lv[g];
-                        opacity += transmittance * corrected;
-                        transmittance *= 1.0f - corrected;
-                    }
-                    uint32_t k[3];
-                    k[axis] = uint32_t(ka);
-                    k[ua] = uint32_t(ku);
-                    k[va] = uint32_t(kv);
-                    const size_t ds =
-                            svo::directionalIndex(brick, f, svo::brickSampleOffset(k[0], k[1], k[2]));
-                    o.directional.opacityRadiance[ds].radiance = narrow3(out[kDirOpacityRadiance], 1);
-                    if constexpr (!kLightOnly) {
-                        o.directional.opacityRadiance[ds].opacity = opacity;
-                        o.directional.color[ds] = narrow3(out[kDirColor], 0);
-                        o.directional.emission[ds] = narrow3(out[kDirEmission], 0);
-                    }
+        const Layers* layers[kDirGroups];
+        for (int g = 0; g < dirGroups; ++g) {
+            if constexpr (kChildDirectional) {
+                const Float4* faceBlock = block.dir[f][g];
+                if (axis == 0) {
+                    filterAlongY(faceBlock, ay);
+                    layersX(ay, own[g]);
+                } else {
+                    filterAlongX(faceBlock, ax);
+                    if (axis == 1)
+                        layersY(ax, own[g]);
+                    else
+                        layersZ(ax, own[g]);
                 }
+                layers[g] = &own[g];
+            } else {
+                layers[g] = &shared[axis][g];
+            }
+        }
+        // Leaf children: both faces of an axis share the layers, and so their opacities.
+        if (kChildDirectional || f % 2 == 0) layerOpacity(*layers[kDirOpacityRadiance], lo);
+        compositeFace<dirGroups>(layers, lo, f, out, opacity);
+        for (uint32_t i = 0; i < uint32_t(svo::kBrickSamples); ++i) {
+            const size_t ds = svo::directionalIndex(brick, f, i);  // i is brickSampleOffset's order
+            o.directional.opacityRadiance[ds].radiance = narrow3(out[kDirOpacityRadiance][i], 1);
+            if constexpr (!kLightOnly) {
+                o.directional.opacityRadiance[ds].opacity = opacity[i];
+                o.directional.color[ds] = narrow3(out[kDirColor][i], 0);
+                o.directional.emission[ds] = narrow3(out[kDirEmission][i], 0);
+            }
+        }
     }
 }
 

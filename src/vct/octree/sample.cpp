@@ -180,16 +180,28 @@ struct Rows {
     __m256 pair3[4];     // (w_x0 ×3, w_x1 ×3, 0, 0)
 };
 
-VCT_AVX2 Rows rows(const Corner& c) {
+// The rows' offsets and weights of the trilinear lookup at p in a node (trilinear()'s corners),
+// every weight times `share` (a level's share of a quadrilinear sample). The weight vectors are
+// products of a row's (y, z) weight with x-patterns, not lane-by-lane assembly.
+VCT_AVX2 Rows rowsAt(vec3 p, vec3 nodeMin, float nodeSize, float share) {
+    const vec3 s = glm::clamp((p - nodeMin) * (2.0f / nodeSize), vec3(0.0f), vec3(2.0f));
+    const ivec3 i0 = glm::min(ivec3(glm::floor(s)), ivec3(1));
+    const vec3 f = s - vec3(i0);
+    const uint32_t origin = svo::brickSampleOffset(uint32_t(i0.x), uint32_t(i0.y), uint32_t(i0.z));
+    const float a = 1.0f - f.x, b = f.x;
+    const __m256 x0 = _mm256_set1_ps(a), x1 = _mm256_set1_ps(b);
+    const __m256 x4 = _mm256_setr_ps(a, a, a, a, b, b, b, b);
+    const __m256 x3 = _mm256_setr_ps(a, a, a, b, b, b, 0.0f, 0.0f);
+    const float wy[2] = {1.0f - f.y, f.y}, wz[2] = {(1.0f - f.z) * share, f.z * share};
     Rows r;
     for (int row = 0; row < 4; ++row) {
-        const int k = 2 * row;  // corners k (x0) and k + 1 (x1) of Corner
-        r.offset[row] = c.offset[k];
-        const float a = c.weight[k], b = c.weight[k + 1];
-        r.corner[k] = _mm256_set1_ps(a);
-        r.corner[k + 1] = _mm256_set1_ps(b);
-        r.pair4[row] = _mm256_setr_ps(a, a, a, a, b, b, b, b);
-        r.pair3[row] = _mm256_setr_ps(a, a, a, b, b, b, 0.0f, 0.0f);
+        const uint32_t dy = uint32_t(row) & 1u, dz = uint32_t(row) >> 1;
+        r.offset[row] = origin + svo::brickSampleOffset(0, dy, dz);
+        const __m256 w = _mm256_set1_ps(wy[dy] * wz[dz]);
+        r.corner[2 * row] = _mm256_mul_ps(w, x0);
+        r.corner[2 * row + 1] = _mm256_mul_ps(w, x1);
+        r.pair4[row] = _mm256_mul_ps(w, x4);
+        r.pair3[row] = _mm256_mul_ps(w, x3);
     }
     return r;
 }
@@ -198,36 +210,43 @@ VCT_AVX2 Rows rows(const Corner& c) {
 template <typename Record>
 VCT_AVX2 inline __m256 recordSum(const Record* records, size_t base, const Rows& r) {
     static_assert(sizeof(Record) == 16);
-    __m256 acc = _mm256_setzero_ps();
+    // Four partial sums, one per row: a chain of 8 dependent FMAs was the lookup's latency.
+    __m256 acc[4];
     for (int row = 0; row < 4; ++row) {
         const Record* p = records + base + r.offset[row];
         const __m256 x0 = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
         const __m256 x1 = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 1)));
-        acc = _mm256_fmadd_ps(x0, r.corner[2 * row], acc);
-        acc = _mm256_fmadd_ps(x1, r.corner[2 * row + 1], acc);
+        acc[row] = _mm256_fmadd_ps(x1, r.corner[2 * row + 1], _mm256_mul_ps(x0, r.corner[2 * row]));
     }
-    return acc;
+    return _mm256_add_ps(_mm256_add_ps(acc[0], acc[1]), _mm256_add_ps(acc[2], acc[3]));
 }
 
 // Σ of weight × scale × OpacityRadiance over the corners, added to acc: lanes 0..3 the x0
-// corners' (opacity, radiance), 4..7 the x1 corners'.
+// corners' (opacity, radiance), 4..7 the x1 corners'. Rows are summed apart and then pairwise
+// (as in recordSum): one chain of 12 FMAs over a lookup's three faces was its latency.
 VCT_AVX2 inline __m256 opacityRadianceSum(const svo::OpacityRadiance* records, size_t base, const Rows& r,
                                           __m256 scale, __m256 acc) {
     static_assert(sizeof(svo::OpacityRadiance) == 8);
+    __m256 rowSum[4];
     for (int row = 0; row < 4; ++row) {
         const __m128i h = _mm_loadu_si128(reinterpret_cast<const __m128i*>(records + base + r.offset[row]));
-        acc = _mm256_fmadd_ps(_mm256_cvtph_ps(h), _mm256_mul_ps(r.pair4[row], scale), acc);
+        rowSum[row] = _mm256_mul_ps(_mm256_cvtph_ps(h), r.pair4[row]);
     }
-    return acc;
+    const __m256 sum =
+            _mm256_add_ps(_mm256_add_ps(rowSum[0], rowSum[1]), _mm256_add_ps(rowSum[2], rowSum[3]));
+    return _mm256_fmadd_ps(sum, scale, acc);
 }
 
 VCT_AVX2 inline __m256 half3Sum(const Half3* attr, size_t base, const Rows& r, __m256 scale, __m256 acc) {
     const __m128i mask = _mm_setr_epi32(-1, -1, -1, 0);
+    __m256 rowSum[4];
     for (int row = 0; row < 4; ++row) {
         const __m128i h = _mm_maskload_epi32(reinterpret_cast<const int*>(attr + base + r.offset[row]), mask);
-        acc = _mm256_fmadd_ps(_mm256_cvtph_ps(h), _mm256_mul_ps(r.pair3[row], scale), acc);
+        rowSum[row] = _mm256_mul_ps(_mm256_cvtph_ps(h), r.pair3[row]);
     }
-    return acc;
+    const __m256 sum =
+            _mm256_add_ps(_mm256_add_ps(rowSum[0], rowSum[1]), _mm256_add_ps(rowSum[2], rowSum[3]));
+    return _mm256_fmadd_ps(sum, scale, acc);
 }
 
 VCT_AVX2 inline vec3 fold3(__m256 acc) {
@@ -239,38 +258,59 @@ VCT_AVX2 inline vec3 fold3(__m256 acc) {
     return vec3(f[0], f[1], f[2]);
 }
 
-VCT_AVX2 ConeSample coneBrickAvx2(const Octree& o, uint32_t brick, const Corner& c, const FaceBlend* blend) {
+// One level's brick lookup of a (quadrilinear) cone sample: `corner` holds the trilinear weights
+// times the level's share.
+struct LevelLookup {
+    uint32_t brick;
+    bool directional;  // an anisotropic inner level looked at along a direction
+    Rows rows;         // weights times the level's share
+};
+
+// The sum over a sample's levels (one or two) of their shares of the brick lookups, in one set of
+// accumulators: the quadrilinear blend costs no second result and no lerp. The isotropic records
+// (surface) count on every level; the opacity, radiance and emission come from the light record on
+// a plain level and from the three faces on a directional one.
+VCT_AVX2 ConeSample coneBricksAvx2(const Octree& o, const LevelLookup* levels, int count,
+                                   const FaceBlend& blend) {
     const BrickPool& b = o.bricks;
-    const Rows r = rows(c);
-    const size_t base = svo::brickSampleIndex(brick, 0);
-    alignas(32) float f[8];
+    const DirectionalPool& d = o.directional;
+    __m256 surface = _mm256_setzero_ps(), plainSurface = _mm256_setzero_ps(), light = _mm256_setzero_ps();
+    __m256 opacityRadiance = _mm256_setzero_ps(), emission = _mm256_setzero_ps();
+    for (int i = 0; i < count; ++i) {
+        const LevelLookup& level = levels[i];
+        const Rows& r = level.rows;
+        const size_t base = svo::brickSampleIndex(level.brick, 0);
+        const __m256 s = recordSum(b.surface.data(), base, r);  // opacity, normal, light direction
+        surface = _mm256_add_ps(surface, s);
+        if (!level.directional) {
+            plainSurface = _mm256_add_ps(plainSurface, s);
+            light = _mm256_add_ps(light, recordSum(b.light.data(), base, r));  // radiance, emission
+            continue;
+        }
+        for (int axis = 0; axis < 3; ++axis) {
+            const float w = blend.d2[axis];
+            if (w == 0.0f) continue;
+            const size_t faceBase = svo::directionalIndex(level.brick, blend.face[axis], 0);
+            const __m256 scale = _mm256_set1_ps(w);
+            opacityRadiance =
+                    opacityRadianceSum(d.opacityRadiance.data(), faceBase, r, scale, opacityRadiance);
+            if (o.emissive) emission = half3Sum(d.emission.data(), faceBase, r, scale, emission);
+        }
+    }
+    alignas(32) float f[8], plain[8], l[8];
+    _mm256_store_ps(f, surface);
+    _mm256_store_ps(plain, plainSurface);
+    _mm256_store_ps(l, light);
     ConeSample out;
-    _mm256_store_ps(f, recordSum(b.surface.data(), base, r));  // opacity, normal, light direction
-    out.opacity = out.isoOpacity = f[0];
+    out.isoOpacity = f[0];
     out.normal = vec3(f[1], f[2], f[3]);
     out.lightDir = vec3(f[4], f[5], f[6]);
-    if (!blend) {
-        _mm256_store_ps(f, recordSum(b.light.data(), base, r));  // radiance, emission
-        out.radiance = vec3(f[0], f[1], f[2]);
-        out.emission = vec3(f[3], f[4], f[5]);
-        return out;
-    }
-    const DirectionalPool& d = o.directional;
-    __m256 opacityRadiance = _mm256_setzero_ps(), emission = _mm256_setzero_ps();
-    for (int axis = 0; axis < 3; ++axis) {
-        const float w = blend->d2[axis];
-        if (w == 0.0f) continue;
-        const size_t faceBase = svo::directionalIndex(brick, blend->face[axis], 0);
-        const __m256 scale = _mm256_set1_ps(w);
-        opacityRadiance = opacityRadianceSum(d.opacityRadiance.data(), faceBase, r, scale, opacityRadiance);
-        if (o.emissive) emission = half3Sum(d.emission.data(), faceBase, r, scale, emission);
-    }
-    const __m128 sum =
+    const __m128 faces =
             _mm_add_ps(_mm256_castps256_ps128(opacityRadiance), _mm256_extractf128_ps(opacityRadiance, 1));
-    _mm_store_ps(f, sum);
-    out.opacity = f[0];
-    out.radiance = vec3(f[1], f[2], f[3]);
-    out.emission = fold3(emission);
+    _mm_store_ps(f, faces);
+    out.opacity = plain[0] + f[0];
+    out.radiance = vec3(l[0], l[1], l[2]) + vec3(f[1], f[2], f[3]);
+    out.emission = vec3(l[3], l[4], l[5]) + fold3(emission);
     return out;
 }
 #undef VCT_AVX2
@@ -334,20 +374,43 @@ ConeSample ConeSampler::sampleLevel(vec3 p, int level, const vec3* dir) {
     FaceBlend blend;
     const bool directional = dir && octree_.anisotropic && level < octree_.leafLevel;
     if (directional) blend = faceBlend(*dir);
-    const uint32_t brick = octree_.nodes[n].brick;
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-    if (simd_ == SimdPath::kAvx2) return coneBrickAvx2(octree_, brick, c, directional ? &blend : nullptr);
-#endif
-    return coneBrickScalar(octree_, brick, c, directional ? &blend : nullptr);
+    return coneBrickScalar(octree_, octree_.nodes[n].brick, c, directional ? &blend : nullptr);
 }
+
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+__attribute__((target("avx2,fma,f16c"))) ConeSample ConeSampler::sampleAvx2(vec3 p, int l0, float t,
+                                                                            const vec3* dir) {
+    const Octree& o = octree_;
+    const bool blended = t > 0.0f;
+    LevelLookup levels[2];
+    int count = 0;
+    for (int k = 0; k < (blended ? 2 : 1); ++k) {
+        const int at = l0 + k;
+        vec3 nodeMin;
+        float nodeSize;
+        const uint32_t n = descend(p, at, nodeMin, nodeSize);
+        if (n == kNull) continue;
+        levels[count++] = LevelLookup{o.nodes[n].brick, dir && o.anisotropic && at < o.leafLevel,
+                                      rowsAt(p, nodeMin, nodeSize, blended ? (k == 0 ? 1.0f - t : t) : 1.0f)};
+    }
+    if (count == 0) return ConeSample{};
+    FaceBlend blend{};
+    if (dir) blend = faceBlend(*dir);
+    return coneBricksAvx2(o, levels, count, blend);
+}
+#endif
 
 ConeSample ConeSampler::sample(vec3 voxelPos, float level, const vec3* dir) {
     const Octree& o = octree_;
     const float l = std::isfinite(level) ? std::clamp(level, 0.0f, float(o.leafLevel)) : 0.0f;
     const int l0 = int(std::floor(l));
     const float t = l - float(l0);
+    const bool blended = t > 0.0f && l0 < o.leafLevel;
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+    if (simd_ == SimdPath::kAvx2) return sampleAvx2(voxelPos, l0, blended ? t : 0.0f, dir);
+#endif
     const ConeSample a = sampleLevel(voxelPos, l0, dir);
-    if (t <= 0.0f || l0 >= o.leafLevel) return a;
+    if (!blended) return a;
     return lerp(a, sampleLevel(voxelPos, l0 + 1, dir), t);
 }
 
