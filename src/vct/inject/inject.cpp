@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <limits>
 
 #include <tbb/parallel_for.h>
 
@@ -65,31 +66,39 @@ class CellFinder {
 void landHit(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const Ray& ray,
              const Hit& hit, vec3 flux, vec3 toLight, float footprint, std::vector<Splat>& out) {
     if (!hit.valid()) return;
-    const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, footprint);
+    const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, footprint, SurfaceDetail::Albedo);
     const uint32_t cell = cells.find(grid.voxelFromWorld(sp.position));
     if (cell != UINT32_MAX) out.push_back(Splat{cell, sp.albedo * flux * kInvPi, toLight});
 }
 
-// One light view: photons (i, j) of an n×n grid, each traced by `photon(i, j, rng, ray, flux)`
+// Photons [i0, i1) × [j0, j1) of a light view's grid.
+struct PhotonRange {
+    int i0, i1, j0, j1;
+};
+
+// One light view: photons (i, j) of a grid, each traced by `photon(i, j, rng, ray, flux)`
 // returning false for texels outside the light's support.
 template <typename PhotonFn>
-void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, int n, float footprint,
-               uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
-    std::vector<std::vector<Splat>> rows(static_cast<size_t>(n));
-    std::vector<uint64_t> traced(static_cast<size_t>(n), 0);
-    tbb::parallel_for(tbb::blocked_range<int>(0, n, 4), [&](const tbb::blocked_range<int>& r) {
-        for (int j = r.begin(); j < r.end(); ++j) {
-            auto& row = rows[size_t(j)];
+void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, PhotonRange range,
+               float footprint, uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out,
+               InjectionStats& stats) {
+    const int rowCount = std::max(0, range.j1 - range.j0);
+    std::vector<std::vector<Splat>> rows(static_cast<size_t>(rowCount));
+    std::vector<uint64_t> traced(static_cast<size_t>(rowCount), 0);
+    tbb::parallel_for(tbb::blocked_range<int>(0, rowCount, 4), [&](const tbb::blocked_range<int>& r) {
+        for (int jr = r.begin(); jr < r.end(); ++jr) {
+            const int j = range.j0 + jr;
+            auto& row = rows[size_t(jr)];
             // 8 neighbouring photons of a row as one ray packet (parallel rays side by side).
-            for (int i0 = 0; i0 < n; i0 += 8) {
+            for (int i0 = range.i0; i0 < range.i1; i0 += 8) {
                 Ray batch[8];
                 vec3 flux[8];
                 int count = 0;
-                for (int i = i0; i < std::min(n, i0 + 8); ++i) {
+                for (int i = i0; i < std::min(range.i1, i0 + 8); ++i) {
                     Rng rng(hashSeed(seed, uint64_t(j), uint64_t(i)), 0x1a7);
                     if (photon(i, j, rng, batch[count], flux[count])) ++count;
                 }
-                traced[size_t(j)] += uint64_t(count);
+                traced[size_t(jr)] += uint64_t(count);
                 Hit hits[8];
                 rays.intersect8(batch, count, hits);
                 for (int k = 0; k < count; ++k)
@@ -98,7 +107,7 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
             }
         }
     });
-    for (int j = 0; j < n; ++j) {
+    for (int j = 0; j < rowCount; ++j) {
         stats.photons += traced[size_t(j)];
         out.insert(out.end(), rows[size_t(j)].begin(), rows[size_t(j)].end());
     }
@@ -240,8 +249,36 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             const int n = std::max(1, int(std::ceil(2.0f * radius / s)));
             const float step = 2.0f * radius / float(n);
             const vec3 flux = light.irradiance * step * step;
+            // The grid covers the region's bounding sphere, seen along d; only its photons whose
+            // rays cross the geometry's bounds can hit anything: the rows and columns over the
+            // bounds' shadow (Sponza at R = 512: a third of the grid). The same photons, with the
+            // same seeds, in the same order: the result keeps its bits.
+            PhotonRange range{0, 0, 0, 0};
+            const Bounds& bounds = rays.bounds();
+            if (bounds.min.x <= bounds.max.x) {
+                float u0 = std::numeric_limits<float>::max(), u1 = -u0, v0 = u0, v1 = -u0;
+                for (int k = 0; k < 8; ++k) {
+                    const vec3 corner(k & 1 ? bounds.max.x : bounds.min.x,
+                                      k & 2 ? bounds.max.y : bounds.min.y,
+                                      k & 4 ? bounds.max.z : bounds.min.z);
+                    const float u = glm::dot(corner - centre, t), v = glm::dot(corner - centre, b);
+                    u0 = std::min(u0, u);
+                    u1 = std::max(u1, u);
+                    v0 = std::min(v0, v);
+                    v1 = std::max(v1, v);
+                }
+                // Photon i lies in [−radius + i·step, −radius + (i + 1)·step); a cell's margin for
+                // the rounding of these bounds.
+                const auto first = [&](float x) {
+                    return std::clamp(int(std::floor((x + radius) / step)) - 1, 0, n);
+                };
+                const auto past = [&](float x) {
+                    return std::clamp(int(std::ceil((x + radius) / step)) + 1, 0, n);
+                };
+                range = PhotonRange{first(u0), past(u1), first(v0), past(v1)};
+            }
             traceView(
-                    rays, cells, g, n, step, seed,
+                    rays, cells, g, range, step, seed,
                     [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
                         const float u = -radius + (float(i) + rng.next()) * step;
                         const float v = -radius + (float(j) + rng.next()) * step;

@@ -51,8 +51,10 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
         const Mesh& mesh = scene.meshes[mi];
         WorldMesh& wm = world_[mi];
         wm.positions.resize(mesh.positions.size());
-        for (size_t i = 0; i < mesh.positions.size(); ++i)
+        for (size_t i = 0; i < mesh.positions.size(); ++i) {
             wm.positions[i] = vec3(mesh.worldFromObject * vec4(mesh.positions[i], 1.0f));
+            bounds_.extend(wm.positions[i]);
+        }
         if (!mesh.normals.empty()) {
             const mat3 normalFromObject = glm::transpose(glm::inverse(mat3(mesh.worldFromObject)));
             wm.normals.resize(mesh.normals.size());

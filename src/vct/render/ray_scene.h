@@ -50,6 +50,8 @@ class RayScene {
 
     const Scene& scene() const { return scene_; }
     const WorldMesh& worldMesh(uint32_t mesh) const { return world_[mesh]; }
+    /// World-space bounds of every vertex the rays can hit (empty, min > max, without geometry).
+    const Bounds& bounds() const { return bounds_; }
     /// The alpha-mask test used by the filter callbacks: true if the hit texel is a hole.
     bool isHole(uint32_t mesh, uint32_t triangle, float u, float v) const;
 
@@ -58,6 +60,7 @@ class RayScene {
   private:
     const Scene& scene_;
     std::vector<WorldMesh> world_;
+    Bounds bounds_;
     std::unique_ptr<Impl> impl_;
 };
 

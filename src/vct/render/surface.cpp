@@ -40,7 +40,8 @@ vec3 emissionAt(const Scene& scene, uint32_t mesh, uint32_t triangle, float u, f
     return e;
 }
 
-SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, float footprint) {
+SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, float footprint,
+                              SurfaceDetail detail) {
     const Scene& scene = rays.scene();
     const Mesh& mesh = scene.meshes[hit.mesh];
     const WorldMesh& wm = rays.worldMesh(hit.mesh);
@@ -109,6 +110,10 @@ SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, fl
         sp.albedo = vec3(base);
         sp.specular = mat.specular;
         sp.exponent = mat.exponent;
+    }
+    if (detail == SurfaceDetail::Albedo) {
+        sp.n = n;
+        return sp;
     }
     sp.emission = mat.emission;
     if (mat.emissionTexture >= 0 && !mesh.uvs.empty() && maxComponent(sp.emission) > 0.0f)
