@@ -127,28 +127,6 @@ void childBricksOf(const Octree& o, const std::array<uint32_t, 27>& hood, uint32
             }
 }
 
-// Asks for the cache lines of the child bricks that gatherBlock will read, while the previous
-// parent is filtered: two fifths of gatherBlock's profile were its first record loads, waiting on
-// memory (the computation of one parent hides the next one's latency).
-void prefetchChildBricks(const Octree& o, const uint32_t childBricks[64], bool directional, bool lightOnly) {
-    constexpr size_t kLine = 64;
-    const auto prefetch = [](const void* p, size_t bytes) {
-        const char* c = static_cast<const char*>(p);
-        for (size_t off = 0; off < bytes; off += kLine) __builtin_prefetch(c + off);
-    };
-    for (int k = 0; k < 64; ++k) {
-        const uint32_t brick = childBricks[k];
-        if (brick == kNull) continue;
-        const size_t s = svo::brickSampleIndex(brick, 0);
-        prefetch(&o.bricks.surface[s], svo::kBrickSamples * sizeof(svo::SurfaceRecord));
-        prefetch(&o.bricks.light[s], svo::kBrickSamples * sizeof(svo::LightRecord));
-        if (!lightOnly) prefetch(&o.bricks.color[s], svo::kBrickSamples * sizeof(Half3));
-        if (directional)
-            prefetch(&o.directional.opacityRadiance[svo::directionalIndex(brick, 0, 0)],
-                     svo::kFaces * svo::kBrickSamples * sizeof(svo::OpacityRadiance));
-    }
-}
-
 void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDirectional, bool lightOnly,
                  Block& block) {
     const BrickPool& b = o.bricks;
@@ -417,20 +395,12 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
         const auto filtered = [&](uint32_t i) {
             return o.nodes[start + i].brick != kNull && !(changed && !(*changed)[start + i]);
         };
-        uint32_t bricks[2][64];
-        uint32_t i = r.begin();
-        while (i < r.end() && !filtered(i)) ++i;
-        if (i < r.end()) childBricksOf(o, hood[i], bricks[0]);
-        for (int cur = 0; i < r.end(); cur ^= 1) {
-            uint32_t next = i + 1;
-            while (next < r.end() && !filtered(next)) ++next;
-            if (next < r.end()) {
-                childBricksOf(o, hood[next], bricks[cur ^ 1]);
-                prefetchChildBricks(o, bricks[cur ^ 1], childDirectional, lightOnly);
-            }
-            gatherBlock(o, bricks[cur], childDirectional, lightOnly, *block);
+        uint32_t bricks[64];
+        for (uint32_t i = r.begin(); i < r.end(); ++i) {
+            if (!filtered(i)) continue;
+            childBricksOf(o, hood[i], bricks);
+            gatherBlock(o, bricks, childDirectional, lightOnly, *block);
             filter(o, o.nodes[start + i].brick, *block);
-            i = next;
         }
     });
 }
