@@ -11,6 +11,7 @@
 // scaled by max/mean weight (≤ 5.2 for a cube face). The tests use 4σ.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 
 #include "support/test_scenes.h"
@@ -264,6 +265,27 @@ TEST(Injection, ReflectedPowerIsRhoTimesIncidentPower) {
         // "A few %": 2% (the count statistics above give < 0.5% at R = 64).
         EXPECT_NEAR(ratio, 1.0, 0.02) << lightName(light);
     }
+}
+
+// A directional light's photon grid covers the region's bounding sphere, but only its rows and
+// columns over the geometry's shadow are traced (inject.cpp): at least every photon of a texel over
+// the plane's shadow (its area is the plane's 1.96 m² × |d.y|), and far fewer than the whole grid.
+// The upper bound, half the grid, is loose: the bounding rectangle of the shadow in the light's
+// basis, with a photon row of margin, measured 3,355 of the grid's 12,321 photons (all of them
+// before the restriction). What these photons deposit is checked
+// against the closed forms above (a cut-off part of the plane would fail them).
+TEST(Injection, TheSunTracesOnlyThePhotonsOverTheGeometry) {
+    constexpr int kR = 32;
+    const Injected in = inject(planeScene({kSun}), kR);
+    const double h = 2.0 / kR, spacing = 0.5 * h;  // the default photon spacing, ½ cell
+    const double radius = std::sqrt(3.0);          // of the region [−1, 1]³
+    const double n = std::ceil(2.0 * radius / spacing), step = 2.0 * radius / n;
+    const double grid = n * n;
+    const double overPlane = 4.0 * double(kHalf) * double(kHalf) * double(-kSunDir.y) / (step * step);
+    std::printf("[measured] photons traced %llu, over the plane %.0f, grid %.0f\n",
+                static_cast<unsigned long long>(in.stats.photons), overPlane, grid);
+    EXPECT_GE(double(in.stats.photons), overPlane);
+    EXPECT_LT(double(in.stats.photons), 0.5 * grid);
 }
 
 }  // namespace
