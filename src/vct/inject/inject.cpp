@@ -267,8 +267,8 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
                     v0 = std::min(v0, v);
                     v1 = std::max(v1, v);
                 }
-                // Photon i lies in [−radius + i·step, −radius + (i + 1)·step); a cell's margin for
-                // the rounding of these bounds.
+                // Photon i lies in [−radius + i·step, −radius + (i + 1)·step); one photon of margin
+                // on each side for the rounding of these bounds.
                 const auto first = [&](float x) {
                     return std::clamp(int(std::floor((x + radius) / step)) - 1, 0, n);
                 };

@@ -258,8 +258,7 @@ VCT_AVX2 inline vec3 fold3(__m256 acc) {
     return vec3(f[0], f[1], f[2]);
 }
 
-// One level's brick lookup of a (quadrilinear) cone sample: `corner` holds the trilinear weights
-// times the level's share.
+// One level's brick lookup of a (quadrilinear) cone sample.
 struct LevelLookup {
     uint32_t brick;
     bool directional;  // an anisotropic inner level looked at along a direction
