@@ -113,6 +113,31 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
     }
 }
 
+// The photons of a directional view's grid that can hit anything. The grid (n × n photons of
+// `step`, in basis (t, b) around `centre`, over [−radius, radius]²) covers the region's bounding
+// sphere seen along the light; only the rows and columns over the shadow of the geometry's bounds
+// are traced (Sponza at R = 512: a third of the grid). They are the same photons, with the same
+// seeds, in the same order, so the result keeps its bits.
+PhotonRange photonsOverBounds(const Bounds& bounds, vec3 centre, vec3 t, vec3 b, float radius, float step,
+                              int n) {
+    if (!(bounds.min.x <= bounds.max.x)) return PhotonRange{0, 0, 0, 0};  // no geometry
+    float u0 = std::numeric_limits<float>::max(), u1 = -u0, v0 = u0, v1 = -u0;
+    for (int k = 0; k < 8; ++k) {
+        const vec3 corner(k & 1 ? bounds.max.x : bounds.min.x, k & 2 ? bounds.max.y : bounds.min.y,
+                          k & 4 ? bounds.max.z : bounds.min.z);
+        const float u = glm::dot(corner - centre, t), v = glm::dot(corner - centre, b);
+        u0 = std::min(u0, u);
+        u1 = std::max(u1, u);
+        v0 = std::min(v0, v);
+        v1 = std::max(v1, v);
+    }
+    // Photon i lies in [−radius + i·step, −radius + (i + 1)·step); one photon of margin on each
+    // side for the rounding of these bounds.
+    const auto first = [&](float x) { return std::clamp(int(std::floor((x + radius) / step)) - 1, 0, n); };
+    const auto past = [&](float x) { return std::clamp(int(std::ceil((x + radius) / step)) + 1, 0, n); };
+    return PhotonRange{first(u0), past(u1), first(v0), past(v1)};
+}
+
 // A perspective view from a point or spot light over [−extent, extent]² at unit distance, at up
 // to n × n photons. Photons must land at most `spacing` apart, which the full density n only
 // needs as far away as the farthest corner of the region: the view is cut into coarse texels of
@@ -249,34 +274,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             const int n = std::max(1, int(std::ceil(2.0f * radius / s)));
             const float step = 2.0f * radius / float(n);
             const vec3 flux = light.irradiance * step * step;
-            // The grid covers the region's bounding sphere, seen along d; only its photons whose
-            // rays cross the geometry's bounds can hit anything: the rows and columns over the
-            // bounds' shadow (Sponza at R = 512: a third of the grid). The same photons, with the
-            // same seeds, in the same order: the result keeps its bits.
-            PhotonRange range{0, 0, 0, 0};
-            const Bounds& bounds = rays.bounds();
-            if (bounds.min.x <= bounds.max.x) {
-                float u0 = std::numeric_limits<float>::max(), u1 = -u0, v0 = u0, v1 = -u0;
-                for (int k = 0; k < 8; ++k) {
-                    const vec3 corner(k & 1 ? bounds.max.x : bounds.min.x,
-                                      k & 2 ? bounds.max.y : bounds.min.y,
-                                      k & 4 ? bounds.max.z : bounds.min.z);
-                    const float u = glm::dot(corner - centre, t), v = glm::dot(corner - centre, b);
-                    u0 = std::min(u0, u);
-                    u1 = std::max(u1, u);
-                    v0 = std::min(v0, v);
-                    v1 = std::max(v1, v);
-                }
-                // Photon i lies in [−radius + i·step, −radius + (i + 1)·step); one photon of margin
-                // on each side for the rounding of these bounds.
-                const auto first = [&](float x) {
-                    return std::clamp(int(std::floor((x + radius) / step)) - 1, 0, n);
-                };
-                const auto past = [&](float x) {
-                    return std::clamp(int(std::ceil((x + radius) / step)) + 1, 0, n);
-                };
-                range = PhotonRange{first(u0), past(u1), first(v0), past(v1)};
-            }
+            const PhotonRange range = photonsOverBounds(rays.bounds(), centre, t, b, radius, step, n);
             traceView(
                     rays, cells, g, range, step, seed,
                     [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {

@@ -39,10 +39,35 @@ struct Corner {
     float weight[8];
 };
 
-inline Corner trilinear(vec3 p, vec3 nodeMin, float nodeSize) {
+// Where p falls in a node's brick: the sample (0 or 1 per axis) at the low corner of its cell of
+// the 3×3×3 lattice, and the fraction of the way to the next.
+struct BrickCell {
+    ivec3 i0;
+    vec3 f;
+};
+
+inline BrickCell brickCell(vec3 p, vec3 nodeMin, float nodeSize) {
     const vec3 s = glm::clamp((p - nodeMin) * (2.0f / nodeSize), vec3(0.0f), vec3(2.0f));
     const ivec3 i0 = glm::min(ivec3(glm::floor(s)), ivec3(1));
-    const vec3 f = s - vec3(i0);
+    return BrickCell{i0, s - vec3(i0)};
+}
+
+// A fractional level's two integer levels: l0 and l0 + 1 with weights 1 − t and t (t = 0: l0
+// alone, also on the leaf level). Clamped to [0, leafLevel]; a non-finite level is 0.
+struct LevelPair {
+    int l0;
+    float t;
+};
+
+inline LevelPair levelPair(const Octree& o, float level) {
+    const float l = std::isfinite(level) ? std::clamp(level, 0.0f, float(o.leafLevel)) : 0.0f;
+    const int l0 = int(std::floor(l));
+    const float t = l - float(l0);
+    return LevelPair{l0, t > 0.0f && l0 < o.leafLevel ? t : 0.0f};
+}
+
+inline Corner trilinear(vec3 p, vec3 nodeMin, float nodeSize) {
+    const auto [i0, f] = brickCell(p, nodeMin, nodeSize);
     Corner c;
     for (uint32_t k = 0; k < 8; ++k) {
         const uint32_t dx = k & 1, dy = (k >> 1) & 1, dz = k >> 2;
@@ -111,11 +136,9 @@ Sample lerp(const Sample& a, const Sample& b, float t) {
 }
 
 VoxelSample sampleAt(const Octree& o, vec3 p, float level, const vec3* dir) {
-    const float l = std::isfinite(level) ? std::clamp(level, 0.0f, float(o.leafLevel)) : 0.0f;
-    const int l0 = int(std::floor(l));
-    const float t = l - float(l0);
+    const auto [l0, t] = levelPair(o, level);
     const VoxelSample a = sampleLevel(o, p, l0, dir);
-    if (t <= 0.0f || l0 >= o.leafLevel) return a;
+    if (t == 0.0f) return a;
     return lerp(a, sampleLevel(o, p, l0 + 1, dir), t);
 }
 
@@ -184,9 +207,7 @@ struct Rows {
 // every weight times `share` (a level's share of a quadrilinear sample). The weight vectors are
 // products of a row's (y, z) weight with x-patterns, not lane-by-lane assembly.
 VCT_AVX2 Rows rowsAt(vec3 p, vec3 nodeMin, float nodeSize, float share) {
-    const vec3 s = glm::clamp((p - nodeMin) * (2.0f / nodeSize), vec3(0.0f), vec3(2.0f));
-    const ivec3 i0 = glm::min(ivec3(glm::floor(s)), ivec3(1));
-    const vec3 f = s - vec3(i0);
+    const auto [i0, f] = brickCell(p, nodeMin, nodeSize);
     const uint32_t origin = svo::brickSampleOffset(uint32_t(i0.x), uint32_t(i0.y), uint32_t(i0.z));
     const float a = 1.0f - f.x, b = f.x;
     const __m256 x0 = _mm256_set1_ps(a), x1 = _mm256_set1_ps(b);
@@ -400,16 +421,12 @@ __attribute__((target("avx2,fma,f16c"))) ConeSample ConeSampler::sampleAvx2(vec3
 #endif
 
 ConeSample ConeSampler::sample(vec3 voxelPos, float level, const vec3* dir) {
-    const Octree& o = octree_;
-    const float l = std::isfinite(level) ? std::clamp(level, 0.0f, float(o.leafLevel)) : 0.0f;
-    const int l0 = int(std::floor(l));
-    const float t = l - float(l0);
-    const bool blended = t > 0.0f && l0 < o.leafLevel;
+    const auto [l0, t] = levelPair(octree_, level);
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-    if (simd_ == SimdPath::kAvx2) return sampleAvx2(voxelPos, l0, blended ? t : 0.0f, dir);
+    if (simd_ == SimdPath::kAvx2) return sampleAvx2(voxelPos, l0, t, dir);
 #endif
     const ConeSample a = sampleLevel(voxelPos, l0, dir);
-    if (!blended) return a;
+    if (t == 0.0f) return a;
     return lerp(a, sampleLevel(voxelPos, l0 + 1, dir), t);
 }
 
