@@ -42,5 +42,24 @@ TEST(Texture, RepeatAddressingAndAlphaExpansion) {
     EXPECT_TRUE(std::isfinite(c.x));
 }
 
+TEST(Texture, RepeatIsPeriodicOverManyPeriods) {
+    // 3×5 texels of distinct values (odd sizes: no power-of-two shortcut); the texel wrap is
+    // exact for coordinates below 2^24 texels, so whole periods of uv give the same bilinear
+    // sample, both signs, far from the origin. Tolerance: the bilinear weights of uv + k differ from
+    // those of uv by the float rounding of the larger coordinate (k = 4096: 2^-11 of a texel).
+    uint8_t px[3 * 5];
+    for (int i = 0; i < 15; ++i) px[i] = uint8_t(17 * i);
+    const Texture t = makeTexture("p", 3, 5, 1, px, false);
+    for (float u : {0.05f, 0.3f, 0.5f, 0.97f}) {
+        for (float v : {0.02f, 0.41f, 0.88f}) {
+            const float ref = t.sample(vec2(u, v), 0.0f).x;
+            for (float k : {-4096.0f, -3.0f, -1.0f, 1.0f, 7.0f, 4096.0f}) {
+                SCOPED_TRACE(testing::Message() << "uv " << u << ", " << v << ", period " << k);
+                EXPECT_NEAR(t.sample(vec2(u + k, v + k), 0.0f).x, ref, 2e-3f);
+            }
+        }
+    }
+}
+
 }  // namespace
 }  // namespace vct

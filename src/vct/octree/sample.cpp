@@ -352,16 +352,14 @@ ConeSampler::ConeSampler(const Octree& octree, SimdPath path)
     path_[0] = 0;
 }
 
-// descend() of the plain lookup, started at the deepest cached node that contains p: nodes are
-// found by the leaf-grid cell of p (the half-open halves of descend() are the bits of
-// floor(p), with the region's max face clamped into the last cell), and the path to a level is
-// shared by two cells down to the highest bit in which their coordinates differ.
-uint32_t ConeSampler::descend(vec3 p, int level, vec3& nodeMin, float& nodeSize) {
+// The path of the nodes containing the leaf-grid cell `cell` down to `level`, started at the
+// deepest cached node that contains it: the half-open halves of descend() are the bits of
+// floor(p) (with the region's max face clamped into the last cell), and the path to a level is
+// shared by two cells down to the highest bit in which their coordinates differ. Returns the depth
+// it reaches (≤ level; less where a node on the way has no children, i.e. empty space);
+// path_[0..depth] are then the nodes containing the cell.
+int ConeSampler::pathTo(ivec3 cell, int level) {
     const Octree& o = octree_;
-    const int resolution = o.grid.resolution;
-    const float r = float(resolution);
-    if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) return kNull;
-    const ivec3 cell = glm::min(ivec3(p), ivec3(resolution - 1));
     const ivec3 diff = cell ^ cell_;
     const int shared = std::max(0, log2Resolution_ - int(std::bit_width(uint32_t(diff.x | diff.y | diff.z))));
     const int valid = std::min(depth_, shared);
@@ -378,11 +376,21 @@ uint32_t ConeSampler::descend(vec3 p, int level, vec3& nodeMin, float& nodeSize)
         ++visits_;
     }
     depth_ = std::max(valid, l);
-    if (l < level) return kNull;
+    return l;
+}
+
+// descend() of the plain lookup, on the cached path.
+uint32_t ConeSampler::descend(vec3 p, int level, vec3& nodeMin, float& nodeSize) {
+    const int resolution = octree_.grid.resolution;
+    const float r = float(resolution);
+    if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) return kNull;
+    const ivec3 cell = glm::min(ivec3(p), ivec3(resolution - 1));
+    if (pathTo(cell, level) < level) return kNull;
+    const uint32_t n = path_[level];
     const int shift = log2Resolution_ - level;
     nodeSize = float(resolution >> level);
     nodeMin = vec3((cell >> shift) << shift);
-    return o.nodes[n].brick == kNull ? kNull : n;
+    return octree_.nodes[n].brick == kNull ? kNull : n;
 }
 
 ConeSample ConeSampler::sampleLevel(vec3 p, int level, const vec3* dir) {
@@ -401,17 +409,22 @@ ConeSample ConeSampler::sampleLevel(vec3 p, int level, const vec3* dir) {
 __attribute__((target("avx2,fma,f16c"))) ConeSample ConeSampler::sampleAvx2(vec3 p, int l0, float t,
                                                                             const vec3* dir) {
     const Octree& o = octree_;
+    const int resolution = o.grid.resolution;
+    const float r = float(resolution);
+    if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) return ConeSample{};
     const bool blended = t > 0.0f;
+    // One descent to the finer level: the coarser level's node is on its path.
+    const ivec3 cell = glm::min(ivec3(p), ivec3(resolution - 1));
+    const int reached = pathTo(cell, l0 + int(blended));
     LevelLookup levels[2];
     int count = 0;
-    for (int k = 0; k < (blended ? 2 : 1); ++k) {
-        const int at = l0 + k;
-        vec3 nodeMin;
-        float nodeSize;
-        const uint32_t n = descend(p, at, nodeMin, nodeSize);
-        if (n == kNull) continue;
-        levels[count++] = LevelLookup{o.nodes[n].brick, dir && o.anisotropic && at < o.leafLevel,
-                                      rowsAt(p, nodeMin, nodeSize, blended ? (k == 0 ? 1.0f - t : t) : 1.0f)};
+    for (int at = l0; at <= std::min(reached, l0 + int(blended)); ++at) {
+        const uint32_t brick = o.nodes[path_[at]].brick;
+        if (brick == kNull) continue;
+        const int shift = log2Resolution_ - at;
+        const float share = blended ? (at == l0 ? 1.0f - t : t) : 1.0f;
+        levels[count++] = LevelLookup{brick, dir && o.anisotropic && at < o.leafLevel,
+                                      rowsAt(p, vec3((cell >> shift) << shift), float(resolution >> at), share)};
     }
     if (count == 0) return ConeSample{};
     FaceBlend blend{};

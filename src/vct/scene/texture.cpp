@@ -59,17 +59,26 @@ Texture::Level downsample(const Texture::Level& src, bool srgb) {
     return dst;
 }
 
+// x, y in [0, width) × [0, height).
 vec4 fetch(const Texture::Level& level, int x, int y, bool srgb) {
-    x %= level.width;
-    y %= level.height;
-    if (x < 0) x += level.width;
-    if (y < 0) y += level.height;
     const uint8_t* p = &level.rgba[(size_t(y) * size_t(level.width) + size_t(x)) * 4];
     if (srgb) {
         const auto& t = srgbTable();
         return vec4(t[p[0]], t[p[1]], t[p[2]], float(p[3]) / 255.0f);
     }
     return vec4(p[0], p[1], p[2], p[3]) / 255.0f;
+}
+
+// A texel index (an integer-valued float) wrapped into [0, size), in floating point so that huge
+// UVs do not overflow the integer conversion; exact below 2^24 (integers there are exact floats,
+// and a misrounded quotient is corrected by one period). fmod and a modulo per texel had been a
+// third of a textured sample's time.
+int wrapTexel(float x, int size) {
+    const float s = float(size);
+    float w = x - s * std::floor(x * (1.0f / s));
+    if (w >= s) w -= s;
+    if (w < 0.0f) w += s;
+    return w >= 0.0f && w < s ? int(w) : 0;
 }
 
 vec4 bilinear(const Texture::Level& level, vec2 uv, bool srgb) {
@@ -79,13 +88,12 @@ vec4 bilinear(const Texture::Level& level, vec2 uv, bool srgb) {
     const float y0 = std::floor(fy);
     const float tx = fx - x0;
     const float ty = fy - y0;
-    // Wrap in floating point first so that huge UVs do not overflow the integer conversion.
-    const int ix = int(std::fmod(x0, float(level.width)));
-    const int iy = int(std::fmod(y0, float(level.height)));
+    const int ix = wrapTexel(x0, level.width), iy = wrapTexel(y0, level.height);
+    const int ix1 = ix + 1 == level.width ? 0 : ix + 1, iy1 = iy + 1 == level.height ? 0 : iy + 1;
     const vec4 a = fetch(level, ix, iy, srgb);
-    const vec4 b = fetch(level, ix + 1, iy, srgb);
-    const vec4 c = fetch(level, ix, iy + 1, srgb);
-    const vec4 d = fetch(level, ix + 1, iy + 1, srgb);
+    const vec4 b = fetch(level, ix1, iy, srgb);
+    const vec4 c = fetch(level, ix, iy1, srgb);
+    const vec4 d = fetch(level, ix1, iy1, srgb);
     return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);
 }
 
