@@ -46,8 +46,9 @@ struct BrickCell {
     vec3 f;
 };
 
-inline BrickCell brickCell(vec3 p, vec3 nodeMin, float nodeSize) {
-    const vec3 s = glm::clamp((p - nodeMin) * (2.0f / nodeSize), vec3(0.0f), vec3(2.0f));
+// `scale` = 2 / the node's size: a power of two, so that the sample position is exact.
+inline BrickCell brickCell(vec3 p, vec3 nodeMin, float scale) {
+    const vec3 s = glm::clamp((p - nodeMin) * scale, vec3(0.0f), vec3(2.0f));
     const ivec3 i0 = glm::min(ivec3(glm::floor(s)), ivec3(1));
     return BrickCell{i0, s - vec3(i0)};
 }
@@ -67,7 +68,7 @@ inline LevelPair levelPair(const Octree& o, float level) {
 }
 
 inline Corner trilinear(vec3 p, vec3 nodeMin, float nodeSize) {
-    const auto [i0, f] = brickCell(p, nodeMin, nodeSize);
+    const auto [i0, f] = brickCell(p, nodeMin, 2.0f / nodeSize);
     Corner c;
     for (uint32_t k = 0; k < 8; ++k) {
         const uint32_t dx = k & 1, dy = (k >> 1) & 1, dz = k >> 2;
@@ -191,83 +192,58 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 #define VCT_AVX2 __attribute__((target("avx2,fma,f16c")))
 
-// The 8 corners are 4 rows (dy, dz) of 2 x-neighbours. A 16-byte record (8 halves) widens to one
-// register, weighted by its corner's weight; a row of 8-byte records (OpacityRadiance) is one
-// 16-byte load, weighted by (w_x0 ×4, w_x1 ×4); a row of Half3 (directional emission) is 6
-// consecutive halves, read with one masked load (the mask keeps the load inside the row, so it
-// never reads past a pool's end), weighted by (w_x0 ×3, w_x1 ×3, 0, 0).
-struct Rows {
-    uint32_t offset[4];  // sample offset of the row's x0 corner
-    __m256 corner[8];    // each corner's weight in all lanes
-    __m256 pair4[4];     // (w_x0 ×4, w_x1 ×4)
-    __m256 pair3[4];     // (w_x0 ×3, w_x1 ×3, 0, 0)
+// The 8 corners are 4 rows (dy, dz) of 2 x-neighbours, the rows at sample offsets 0, 3, 9 and 12
+// from the low corner. A lookup's weight factors: per row the (y, z) weight times the level's
+// share, and per x-neighbour 1 − f.x and f.x, which are applied after the rows are summed (a
+// corner's weight is never formed: Σ_r w_r (a x0_r + b x1_r) = a Σ_r w_r x0_r + b Σ_r w_r x1_r).
+// A 16-byte record (8 halves) widens to one register; a row of 8-byte records (OpacityRadiance)
+// is one 16-byte load, the x0 record in lanes 0..3 and the x1 one in 4..7, weighted by
+// (a ×4, b ×4); a row of Half3 (directional emission) is 6 consecutive halves, read with one
+// masked load (the mask keeps the load inside the row, so it never reads past a pool's end),
+// weighted by (a ×3, b ×3, 0, 0). Rows are summed in two pairs: one chain of 8 dependent FMAs
+// had been the lookup's latency.
+constexpr uint32_t kRowOffset[4] = {svo::brickSampleOffset(0, 0, 0), svo::brickSampleOffset(0, 1, 0),
+                                    svo::brickSampleOffset(0, 0, 1), svo::brickSampleOffset(0, 1, 1)};
+
+struct RowWeights {
+    __m256 row[4];  // each row's (y, z) weight × share in all lanes
+    float a, b;     // the x0 and x1 weights
 };
 
-// The rows' offsets and weights of the trilinear lookup at p in a node (trilinear()'s corners),
-// every weight times `share` (a level's share of a quadrilinear sample). The weight vectors are
-// products of a row's (y, z) weight with x-patterns, not lane-by-lane assembly.
-VCT_AVX2 Rows rowsAt(vec3 p, vec3 nodeMin, float nodeSize, float share) {
-    const auto [i0, f] = brickCell(p, nodeMin, nodeSize);
-    const uint32_t origin = svo::brickSampleOffset(uint32_t(i0.x), uint32_t(i0.y), uint32_t(i0.z));
-    const float a = 1.0f - f.x, b = f.x;
-    const __m256 x0 = _mm256_set1_ps(a), x1 = _mm256_set1_ps(b);
-    const __m256 x4 = _mm256_setr_ps(a, a, a, a, b, b, b, b);
-    const __m256 x3 = _mm256_setr_ps(a, a, a, b, b, b, 0.0f, 0.0f);
-    const float wy[2] = {1.0f - f.y, f.y}, wz[2] = {(1.0f - f.z) * share, f.z * share};
-    Rows r;
-    for (int row = 0; row < 4; ++row) {
-        const uint32_t dy = uint32_t(row) & 1u, dz = uint32_t(row) >> 1;
-        r.offset[row] = origin + svo::brickSampleOffset(0, dy, dz);
-        const __m256 w = _mm256_set1_ps(wy[dy] * wz[dz]);
-        r.corner[2 * row] = _mm256_mul_ps(w, x0);
-        r.corner[2 * row + 1] = _mm256_mul_ps(w, x1);
-        r.pair4[row] = _mm256_mul_ps(w, x4);
-        r.pair3[row] = _mm256_mul_ps(w, x3);
-    }
-    return r;
+// 8 halves: a 16-byte record, or two consecutive 8-byte records (a row's x0 and x1).
+template <typename Record>
+VCT_AVX2 inline __m256 widenRecord(const Record* r) {
+    static_assert(sizeof(Record) == 16 || sizeof(Record) == 8);
+    return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r)));
+}
+
+// Σ_r w_r × row r's record at x-offset dx (16-byte records), or its pair of 8-byte records.
+template <typename Record>
+VCT_AVX2 inline __m256 rowSum(const Record* corner0, const RowWeights& w, uint32_t dx) {
+    const __m256 lo = _mm256_fmadd_ps(widenRecord(corner0 + kRowOffset[1] + dx), w.row[1],
+                                      _mm256_mul_ps(widenRecord(corner0 + kRowOffset[0] + dx), w.row[0]));
+    const __m256 hi = _mm256_fmadd_ps(widenRecord(corner0 + kRowOffset[3] + dx), w.row[3],
+                                      _mm256_mul_ps(widenRecord(corner0 + kRowOffset[2] + dx), w.row[2]));
+    return _mm256_add_ps(lo, hi);
 }
 
 // Σ over the 8 corners of weight × record, for 16-byte records: lane i is half i of the record.
 template <typename Record>
-VCT_AVX2 inline __m256 recordSum(const Record* records, size_t base, const Rows& r) {
+VCT_AVX2 inline __m256 recordSum(const Record* corner0, const RowWeights& w) {
     static_assert(sizeof(Record) == 16);
-    // Four partial sums, one per row: a chain of 8 dependent FMAs was the lookup's latency.
-    __m256 acc[4];
-    for (int row = 0; row < 4; ++row) {
-        const Record* p = records + base + r.offset[row];
-        const __m256 x0 = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
-        const __m256 x1 = _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 1)));
-        acc[row] = _mm256_fmadd_ps(x1, r.corner[2 * row + 1], _mm256_mul_ps(x0, r.corner[2 * row]));
-    }
-    return _mm256_add_ps(_mm256_add_ps(acc[0], acc[1]), _mm256_add_ps(acc[2], acc[3]));
+    return _mm256_fmadd_ps(rowSum(corner0, w, 1), _mm256_set1_ps(w.b),
+                           _mm256_mul_ps(rowSum(corner0, w, 0), _mm256_set1_ps(w.a)));
 }
 
-// Σ of weight × scale × OpacityRadiance over the corners, added to acc: lanes 0..3 the x0
-// corners' (opacity, radiance), 4..7 the x1 corners'. Rows are summed apart and then pairwise
-// (as in recordSum): one chain of 12 FMAs over a lookup's three faces was its latency.
-VCT_AVX2 inline __m256 opacityRadianceSum(const svo::OpacityRadiance* records, size_t base, const Rows& r,
-                                          __m256 scale, __m256 acc) {
-    static_assert(sizeof(svo::OpacityRadiance) == 8);
-    __m256 rowSum[4];
-    for (int row = 0; row < 4; ++row) {
-        const __m128i h = _mm_loadu_si128(reinterpret_cast<const __m128i*>(records + base + r.offset[row]));
-        rowSum[row] = _mm256_mul_ps(_mm256_cvtph_ps(h), r.pair4[row]);
-    }
-    const __m256 sum =
-            _mm256_add_ps(_mm256_add_ps(rowSum[0], rowSum[1]), _mm256_add_ps(rowSum[2], rowSum[3]));
-    return _mm256_fmadd_ps(sum, scale, acc);
-}
-
-VCT_AVX2 inline __m256 half3Sum(const Half3* attr, size_t base, const Rows& r, __m256 scale, __m256 acc) {
+VCT_AVX2 inline __m256 half3RowSum(const Half3* corner0, const RowWeights& w) {
     const __m128i mask = _mm_setr_epi32(-1, -1, -1, 0);
-    __m256 rowSum[4];
-    for (int row = 0; row < 4; ++row) {
-        const __m128i h = _mm_maskload_epi32(reinterpret_cast<const int*>(attr + base + r.offset[row]), mask);
-        rowSum[row] = _mm256_mul_ps(_mm256_cvtph_ps(h), r.pair3[row]);
-    }
-    const __m256 sum =
-            _mm256_add_ps(_mm256_add_ps(rowSum[0], rowSum[1]), _mm256_add_ps(rowSum[2], rowSum[3]));
-    return _mm256_fmadd_ps(sum, scale, acc);
+    auto row = [&](int r) {
+        return _mm256_cvtph_ps(
+                _mm_maskload_epi32(reinterpret_cast<const int*>(corner0 + kRowOffset[r]), mask));
+    };
+    const __m256 lo = _mm256_fmadd_ps(row(1), w.row[1], _mm256_mul_ps(row(0), w.row[0]));
+    const __m256 hi = _mm256_fmadd_ps(row(3), w.row[3], _mm256_mul_ps(row(2), w.row[2]));
+    return _mm256_add_ps(lo, hi);
 }
 
 VCT_AVX2 inline vec3 fold3(__m256 acc) {
@@ -279,58 +255,68 @@ VCT_AVX2 inline vec3 fold3(__m256 acc) {
     return vec3(f[0], f[1], f[2]);
 }
 
-// One level's brick lookup of a (quadrilinear) cone sample.
-struct LevelLookup {
-    uint32_t brick;
-    bool directional;  // an anisotropic inner level looked at along a direction
-    Rows rows;         // weights times the level's share
-};
-
-// The sum over a sample's levels (one or two) of their shares of the brick lookups, in one set of
-// accumulators: the quadrilinear blend costs no second result and no lerp. The isotropic records
-// (surface) count on every level; the opacity, radiance and emission come from the light record on
-// a plain level and from the three faces on a directional one.
-VCT_AVX2 ConeSample coneBricksAvx2(const Octree& o, const LevelLookup* levels, int count,
-                                   const FaceBlend& blend) {
-    const BrickPool& b = o.bricks;
-    const DirectionalPool& d = o.directional;
+// The sums over a sample's levels (one or two) of their shares of the brick lookups: the
+// quadrilinear blend costs no second result and no lerp. The isotropic records (surface) count
+// on every level; the opacity, radiance and emission come from the light record on a plain level
+// and from the three faces on a directional one.
+struct ConeSums {
     __m256 surface = _mm256_setzero_ps(), plainSurface = _mm256_setzero_ps(), light = _mm256_setzero_ps();
     __m256 opacityRadiance = _mm256_setzero_ps(), emission = _mm256_setzero_ps();
-    for (int i = 0; i < count; ++i) {
-        const LevelLookup& level = levels[i];
-        const Rows& r = level.rows;
-        const size_t base = svo::brickSampleIndex(level.brick, 0);
-        const __m256 s = recordSum(b.surface.data(), base, r);  // opacity, normal, light direction
-        surface = _mm256_add_ps(surface, s);
-        if (!level.directional) {
-            plainSurface = _mm256_add_ps(plainSurface, s);
-            light = _mm256_add_ps(light, recordSum(b.light.data(), base, r));  // radiance, emission
-            continue;
-        }
-        for (int axis = 0; axis < 3; ++axis) {
-            const float w = blend.d2[axis];
-            if (w == 0.0f) continue;
-            const size_t faceBase = svo::directionalIndex(level.brick, blend.face[axis], 0);
-            const __m256 scale = _mm256_set1_ps(w);
-            opacityRadiance =
-                    opacityRadianceSum(d.opacityRadiance.data(), faceBase, r, scale, opacityRadiance);
-            if (o.emissive) emission = half3Sum(d.emission.data(), faceBase, r, scale, emission);
+};
+
+// One level's share of a lookup at brick cell `cell` of `brick`.
+VCT_AVX2 inline void addLevel(const Octree& o, uint32_t brick, bool directional, const BrickCell& cell,
+                              float share, const FaceBlend& blend, ConeSums& sums) {
+    const vec3 f = cell.f;
+    const float wz0 = (1.0f - f.z) * share, wz1 = f.z * share;
+    RowWeights w;
+    w.row[0] = _mm256_set1_ps((1.0f - f.y) * wz0);
+    w.row[1] = _mm256_set1_ps(f.y * wz0);
+    w.row[2] = _mm256_set1_ps((1.0f - f.y) * wz1);
+    w.row[3] = _mm256_set1_ps(f.y * wz1);
+    w.a = 1.0f - f.x;
+    w.b = f.x;
+    const uint32_t origin =
+            svo::brickSampleOffset(uint32_t(cell.i0.x), uint32_t(cell.i0.y), uint32_t(cell.i0.z));
+    const size_t base = svo::brickSampleIndex(brick, origin);
+    const __m256 surface = recordSum(o.bricks.surface.data() + base, w);  // opacity, normal, light direction
+    sums.surface = _mm256_add_ps(sums.surface, surface);
+    if (!directional) {
+        sums.plainSurface = _mm256_add_ps(sums.plainSurface, surface);
+        sums.light = _mm256_add_ps(sums.light, recordSum(o.bricks.light.data() + base, w));  // radiance, emission
+        return;
+    }
+    const __m256 xPair4 = _mm256_set_m128(_mm_set1_ps(w.b), _mm_set1_ps(w.a));
+    const DirectionalPool& d = o.directional;
+    for (int axis = 0; axis < 3; ++axis) {
+        const float weight = blend.d2[axis];
+        if (weight == 0.0f) continue;
+        const size_t faceBase = svo::directionalIndex(brick, blend.face[axis], origin);
+        sums.opacityRadiance = _mm256_fmadd_ps(rowSum(d.opacityRadiance.data() + faceBase, w, 0),
+                                               _mm256_mul_ps(xPair4, _mm256_set1_ps(weight)), sums.opacityRadiance);
+        if (o.emissive) {
+            const __m256 xPair3 = _mm256_setr_ps(w.a, w.a, w.a, w.b, w.b, w.b, 0.0f, 0.0f);
+            sums.emission = _mm256_fmadd_ps(half3RowSum(d.emission.data() + faceBase, w),
+                                            _mm256_mul_ps(xPair3, _mm256_set1_ps(weight)), sums.emission);
         }
     }
+}
+
+VCT_AVX2 ConeSample coneSample(const ConeSums& sums) {
     alignas(32) float f[8], plain[8], l[8];
-    _mm256_store_ps(f, surface);
-    _mm256_store_ps(plain, plainSurface);
-    _mm256_store_ps(l, light);
+    _mm256_store_ps(f, sums.surface);
+    _mm256_store_ps(plain, sums.plainSurface);
+    _mm256_store_ps(l, sums.light);
     ConeSample out;
     out.isoOpacity = f[0];
     out.normal = vec3(f[1], f[2], f[3]);
     out.lightDir = vec3(f[4], f[5], f[6]);
-    const __m128 faces =
-            _mm_add_ps(_mm256_castps256_ps128(opacityRadiance), _mm256_extractf128_ps(opacityRadiance, 1));
+    const __m128 faces = _mm_add_ps(_mm256_castps256_ps128(sums.opacityRadiance),
+                                    _mm256_extractf128_ps(sums.opacityRadiance, 1));
     _mm_store_ps(f, faces);
     out.opacity = plain[0] + f[0];
     out.radiance = vec3(l[0], l[1], l[2]) + vec3(f[1], f[2], f[3]);
-    out.emission = vec3(l[3], l[4], l[5]) + fold3(emission);
+    out.emission = vec3(l[3], l[4], l[5]) + fold3(sums.emission);
     return out;
 }
 #undef VCT_AVX2
@@ -416,20 +402,23 @@ __attribute__((target("avx2,fma,f16c"))) ConeSample ConeSampler::sampleAvx2(vec3
     // One descent to the finer level: the coarser level's node is on its path.
     const ivec3 cell = glm::min(ivec3(p), ivec3(resolution - 1));
     const int reached = pathTo(cell, l0 + int(blended));
-    LevelLookup levels[2];
-    int count = 0;
+    FaceBlend blend{};
+    if (dir) blend = faceBlend(*dir);
+    ConeSums sums;
+    bool any = false;
     for (int at = l0; at <= std::min(reached, l0 + int(blended)); ++at) {
         const uint32_t brick = o.nodes[path_[at]].brick;
         if (brick == kNull) continue;
         const int shift = log2Resolution_ - at;
+        // 2 / the node's size, exact: a power of two.
+        const float scale = std::bit_cast<float>(uint32_t(127 + 1 - shift) << 23);
         const float share = blended ? (at == l0 ? 1.0f - t : t) : 1.0f;
-        levels[count++] = LevelLookup{brick, dir && o.anisotropic && at < o.leafLevel,
-                                      rowsAt(p, vec3((cell >> shift) << shift), float(resolution >> at), share)};
+        addLevel(o, brick, dir && o.anisotropic && at < o.leafLevel,
+                 brickCell(p, vec3((cell >> shift) << shift), scale), share, blend, sums);
+        any = true;
     }
-    if (count == 0) return ConeSample{};
-    FaceBlend blend{};
-    if (dir) blend = faceBlend(*dir);
-    return coneBricksAvx2(o, levels, count, blend);
+    if (!any) return ConeSample{};
+    return coneSample(sums);
 }
 #endif
 
