@@ -26,6 +26,19 @@ enum DirGroup { kDirOpacityRadiance, kDirColor, kDirEmission, kDirGroups };
 constexpr int kIsoLightGroups = 2;  // opacity + radiance, light direction
 constexpr int kDirLightGroups = 1;  // opacity + radiance
 
+// What a node's filter reads and writes: the light (FilterAttributes::Light), everything, or
+// everything but the emission, which is zero throughout an octree without emitters
+// (Octree::emissive): its groups are the last ones, and neither filtered nor written (the pools
+// start zeroed and keep it), which skips a third of the directional groups and the first touch of
+// the directional emission pool.
+enum class Groups { kLight, kNoEmission, kAll };
+constexpr int isoGroupCount(Groups g) {
+    return g == Groups::kLight ? kIsoLightGroups : g == Groups::kNoEmission ? kIsoEmission : kIsoGroups;
+}
+constexpr int dirGroupCount(Groups g) {
+    return g == Groups::kLight ? kDirLightGroups : g == Groups::kNoEmission ? kDirEmission : kDirGroups;
+}
+
 constexpr float kTent[3] = {0.25f, 0.5f, 0.25f};
 constexpr float kLayerThickness[3] = {0.5f, 1.0f, 0.5f};
 constexpr int kBlockSamples = 343;
@@ -127,14 +140,15 @@ void childBricksOf(const Octree& o, const std::array<uint32_t, 27>& hood, uint32
             }
 }
 
-void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDirectional, bool lightOnly,
+void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDirectional, Groups groups,
                  Block& block) {
     const BrickPool& b = o.bricks;
     const DirectionalPool& d = o.directional;
     const auto& sources = latticeSources();
     const bool directional = o.anisotropic && childDirectional;  // leaf children: iso is read
-    const int isoGroups = lightOnly ? kIsoLightGroups : kIsoGroups;
-    const int dirGroups = lightOnly ? kDirLightGroups : kDirGroups;
+    const bool lightOnly = groups == Groups::kLight, emission = groups == Groups::kAll;
+    const int isoGroups = isoGroupCount(groups);
+    const int dirGroups = dirGroupCount(groups);
     for (int i = 0; i < kBlockSamples; ++i) {
         const LatticeSource& src = sources[size_t(i)];
         uint32_t brick = kNull, offset = 0;
@@ -158,19 +172,19 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
         block.iso[kIsoOpacityRadiance][i] = __builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6});
         block.iso[kIsoLightDir][i] = surfaceHi;
         if (!lightOnly) {
-            const Float4 lightHi = widen4(halves(b.light[s]) + 4);
             block.iso[kIsoColor][i] = load3(b.color[s]);
             block.iso[kIsoNormal][i] = __builtin_shuffle(surfaceLo, Float4{}, Int4{1, 2, 3, 4});
+        }
+        if (emission) {
+            const Float4 lightHi = widen4(halves(b.light[s]) + 4);
             block.iso[kIsoEmission][i] = __builtin_shuffle(lightLo, lightHi, Int4{3, 4, 5, 6});
         }
         if (!directional) continue;
         for (uint32_t f = 0; f < svo::kFaces; ++f) {
             const size_t ds = svo::directionalIndex(brick, f, offset);
             block.dir[f][kDirOpacityRadiance][i] = widen4(halves(d.opacityRadiance[ds]));
-            if (!lightOnly) {
-                block.dir[f][kDirColor][i] = load3(d.color[ds]);
-                block.dir[f][kDirEmission][i] = load3(d.emission[ds]);
-            }
+            if (!lightOnly) block.dir[f][kDirColor][i] = load3(d.color[ds]);
+            if (emission) block.dir[f][kDirEmission][i] = load3(d.emission[ds]);
         }
     }
 }
@@ -298,10 +312,11 @@ void compositeFace(const Layers* const layers[], const LayerOpacity& lo, uint32_
 // and on whether the children are directional, so that the group loops have constant trip
 // counts. Replaced a direct 27-tap sum per sample with run-time axis indexing, whose index
 // arithmetic through the stack was most of the filter's time (perf, 2026-12-13).
-template <bool kLightOnly, bool kChildDirectional>
+template <Groups kGroups, bool kChildDirectional>
 void filterNode(Octree& o, uint32_t brick, const Block& block) {
-    constexpr int isoGroups = kLightOnly ? kIsoLightGroups : kIsoGroups;
-    constexpr int dirGroups = kLightOnly ? kDirLightGroups : kDirGroups;
+    constexpr bool kLightOnly = kGroups == Groups::kLight, kEmission = kGroups == Groups::kAll;
+    constexpr int isoGroups = isoGroupCount(kGroups);
+    constexpr int dirGroups = dirGroupCount(kGroups);
     const bool anisotropic = o.anisotropic;
     AlongX ax;
     AlongY ay;
@@ -336,8 +351,8 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                     o.bricks.surface[s].opacity = iso[kIsoOpacityRadiance][offset][0];
                     o.bricks.color[s] = narrow3(iso[kIsoColor][offset], 0);
                     o.bricks.surface[s].normal = narrow3(iso[kIsoNormal][offset], 0);
-                    o.bricks.light[s].emission = narrow3(iso[kIsoEmission][offset], 0);
                 }
+                if constexpr (kEmission) o.bricks.light[s].emission = narrow3(iso[kIsoEmission][offset], 0);
             }
     if (!anisotropic) return;
     Layers own[kDirGroups];
@@ -374,8 +389,8 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
             if constexpr (!kLightOnly) {
                 o.directional.opacityRadiance[ds].opacity = opacity[i];
                 o.directional.color[ds] = narrow3(out[kDirColor][i], 0);
-                o.directional.emission[ds] = narrow3(out[kDirEmission][i], 0);
             }
+            if constexpr (kEmission) o.directional.emission[ds] = narrow3(out[kDirEmission][i], 0);
         }
     }
 }
@@ -384,12 +399,18 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
 
 void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttributes what,
                  const std::vector<uint8_t>* changed) {
-    const bool lightOnly = what == FilterAttributes::Light;
+    const Groups groups = what == FilterAttributes::Light ? Groups::kLight
+                          : o.emissive                    ? Groups::kAll
+                                                          : Groups::kNoEmission;
     const uint32_t start = o.levelStart[size_t(level)];
     const uint32_t count = o.levelNodeCount(level);
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;
-    auto filter = lightOnly ? (childDirectional ? filterNode<true, true> : filterNode<true, false>)
-                            : (childDirectional ? filterNode<false, true> : filterNode<false, false>);
+    using Filter = void (*)(Octree&, uint32_t, const Block&);
+    static constexpr Filter kFilters[3][2] = {
+            {filterNode<Groups::kLight, false>, filterNode<Groups::kLight, true>},
+            {filterNode<Groups::kNoEmission, false>, filterNode<Groups::kNoEmission, true>},
+            {filterNode<Groups::kAll, false>, filterNode<Groups::kAll, true>}};
+    const Filter filter = kFilters[int(groups)][childDirectional ? 1 : 0];
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
         auto block = std::make_unique<Block>();
         const auto filtered = [&](uint32_t i) {
@@ -399,7 +420,7 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
         for (uint32_t i = r.begin(); i < r.end(); ++i) {
             if (!filtered(i)) continue;
             childBricksOf(o, hood[i], bricks);
-            gatherBlock(o, bricks, childDirectional, lightOnly, *block);
+            gatherBlock(o, bricks, childDirectional, groups, *block);
             filter(o, o.nodes[start + i].brick, *block);
         }
     });
