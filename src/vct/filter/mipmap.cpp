@@ -26,18 +26,22 @@ enum DirGroup { kDirOpacityRadiance, kDirColor, kDirEmission, kDirGroups };
 constexpr int kIsoLightGroups = 2;  // opacity + radiance, light direction
 constexpr int kDirLightGroups = 1;  // opacity + radiance
 
-// What a node's filter reads and writes: the light (FilterAttributes::Light), everything, or
-// everything but the emission, which is zero throughout an octree without emitters
-// (Octree::emissive): its groups are the last ones, and neither filtered nor written (the pools
-// start zeroed and keep it), which skips a third of the directional groups and the first touch of
-// the directional emission pool.
-enum class Groups { kLight, kNoEmission, kAll };
-constexpr int isoGroupCount(Groups g) {
-    return g == Groups::kLight ? kIsoLightGroups : g == Groups::kNoEmission ? kIsoEmission : kIsoGroups;
-}
-constexpr int dirGroupCount(Groups g) {
-    return g == Groups::kLight ? kDirLightGroups : g == Groups::kNoEmission ? kDirEmission : kDirGroups;
-}
+// What a node's filter reads and writes (FilterAttributes, and whether the octree has emitters):
+// - the light alone (radiance, light direction);
+// - the geometry (opacity, colour, normal) with or without the light: a new octree has no light
+//   yet, and its light pages stay untouched (their first touch, the kernel zeroing them, is a
+//   large part of a build) until injection writes them;
+// - the emission or not: it is zero throughout an octree without emitters (Octree::emissive), and
+//   its groups, the last ones, are neither filtered nor written (the pools start zeroed), which
+//   skips a third of the directional groups and the directional emission pool.
+struct Groups {
+    bool geometry, light, emission;
+    constexpr int isoCount() const { return !geometry ? kIsoLightGroups : emission ? kIsoGroups : kIsoEmission; }
+    constexpr int dirCount() const { return !geometry ? kDirLightGroups : emission ? kDirGroups : kDirEmission; }
+    // The light direction is the one group that only the light needs.
+    constexpr bool filters(int isoGroup) const { return isoGroup != kIsoLightDir || light; }
+};
+constexpr Groups kLightGroups{false, true, false};
 
 constexpr float kTent[3] = {0.25f, 0.5f, 0.25f};
 constexpr float kLayerThickness[3] = {0.5f, 1.0f, 0.5f};
@@ -146,9 +150,9 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
     const DirectionalPool& d = o.directional;
     const auto& sources = latticeSources();
     const bool directional = o.anisotropic && childDirectional;  // leaf children: iso is read
-    const bool lightOnly = groups == Groups::kLight, emission = groups == Groups::kAll;
-    const int isoGroups = isoGroupCount(groups);
-    const int dirGroups = dirGroupCount(groups);
+    const bool lightOnly = !groups.geometry, emission = groups.emission;
+    const int isoGroups = groups.isoCount();
+    const int dirGroups = groups.dirCount();
     for (int i = 0; i < kBlockSamples; ++i) {
         const LatticeSource& src = sources[size_t(i)];
         uint32_t brick = kNull, offset = 0;
@@ -314,9 +318,9 @@ void compositeFace(const Layers* const layers[], const LayerOpacity& lo, uint32_
 // arithmetic through the stack was most of the filter's time (perf, 2026-12-13).
 template <Groups kGroups, bool kChildDirectional>
 void filterNode(Octree& o, uint32_t brick, const Block& block) {
-    constexpr bool kLightOnly = kGroups == Groups::kLight, kEmission = kGroups == Groups::kAll;
-    constexpr int isoGroups = isoGroupCount(kGroups);
-    constexpr int dirGroups = dirGroupCount(kGroups);
+    constexpr bool kLightOnly = !kGroups.geometry, kLight = kGroups.light, kEmission = kGroups.emission;
+    constexpr int isoGroups = kGroups.isoCount();
+    constexpr int dirGroups = kGroups.dirCount();
     const bool anisotropic = o.anisotropic;
     AlongX ax;
     AlongY ay;
@@ -326,6 +330,7 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
     // axis, and both faces of an axis share them.
     Layers shared[3][kDirGroups];
     for (int g = 0; g < isoGroups; ++g) {
+        if (!kGroups.filters(g)) continue;
         filterAlongX(block.iso[g], ax);
         int dirGroup = -1;
         if (!kChildDirectional && anisotropic)
@@ -345,8 +350,10 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
             for (uint32_t kx = 0; kx < 3; ++kx) {
                 const uint32_t offset = svo::brickSampleOffset(kx, ky, kz);
                 const size_t s = svo::brickSampleIndex(brick, offset);
-                o.bricks.light[s].radiance = narrow3(iso[kIsoOpacityRadiance][offset], 1);
-                o.bricks.surface[s].lightDir = narrow3(iso[kIsoLightDir][offset], 0);
+                if constexpr (kLight) {
+                    o.bricks.light[s].radiance = narrow3(iso[kIsoOpacityRadiance][offset], 1);
+                    o.bricks.surface[s].lightDir = narrow3(iso[kIsoLightDir][offset], 0);
+                }
                 if constexpr (!kLightOnly) {
                     o.bricks.surface[s].opacity = iso[kIsoOpacityRadiance][offset][0];
                     o.bricks.color[s] = narrow3(iso[kIsoColor][offset], 0);
@@ -385,7 +392,8 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
         compositeFace<dirGroups>(layers, lo, f, out, opacity);
         for (uint32_t i = 0; i < uint32_t(svo::kBrickSamples); ++i) {
             const size_t ds = svo::directionalIndex(brick, f, i);  // i is brickSampleOffset's order
-            o.directional.opacityRadiance[ds].radiance = narrow3(out[kDirOpacityRadiance][i], 1);
+            if constexpr (kLight)
+                o.directional.opacityRadiance[ds].radiance = narrow3(out[kDirOpacityRadiance][i], 1);
             if constexpr (!kLightOnly) {
                 o.directional.opacityRadiance[ds].opacity = opacity[i];
                 o.directional.color[ds] = narrow3(out[kDirColor][i], 0);
@@ -399,18 +407,20 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
 
 void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttributes what,
                  const std::vector<uint8_t>* changed) {
-    const Groups groups = what == FilterAttributes::Light ? Groups::kLight
-                          : o.emissive                    ? Groups::kAll
-                                                          : Groups::kNoEmission;
+    const Groups groups{what != FilterAttributes::Light, what != FilterAttributes::Geometry,
+                        what != FilterAttributes::Light && o.emissive};
     const uint32_t start = o.levelStart[size_t(level)];
     const uint32_t count = o.levelNodeCount(level);
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;
     using Filter = void (*)(Octree&, uint32_t, const Block&);
-    static constexpr Filter kFilters[3][2] = {
-            {filterNode<Groups::kLight, false>, filterNode<Groups::kLight, true>},
-            {filterNode<Groups::kNoEmission, false>, filterNode<Groups::kNoEmission, true>},
-            {filterNode<Groups::kAll, false>, filterNode<Groups::kAll, true>}};
-    const Filter filter = kFilters[int(groups)][childDirectional ? 1 : 0];
+    auto pick = [childDirectional]<Groups kGroups>() -> Filter {
+        return childDirectional ? filterNode<kGroups, true> : filterNode<kGroups, false>;
+    };
+    const Filter filter = !groups.geometry              ? pick.operator()<kLightGroups>()
+                          : groups.light && groups.emission ? pick.operator()<Groups{true, true, true}>()
+                          : groups.light                    ? pick.operator()<Groups{true, true, false}>()
+                          : groups.emission                 ? pick.operator()<Groups{true, false, true}>()
+                                                            : pick.operator()<Groups{true, false, false}>();
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
         auto block = std::make_unique<Block>();
         const auto filtered = [&](uint32_t i) {

@@ -21,8 +21,10 @@ namespace vct {
 
 /// What a filter pass writes. Light: radiance and light direction only (after light injection
 /// or a bounce), reading the opacities that the directional compositing needs; the geometry
-/// (opacity, colour, normal, emission) is left as it is.
-enum class FilterAttributes { All, Light };
+/// (opacity, colour, normal, emission) is left as it is. Geometry: the geometry only, the light
+/// left as it is — a new octree's, which has no light yet (its light records are not touched).
+/// All: both.
+enum class FilterAttributes { All, Geometry, Light };
 
 /// Filters every inner level from the level below, bottom-up.
 void filterOctree(Octree& octree, FilterAttributes what = FilterAttributes::All);

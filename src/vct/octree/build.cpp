@@ -439,9 +439,11 @@ void forCornerCells(const Centroid& centroid, const std::array<uint32_t, 64>& bl
 
 namespace {
 
+// Without emitters (Octree::emissive) the emission stays the pool's zero, and the light pool's
+// pages untouched until injection writes the radiance: their first touch is a large part of a build.
 template <typename Centroid>
-void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, const Centroid& centroid, uint32_t brick,
-                       const std::array<uint32_t, 64>& block) {
+void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, const Centroid& centroid, bool emissive,
+                       uint32_t brick, const std::array<uint32_t, 64>& block) {
     for (uint32_t sz = 0; sz < 3; ++sz)
         for (uint32_t sy = 0; sy < 3; ++sy)
             for (uint32_t sx = 0; sx < 3; ++sx) {
@@ -458,7 +460,7 @@ void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, const Centroid&
                 b.surface[s].opacity = a;
                 b.surface[s].normal = nrm;
                 b.color[s] = col;
-                b.light[s].emission = em;
+                if (emissive) b.light[s].emission = em;
             }
 }
 
@@ -476,7 +478,7 @@ void writeLeafBricks(Octree& o, const Voxelization& voxels) {
     const vec3* centroids = o.leafCells(voxels).cellCentroid.data();
     const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
     forEachLeafBlock(o, voxels, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-        writeLeafGeometry(o.bricks, voxels, centroid, brick, block);
+        writeLeafGeometry(o.bricks, voxels, centroid, o.emissive, brick, block);
     });
 }
 
@@ -485,7 +487,7 @@ void writeLeafBricks(Octree& o, const Voxelization& voxels, const std::vector<ui
     const auto centroid = [&voxels](uint32_t c) { return voxels.cells[c].centroid; };
     forListedLeafBlocks(o, voxels, leaves,
                         [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-                            writeLeafGeometry(o.bricks, voxels, centroid, brick, block);
+                            writeLeafGeometry(o.bricks, voxels, centroid, o.emissive, brick, block);
                         });
 }
 
@@ -541,7 +543,7 @@ Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const Octree
     if (!o) return o;
     writeLeafBricks(*o, voxels);
     const auto t2 = Clock::now();
-    filterOctree(*o);
+    filterOctree(*o, FilterAttributes::Geometry);
     const auto t3 = Clock::now();
     if (timings) *timings = OctreeTimings{ms(t0, t1), ms(t1, t2), ms(t2, t3)};
     return o;
@@ -551,7 +553,7 @@ Result<Octree> buildOctree(const Voxelization& voxels, const OctreeOptions& opti
     Result<Octree> o = buildOctreeStructure(voxels, options);
     if (!o) return o;
     writeLeafBricks(*o, voxels);
-    filterOctree(*o);
+    filterOctree(*o, FilterAttributes::Geometry);
     return o;
 }
 

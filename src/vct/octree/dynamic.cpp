@@ -226,7 +226,7 @@ Result<Octree> buildDynamicOctree(const Voxelization& staticCells, const Voxeliz
     Result<DynamicUpdateStats> inserted = updateDynamicOctree(*o, merged, dynamicCells, changed);
     if (!inserted) return inserted.error();
     writeLeafBricks(*o, merged);
-    filterOctree(*o);
+    filterOctree(*o, FilterAttributes::Geometry);  // no light yet
     return o;
 }
 

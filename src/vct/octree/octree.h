@@ -160,7 +160,7 @@ std::vector<std::vector<uint32_t>> dataNodeKeys(const std::vector<uint32_t>& cel
 Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOptions& options);
 
 /// Fills the leaf bricks' opacity, colour, normal and emission from the voxel cells (see the top
-/// comment).
+/// comment). Without emitters (Octree::emissive) the emission is left at the pool's zero.
 void writeLeafBricks(Octree& octree, const Voxelization& voxels);
 /// The same for the listed leaf nodes only (those without a brick are skipped): the same bits as
 /// the full pass gives them.
@@ -183,7 +183,8 @@ void writeLeafRadiance(Octree& octree, const Voxelization& voxels, const std::ve
                        const std::vector<CellLight>* previous = nullptr,
                        std::vector<uint8_t>* changed = nullptr);
 
-/// The whole static build: structure, leaf bricks, filtering of the inner levels.
+/// The whole static build: structure, leaf bricks, filtering of the inner levels' geometry (no
+/// light yet: FilterAttributes::Geometry).
 Result<Octree> buildOctree(const Voxelization& voxels, const OctreeOptions& options);
 
 struct OctreeTimings {

@@ -237,7 +237,7 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
     Result<Octree> built = buildOctreeStructure(voxels, oo);
     if (!built) return built.error();
     writeLeafBricks(*built, voxels);
-    filterOctree(*built);  // the geometry (and emission) on every level; no light yet
+    filterOctree(*built, FilterAttributes::Geometry);  // no light yet
     times["build"] = msSince(t0);
     addStageTimes(times, timesOut);
     return VctState{
