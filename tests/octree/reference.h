@@ -20,7 +20,8 @@ VoxelCell makeCell(ivec3 c, float opacity, vec3 albedo, vec3 normal = vec3(0.0f,
 /// unit cube.
 Voxelization makeVoxelization(int resolution, std::vector<VoxelCell> cells);
 
-/// buildOctree with the given filtering; a failed build fails the calling test.
+/// buildOctree with the given filtering and every attribute (OctreeOptions::directionalColor); a
+/// failed build fails the calling test.
 Octree buildTestOctree(const Voxelization& v, bool anisotropic = true);
 
 /// Every attribute of both brick pools and of both directional pools is equal (exact): for builds

@@ -83,7 +83,9 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
     // for anisotropic octrees 6 directional values per inner-level sample.
     const double r3 = std::pow(double(o.grid.resolution), 3.0);
     double dense = r3 * double(svo::kSampleBytes) * 8.0 / 7.0;
-    if (o.anisotropic) dense += r3 / 7.0 * svo::kFaces * double(svo::kDirectionalSampleBytes);
+    if (o.anisotropic)
+        dense += r3 / 7.0 * svo::kFaces *
+                 double(svo::kDirectionalSampleBytes + (o.directional.color.empty() ? 0 : svo::kDirectionalColorBytes));
     const size_t brickBytes = b.bytes() + o.directional.bytes();
     return {{"resolution", o.grid.resolution},
             {"levels", o.levels()},

@@ -33,15 +33,36 @@ constexpr int kDirLightGroups = 1;  // opacity + radiance
 //   large part of a build) until injection writes them;
 // - the emission or not: it is zero throughout an octree without emitters (Octree::emissive), and
 //   its groups, the last ones, are neither filtered nor written (the pools start zeroed), which
-//   skips a third of the directional groups and the directional emission pool.
+//   skips a third of the directional groups and the directional emission pool;
+// - the directional colour or not (OctreeOptions::directionalColor).
 struct Groups {
-    bool geometry, light, emission;
+    bool geometry, light, emission, color;
     constexpr int isoCount() const { return !geometry ? kIsoLightGroups : emission ? kIsoGroups : kIsoEmission; }
-    constexpr int dirCount() const { return !geometry ? kDirLightGroups : emission ? kDirGroups : kDirEmission; }
     // The light direction is the one group that only the light needs.
     constexpr bool filters(int isoGroup) const { return isoGroup != kIsoLightDir || light; }
+    constexpr bool filtersDir(int dirGroup) const {
+        return dirGroup == kDirOpacityRadiance || (geometry && (dirGroup == kDirColor ? color : emission));
+    }
+    // The directional groups filtered, in order (kDirOpacityRadiance first).
+    struct List {
+        int count = 0;
+        int group[kDirGroups] = {};
+    };
+    constexpr List dirList() const {
+        List l;
+        for (int g = 0; g < kDirGroups; ++g)
+            if (filtersDir(g)) l.group[l.count++] = g;
+        return l;
+    }
+    // Where a directional group is in dirList(), or −1.
+    constexpr int dirSlot(int dirGroup) const {
+        const List l = dirList();
+        for (int k = 0; k < l.count; ++k)
+            if (l.group[k] == dirGroup) return k;
+        return -1;
+    }
 };
-constexpr Groups kLightGroups{false, true, false};
+constexpr Groups kLightGroups{false, true, false, false};
 
 constexpr float kTent[3] = {0.25f, 0.5f, 0.25f};
 constexpr float kLayerThickness[3] = {0.5f, 1.0f, 0.5f};
@@ -150,9 +171,9 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
     const DirectionalPool& d = o.directional;
     const auto& sources = latticeSources();
     const bool directional = o.anisotropic && childDirectional;  // leaf children: iso is read
-    const bool lightOnly = !groups.geometry, emission = groups.emission;
+    const bool lightOnly = !groups.geometry, emission = groups.emission, color = groups.geometry && groups.color;
     const int isoGroups = groups.isoCount();
-    const int dirGroups = groups.dirCount();
+    const Groups::List dirGroups = groups.dirList();
     for (int i = 0; i < kBlockSamples; ++i) {
         const LatticeSource& src = sources[size_t(i)];
         uint32_t brick = kNull, offset = 0;
@@ -166,7 +187,7 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
             for (int g = 0; g < isoGroups; ++g) block.iso[g][i] = Float4{};
             if (directional)
                 for (auto& f : block.dir)
-                    for (int g = 0; g < dirGroups; ++g) f[g][i] = Float4{};
+                    for (int k = 0; k < dirGroups.count; ++k) f[dirGroups.group[k]][i] = Float4{};
             continue;
         }
         const size_t s = svo::brickSampleIndex(brick, offset);
@@ -187,7 +208,7 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
         for (uint32_t f = 0; f < svo::kFaces; ++f) {
             const size_t ds = svo::directionalIndex(brick, f, offset);
             block.dir[f][kDirOpacityRadiance][i] = widen4(halves(d.opacityRadiance[ds]));
-            if (!lightOnly) block.dir[f][kDirColor][i] = load3(d.color[ds]);
+            if (color) block.dir[f][kDirColor][i] = load3(d.color[ds]);
             if (emission) block.dir[f][kDirEmission][i] = load3(d.emission[ds]);
         }
     }
@@ -319,8 +340,9 @@ void compositeFace(const Layers* const layers[], const LayerOpacity& lo, uint32_
 template <Groups kGroups, bool kChildDirectional>
 void filterNode(Octree& o, uint32_t brick, const Block& block) {
     constexpr bool kLightOnly = !kGroups.geometry, kLight = kGroups.light, kEmission = kGroups.emission;
+    static_assert(!kEmission || !kLightOnly);
     constexpr int isoGroups = kGroups.isoCount();
-    constexpr int dirGroups = kGroups.dirCount();
+    constexpr Groups::List dirGroups = kGroups.dirList();
     const bool anisotropic = o.anisotropic;
     AlongX ax;
     AlongY ay;
@@ -334,8 +356,8 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
         filterAlongX(block.iso[g], ax);
         int dirGroup = -1;
         if (!kChildDirectional && anisotropic)
-            for (int dg = 0; dg < dirGroups; ++dg)
-                if (kIsoForDir[dg] == g) dirGroup = dg;
+            for (int k = 0; k < dirGroups.count; ++k)
+                if (kIsoForDir[dirGroups.group[k]] == g) dirGroup = dirGroups.group[k];
         Layers& z = dirGroup >= 0 ? shared[2][dirGroup] : lz;
         layersZ(ax, z);
         isoFromLayersZ(z, iso[g]);
@@ -368,8 +390,9 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
     LayerOpacity lo;
     for (uint32_t f = 0; f < svo::kFaces; ++f) {
         const int axis = int(f / 2);
-        const Layers* layers[kDirGroups];
-        for (int g = 0; g < dirGroups; ++g) {
+        const Layers* layers[kDirGroups];  // by slot of dirGroups
+        for (int k = 0; k < dirGroups.count; ++k) {
+            const int g = dirGroups.group[k];
             if constexpr (kChildDirectional) {
                 const Float4* faceBlock = block.dir[f][g];
                 if (axis == 0) {
@@ -382,45 +405,57 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                     else
                         layersZ(ax, own[g]);
                 }
-                layers[g] = &own[g];
+                layers[k] = &own[g];
             } else {
-                layers[g] = &shared[axis][g];
+                layers[k] = &shared[axis][g];
             }
         }
         // Leaf children: both faces of an axis share the layers, and so their opacities.
-        if (kChildDirectional || f % 2 == 0) layerOpacity(*layers[kDirOpacityRadiance], lo);
-        compositeFace<dirGroups>(layers, lo, f, out, opacity);
+        static_assert(dirGroups.group[0] == kDirOpacityRadiance);
+        if (kChildDirectional || f % 2 == 0) layerOpacity(*layers[0], lo);
+        compositeFace<dirGroups.count>(layers, lo, f, out, opacity);
+        constexpr int kColorSlot = kGroups.dirSlot(kDirColor), kEmissionSlot = kGroups.dirSlot(kDirEmission);
         for (uint32_t i = 0; i < uint32_t(svo::kBrickSamples); ++i) {
             const size_t ds = svo::directionalIndex(brick, f, i);  // i is brickSampleOffset's order
-            if constexpr (kLight)
-                o.directional.opacityRadiance[ds].radiance = narrow3(out[kDirOpacityRadiance][i], 1);
-            if constexpr (!kLightOnly) {
-                o.directional.opacityRadiance[ds].opacity = opacity[i];
-                o.directional.color[ds] = narrow3(out[kDirColor][i], 0);
-            }
-            if constexpr (kEmission) o.directional.emission[ds] = narrow3(out[kDirEmission][i], 0);
+            if constexpr (kLight) o.directional.opacityRadiance[ds].radiance = narrow3(out[0][i], 1);
+            if constexpr (!kLightOnly) o.directional.opacityRadiance[ds].opacity = opacity[i];
+            if constexpr (kColorSlot >= 0) o.directional.color[ds] = narrow3(out[kColorSlot][i], 0);
+            if constexpr (kEmissionSlot >= 0) o.directional.emission[ds] = narrow3(out[kEmissionSlot][i], 0);
         }
     }
+}
+
+using Filter = void (*)(Octree&, uint32_t, const Block&);
+
+// The filterNode of a pass: every combination of the geometry's flags (the light alone has none).
+template <bool kLight, bool kEmission, bool kColor>
+Filter geometryFilter(bool childDirectional) {
+    constexpr Groups kGroups{true, kLight, kEmission, kColor};
+    return childDirectional ? filterNode<kGroups, true> : filterNode<kGroups, false>;
+}
+
+Filter pickFilter(Groups g, bool childDirectional) {
+    if (!g.geometry) return childDirectional ? filterNode<kLightGroups, true> : filterNode<kLightGroups, false>;
+    using Pick = Filter (*)(bool);
+    static constexpr Pick kPicks[2][2][2] = {
+            {{geometryFilter<false, false, false>, geometryFilter<false, false, true>},
+             {geometryFilter<false, true, false>, geometryFilter<false, true, true>}},
+            {{geometryFilter<true, false, false>, geometryFilter<true, false, true>},
+             {geometryFilter<true, true, false>, geometryFilter<true, true, true>}}};
+    return kPicks[g.light][g.emission][g.color](childDirectional);
 }
 
 }  // namespace
 
 void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttributes what,
                  const std::vector<uint8_t>* changed) {
-    const Groups groups{what != FilterAttributes::Light, what != FilterAttributes::Geometry,
-                        what != FilterAttributes::Light && o.emissive};
+    const bool geometry = what != FilterAttributes::Light;
+    const Groups groups{geometry, what != FilterAttributes::Geometry, geometry && o.emissive,
+                        geometry && !o.directional.color.empty()};
     const uint32_t start = o.levelStart[size_t(level)];
     const uint32_t count = o.levelNodeCount(level);
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;
-    using Filter = void (*)(Octree&, uint32_t, const Block&);
-    auto pick = [childDirectional]<Groups kGroups>() -> Filter {
-        return childDirectional ? filterNode<kGroups, true> : filterNode<kGroups, false>;
-    };
-    const Filter filter = !groups.geometry              ? pick.operator()<kLightGroups>()
-                          : groups.light && groups.emission ? pick.operator()<Groups{true, true, true}>()
-                          : groups.light                    ? pick.operator()<Groups{true, true, false}>()
-                          : groups.emission                 ? pick.operator()<Groups{true, false, true}>()
-                                                            : pick.operator()<Groups{true, false, false}>();
+    const Filter filter = pickFilter(groups, childDirectional);
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
         auto block = std::make_unique<Block>();
         const auto filtered = [&](uint32_t i) {

@@ -29,16 +29,16 @@ size_t BrickPool::bytes() const {
     return surface.size() * svo::kSampleBytes;
 }
 
-void DirectionalPool::resize(uint32_t bricks) {
+void DirectionalPool::resize(uint32_t bricks, bool withColor) {
     count = bricks;
     const size_t n = size_t(bricks) * svo::kFaces * svo::kBrickSamples;
     opacityRadiance = PoolArray<svo::OpacityRadiance>(n);
-    color = PoolArray<Half3>(n);
+    color = withColor ? PoolArray<Half3>(n) : PoolArray<Half3>();
     emission = PoolArray<Half3>(n);
 }
 
 size_t DirectionalPool::bytes() const {
-    return opacityRadiance.size() * svo::kDirectionalSampleBytes;
+    return opacityRadiance.size() * svo::kDirectionalSampleBytes + color.size() * svo::kDirectionalColorBytes;
 }
 
 size_t Octree::nodeBytes() const {
@@ -74,6 +74,7 @@ namespace {
 constexpr size_t kNodeRecordBytes = sizeof(svo::Node) + sizeof(uint32_t);
 constexpr size_t kBrickBytes = svo::kBrickSamples * svo::kSampleBytes;
 constexpr size_t kDirectionalBrickBytes = svo::kBrickSamples * svo::kFaces * svo::kDirectionalSampleBytes;
+constexpr size_t kDirectionalColorBrickBytes = svo::kBrickSamples * svo::kFaces * svo::kDirectionalColorBytes;
 
 // First index of the cells inside the node with `key` at `level` (cells are Morton-sorted).
 size_t firstCell(const std::vector<VoxelCell>& cells, uint32_t key, int shift) {
@@ -333,11 +334,14 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
         return Error{fmt::format("octree: {} bricks exceed the brick pool's 32-bit index", bricks)};
     const uint32_t innerBricks = o.levelBrickStart[size_t(o.leafLevel)];
     const uint64_t total = uint64_t(o.nodes.size()) * kNodeRecordBytes + uint64_t(bricks) * kBrickBytes +
-                           (options.anisotropic ? uint64_t(innerBricks) * kDirectionalBrickBytes : 0);
+                           (options.anisotropic ? uint64_t(innerBricks) * kDirectionalBrickBytes : 0) +
+                           (options.anisotropic && options.directionalColor
+                                    ? uint64_t(innerBricks) * kDirectionalColorBrickBytes
+                                    : 0);
     if (options.maxBytes && total > options.maxBytes)
         return limitError("node and brick pools", total, options.maxBytes);
     o.bricks.resize(uint32_t(bricks));
-    if (options.anisotropic) o.directional.resize(innerBricks);
+    if (options.anisotropic) o.directional.resize(innerBricks, options.directionalColor);
     return o;
 }
 

@@ -79,8 +79,9 @@ static_assert(sizeof(LightRecord) == 16);
 
 /// Anisotropic inner levels: per sample and per face direction, the values seen looking along
 /// that direction (composited front to back), for the attributes that cones composite: opacity
-/// and radiance in one record (one RGBA16F texel) that a lookup reads for 3 faces; colour and
-/// emission in arrays of Half3.
+/// and radiance in one record (one RGBA16F texel) that a lookup reads for 3 faces; emission in an
+/// array of Half3; and, only where asked for (OctreeOptions::directionalColor: the voxel view; no
+/// cone reads it), the colour in another.
 struct OpacityRadiance {
     Half opacity;
     Half3 radiance;
@@ -88,10 +89,12 @@ struct OpacityRadiance {
 };
 static_assert(sizeof(OpacityRadiance) == 8);
 
-/// Bytes per sample: isotropic (all levels), and per face of an inner sample.
+/// Bytes per sample: isotropic (all levels), and per face of an inner sample (without and with
+/// the optional directional colour).
 inline constexpr size_t kSampleBytes = sizeof(SurfaceRecord) + sizeof(LightRecord) + sizeof(Half3);
-inline constexpr size_t kDirectionalSampleBytes = sizeof(OpacityRadiance) + 2 * sizeof(Half3);
-static_assert(kSampleBytes == 38 && kDirectionalSampleBytes == 20);
+inline constexpr size_t kDirectionalSampleBytes = sizeof(OpacityRadiance) + sizeof(Half3);
+inline constexpr size_t kDirectionalColorBytes = sizeof(Half3);
+static_assert(kSampleBytes == 38 && kDirectionalSampleBytes == 14 && kDirectionalColorBytes == 6);
 
 /// Index of direction `face` of sample `offset` of inner brick `brick` in the anisotropic arrays.
 inline constexpr size_t directionalIndex(uint32_t brick, uint32_t face, uint32_t offset) {

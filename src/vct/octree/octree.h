@@ -39,6 +39,10 @@ struct OctreeOptions {
     uint64_t maxBytes = 0;    // 0 = no limit; else the build fails before allocating more
     OctreeReserve reserve;    // none by default: a static octree
     bool shell = false;       // data leaves include the one-cell shell (dataNodeKeys)
+    // The colour per direction on the anisotropic inner levels (layout.h), which only the voxel
+    // view reads: without it (the default) the directional pool is 30 % smaller and its filter a
+    // third shorter, and a directional lookup's colour is the isotropic one.
+    bool directionalColor = false;
 };
 
 /// Flat arrays, one per record (layout.h), indexed by brickSampleIndex.
@@ -56,8 +60,8 @@ struct BrickPool {
 struct DirectionalPool {
     uint32_t count = 0;
     PoolArray<svo::OpacityRadiance> opacityRadiance;
-    PoolArray<Half3> color, emission;
-    void resize(uint32_t bricks);
+    PoolArray<Half3> color, emission;  // color: empty without OctreeOptions::directionalColor
+    void resize(uint32_t bricks, bool withColor);
     size_t bytes() const;
 };
 

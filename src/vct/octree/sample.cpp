@@ -105,15 +105,17 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
                                    dir->y >= 0.0f ? svo::kPosY : svo::kNegY,
                                    dir->z >= 0.0f ? svo::kPosZ : svo::kNegZ};
         const DirectionalPool& d = o.directional;
+        const bool color = !d.color.empty();  // else the isotropic colour stays
         out.opacity = 0.0f;
-        out.color = out.emission = out.radiance = vec3(0.0f);
+        if (color) out.color = vec3(0.0f);
+        out.emission = out.radiance = vec3(0.0f);
         for (int axis = 0; axis < 3; ++axis) {
             if (d2[axis] == 0.0f) continue;
             for (int k = 0; k < 8; ++k) {
                 const size_t s = svo::directionalIndex(brick, faces[axis], c.offset[k]);
                 const float w = c.weight[k] * d2[axis];
                 out.opacity += w * d.opacityRadiance[s].opacity;
-                out.color += w * vec3(d.color[s]);
+                if (color) out.color += w * vec3(d.color[s]);
                 out.emission += w * vec3(d.emission[s]);
                 out.radiance += w * vec3(d.opacityRadiance[s].radiance);
             }
