@@ -457,7 +457,12 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;
     const Filter filter = pickFilter(groups, childDirectional);
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
-        auto block = std::make_unique<Block>();
+        // One block per thread, kept: a new 126 KB block per task (value-initialised) was a
+        // page fault and a clearing of fresh pages each time — the kernel's page clearing under
+        // this function was a sixth of a static build (perf, 2026-12-13). Every entry that a
+        // filter reads is written by gatherBlock first.
+        static thread_local std::unique_ptr<Block> block;
+        if (!block) block.reset(new Block);
         const auto filtered = [&](uint32_t i) {
             return o.nodes[start + i].brick != kNull && !(changed && !(*changed)[start + i]);
         };
