@@ -223,11 +223,12 @@ const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
         return d;
     const uint32_t start = levelStart[size_t(leafLevel)];
     const uint32_t count = levelNodeCount(leafLevel);
-    d.leafCellAt.assign(size_t(count) * 8, kNull);
+    d.leafCellAt = PoolArray<uint32_t>(size_t(count) * 8);
     // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
                       [&](const tbb::blocked_range<uint32_t>& r) {
                           for (uint32_t i = r.begin(); i < r.end(); ++i) {
+                              std::fill_n(&d.leafCellAt[size_t(i) * 8], 8, kNull);
                               const uint32_t key = nodeKey[start + i];
                               if (key == kNull) continue;  // a free reserve slot
                               for (size_t c = firstCell(voxels.cells, key, 3);
@@ -235,7 +236,7 @@ const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
                                   d.leafCellAt[size_t(i) * 8 + (voxels.cells[c].morton & 7u)] = uint32_t(c);
                           }
                       });
-    d.cellCentroid.resize(voxels.cells.size());
+    d.cellCentroid = PoolArray<vec3>(voxels.cells.size());
     tbb::parallel_for(size_t(0), voxels.cells.size(),
                       [&](size_t c) { d.cellCentroid[c] = voxels.cells[c].centroid; });
     d.cellsData = voxels.cells.data();
@@ -355,7 +356,7 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
     const int leaf = o.leafLevel;
     const DerivedStructure& derived = o.leafCells(voxels);
     const LevelNeighborhood& hood = derived.neighborhoods[size_t(leaf)];
-    const std::vector<uint32_t>& cellAt = derived.leafCellAt;
+    const PoolArray<uint32_t>& cellAt = derived.leafCellAt;
     const uint32_t start = o.levelStart[size_t(leaf)];
     const uint32_t count = o.levelNodeCount(leaf);
     // Block coordinate b ∈ [0, 4) per axis = 2·offset + local bit + 1: the neighbour (offset

@@ -88,10 +88,12 @@ struct DerivedStructure {
     // Per leaf-level node (index i − levelStart[leafLevel]), the index of its cell at local
     // position c = x + 2y + 4z (the low 3 Morton bits) in the voxelization they were derived for,
     // at leafCellAt[8i + c], or kNull: 32 B per leaf, read instead of the 60-byte cells themselves.
+    // Both on huge pages, first touched by the parallel passes that fill them (in 4 KB pages, from
+    // one thread, their 66 MB at R = 512 were a third of writeLeafBricks' time).
     const VoxelCell* cellsData = nullptr;
     size_t cellsSize = 0;
-    std::vector<uint32_t> leafCellAt;
-    std::vector<vec3> cellCentroid;  // per cell of that voxelization (a compact copy)
+    PoolArray<uint32_t> leafCellAt;
+    PoolArray<vec3> cellCentroid;  // per cell of that voxelization (a compact copy)
 };
 
 struct Octree {
