@@ -453,7 +453,7 @@ class CellArena {
     CellArena(const CellArena&) = delete;
     CellArena& operator=(const CellArena&) = delete;
     ~CellArena() {
-        for (VoxelCell* chunk : chunks_) ::operator delete(chunk, std::align_val_t(kHugePageBytes));
+        for (VoxelCell* chunk : chunks_) ::operator delete(chunk, kChunkBytes, std::align_val_t(kHugePageBytes));
     }
 
     /// Room for `count` cells (at most a brick's worth), contiguous; a new chunk's bytes are added
@@ -461,9 +461,9 @@ class CellArena {
     VoxelCell* allocate(size_t count, std::atomic<uint64_t>& total) {
         VCT_CHECK_LE(count, kChunkCells);
         if (chunks_.empty() || used_ + count > kChunkCells) {
-            total += kChunkCells * sizeof(VoxelCell);
-            void* memory = ::operator new(kChunkCells * sizeof(VoxelCell), std::align_val_t(kHugePageBytes));
-            adviseHugePages(memory, kChunkCells * sizeof(VoxelCell));
+            total += kChunkBytes;
+            void* memory = ::operator new(kChunkBytes, std::align_val_t(kHugePageBytes));
+            adviseHugePages(memory, kChunkBytes);
             chunks_.push_back(static_cast<VoxelCell*>(memory));
             used_ = 0;
         }
@@ -473,8 +473,11 @@ class CellArena {
     }
 
   private:
-    // 4 MB: more than a full brick (32³ cells of 44 bytes, 1.4 MB).
-    static constexpr size_t kChunkCells = (size_t(4) << 20) / sizeof(VoxelCell);
+    // 4 MB: more than a full brick (32³ cells of 60 bytes, 1.9 MB). Whole huge pages: with the
+    // bytes of a whole number of cells (4 bytes short of 4 MB) the second huge page was not
+    // advised, and its 512 first touches in 4 KB pages were the voxelization's 15,000 page faults.
+    static constexpr size_t kChunkBytes = 2 * kHugePageBytes;
+    static constexpr size_t kChunkCells = kChunkBytes / sizeof(VoxelCell);
     std::vector<VoxelCell*> chunks_;
     size_t used_ = 0;
 };
