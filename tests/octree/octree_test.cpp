@@ -264,7 +264,7 @@ TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
 
     OctreeOptions options;
     options.directionalColor = true;  // as buildTestOctree
-    options.maxBytes = need;  // exactly enough
+    options.maxBytes = need;          // exactly enough
     EXPECT_TRUE(buildOctree(v, options).ok());
 
     options.maxBytes = need - 1;

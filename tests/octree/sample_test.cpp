@@ -347,7 +347,8 @@ TEST(OctreeSample, DirectionalColourIsOptional) {
     EXPECT_EQ(without.bricks.color, with.bricks.color);
     EXPECT_EQ(without.directional.opacityRadiance, with.directional.opacityRadiance);
     EXPECT_EQ(without.directional.emission, with.directional.emission);
-    EXPECT_EQ(without.directional.bytes() + with.directional.color.size() * sizeof(Half3), with.directional.bytes());
+    EXPECT_EQ(without.directional.bytes() + with.directional.color.size() * sizeof(Half3),
+              with.directional.bytes());
     Rng rng(7, 1);
     int blended = 0;
     for (int i = 0; i < 200; ++i) {

@@ -85,7 +85,8 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
     double dense = r3 * double(svo::kSampleBytes) * 8.0 / 7.0;
     if (o.anisotropic)
         dense += r3 / 7.0 * svo::kFaces *
-                 double(svo::kDirectionalSampleBytes + (o.directional.color.empty() ? 0 : svo::kDirectionalColorBytes));
+                 double(svo::kDirectionalSampleBytes +
+                        (o.directional.color.empty() ? 0 : svo::kDirectionalColorBytes));
     const size_t brickBytes = b.bytes() + o.directional.bytes();
     return {{"resolution", o.grid.resolution},
             {"levels", o.levels()},

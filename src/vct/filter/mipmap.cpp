@@ -37,7 +37,9 @@ constexpr int kDirLightGroups = 1;  // opacity + radiance
 // - the directional colour or not (OctreeOptions::directionalColor).
 struct Groups {
     bool geometry, light, emission, color;
-    constexpr int isoCount() const { return !geometry ? kIsoLightGroups : emission ? kIsoGroups : kIsoEmission; }
+    constexpr int isoCount() const {
+        return !geometry ? kIsoLightGroups : emission ? kIsoGroups : kIsoEmission;
+    }
     // The light direction is the one group that only the light needs.
     constexpr bool filters(int isoGroup) const { return isoGroup != kIsoLightDir || light; }
     constexpr bool filtersDir(int dirGroup) const {
@@ -171,7 +173,8 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
     const DirectionalPool& d = o.directional;
     const auto& sources = latticeSources();
     const bool directional = o.anisotropic && childDirectional;  // leaf children: iso is read
-    const bool lightOnly = !groups.geometry, emission = groups.emission, color = groups.geometry && groups.color;
+    const bool lightOnly = !groups.geometry, emission = groups.emission,
+               color = groups.geometry && groups.color;
     const int isoGroups = groups.isoCount();
     const Groups::List dirGroups = groups.dirList();
     for (int i = 0; i < kBlockSamples; ++i) {
@@ -193,7 +196,8 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
         const size_t s = svo::brickSampleIndex(brick, offset);
         // The records' halves 0–3 and 4–7: (α, n), (l, 0); (L, e.x), (e.y, e.z, 0, 0).
         const Float4 surfaceLo = widen4(halves(b.surface[s])), surfaceHi = widen4(halves(b.surface[s]) + 4);
-        const Float4 lightLo = widen4(halves(b.light[s]));
+        // The geometry alone reads no light record (a new octree's are untouched pages).
+        const Float4 lightLo = groups.light || emission ? widen4(halves(b.light[s])) : Float4{};
         block.iso[kIsoOpacityRadiance][i] = __builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6});
         block.iso[kIsoLightDir][i] = surfaceHi;
         if (!lightOnly) {
@@ -435,7 +439,8 @@ Filter geometryFilter(bool childDirectional) {
 }
 
 Filter pickFilter(Groups g, bool childDirectional) {
-    if (!g.geometry) return childDirectional ? filterNode<kLightGroups, true> : filterNode<kLightGroups, false>;
+    if (!g.geometry)
+        return childDirectional ? filterNode<kLightGroups, true> : filterNode<kLightGroups, false>;
     using Pick = Filter (*)(bool);
     static constexpr Pick kPicks[2][2][2] = {
             {{geometryFilter<false, false, false>, geometryFilter<false, false, true>},

@@ -33,8 +33,8 @@ void filterOctree(Octree& octree, FilterAttributes what = FilterAttributes::All)
 /// flag per node (octree.nodes.size()); the caller flags the leaves whose bricks it rewrote (for
 /// example writeLeafRadiance with the previous light). A node is re-filtered when a child of its
 /// 27-neighbourhood is flagged (the tent reaches one child spacing into the neighbours), or when
-/// the caller flagged it, and is flagged in turn. Gives the same bits as filterOctree over the whole tree (the same sums in
-/// the same order). Returns the number of inner nodes re-filtered.
+/// the caller flagged it, and is flagged in turn. Gives the same bits as filterOctree over the whole tree
+/// (the same sums in the same order). Returns the number of inner nodes re-filtered.
 
 uint32_t refilterChanged(Octree& octree, std::vector<uint8_t>& changed,
                          FilterAttributes what = FilterAttributes::All);

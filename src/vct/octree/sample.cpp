@@ -285,7 +285,8 @@ VCT_AVX2 inline void addLevel(const Octree& o, uint32_t brick, bool directional,
     sums.surface = _mm256_add_ps(sums.surface, surface);
     if (!directional) {
         sums.plainSurface = _mm256_add_ps(sums.plainSurface, surface);
-        sums.light = _mm256_add_ps(sums.light, recordSum(o.bricks.light.data() + base, w));  // radiance, emission
+        sums.light =
+                _mm256_add_ps(sums.light, recordSum(o.bricks.light.data() + base, w));  // radiance, emission
         return;
     }
     const __m256 xPair4 = _mm256_set_m128(_mm_set1_ps(w.b), _mm_set1_ps(w.a));
@@ -294,8 +295,9 @@ VCT_AVX2 inline void addLevel(const Octree& o, uint32_t brick, bool directional,
         const float weight = blend.d2[axis];
         if (weight == 0.0f) continue;
         const size_t faceBase = svo::directionalIndex(brick, blend.face[axis], origin);
-        sums.opacityRadiance = _mm256_fmadd_ps(rowSum(d.opacityRadiance.data() + faceBase, w, 0),
-                                               _mm256_mul_ps(xPair4, _mm256_set1_ps(weight)), sums.opacityRadiance);
+        sums.opacityRadiance =
+                _mm256_fmadd_ps(rowSum(d.opacityRadiance.data() + faceBase, w, 0),
+                                _mm256_mul_ps(xPair4, _mm256_set1_ps(weight)), sums.opacityRadiance);
         if (o.emissive) {
             const __m256 xPair3 = _mm256_setr_ps(w.a, w.a, w.a, w.b, w.b, w.b, 0.0f, 0.0f);
             sums.emission = _mm256_fmadd_ps(half3RowSum(d.emission.data() + faceBase, w),

@@ -453,7 +453,8 @@ class CellArena {
     CellArena(const CellArena&) = delete;
     CellArena& operator=(const CellArena&) = delete;
     ~CellArena() {
-        for (VoxelCell* chunk : chunks_) ::operator delete(chunk, kChunkBytes, std::align_val_t(kHugePageBytes));
+        for (VoxelCell* chunk : chunks_)
+            ::operator delete(chunk, kChunkBytes, std::align_val_t(kHugePageBytes));
     }
 
     /// Room for `count` cells (at most a brick's worth), contiguous; a new chunk's bytes are added
