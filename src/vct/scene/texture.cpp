@@ -60,7 +60,7 @@ Texture::Level downsample(const Texture::Level& src, bool srgb) {
 }
 
 // x, y in [0, width) × [0, height).
-vec4 fetch(const Texture::Level& level, int x, int y, bool srgb) {
+[[gnu::always_inline]] inline vec4 fetch(const Texture::Level& level, int x, int y, bool srgb) {
     const uint8_t* p = &level.rgba[(size_t(y) * size_t(level.width) + size_t(x)) * 4];
     if (srgb) {
         const auto& t = srgbTable();
