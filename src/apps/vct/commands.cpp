@@ -86,7 +86,7 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
     if (o.anisotropic)
         dense += r3 / 7.0 * svo::kFaces *
                  double(svo::kDirectionalSampleBytes +
-                        (o.directional.color.empty() ? 0 : svo::kDirectionalColorBytes));
+                        (o.directional.hasColor() ? svo::kDirectionalColorBytes : 0));
     const size_t brickBytes = b.bytes() + o.directional.bytes();
     return {{"resolution", o.grid.resolution},
             {"levels", o.levels()},

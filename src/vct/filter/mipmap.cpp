@@ -24,7 +24,6 @@ typedef float Float4 __attribute__((vector_size(16)));
 enum IsoGroup { kIsoOpacityRadiance, kIsoLightDir, kIsoColor, kIsoNormal, kIsoEmission, kIsoGroups };
 enum DirGroup { kDirOpacityRadiance, kDirColor, kDirEmission, kDirGroups };
 constexpr int kIsoLightGroups = 2;  // opacity + radiance, light direction
-constexpr int kDirLightGroups = 1;  // opacity + radiance
 
 // What a node's filter reads and writes (FilterAttributes, and whether the octree has emitters):
 // - the light alone (radiance, light direction);
@@ -173,8 +172,7 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
     const DirectionalPool& d = o.directional;
     const auto& sources = latticeSources();
     const bool directional = o.anisotropic && childDirectional;  // leaf children: iso is read
-    const bool lightOnly = !groups.geometry, emission = groups.emission,
-               color = groups.geometry && groups.color;
+    const bool lightOnly = !groups.geometry, emission = groups.emission, color = groups.filtersDir(kDirColor);
     const int isoGroups = groups.isoCount();
     const Groups::List dirGroups = groups.dirList();
     for (int i = 0; i < kBlockSamples; ++i) {
@@ -199,7 +197,7 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
         // The geometry alone reads no light record (a new octree's are untouched pages).
         const Float4 lightLo = groups.light || emission ? widen4(halves(b.light[s])) : Float4{};
         block.iso[kIsoOpacityRadiance][i] = __builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6});
-        block.iso[kIsoLightDir][i] = surfaceHi;
+        if (groups.filters(kIsoLightDir)) block.iso[kIsoLightDir][i] = surfaceHi;
         if (!lightOnly) {
             block.iso[kIsoColor][i] = load3(b.color[s]);
             block.iso[kIsoNormal][i] = __builtin_shuffle(surfaceLo, Float4{}, Int4{1, 2, 3, 4});
@@ -456,7 +454,7 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
                  const std::vector<uint8_t>* changed) {
     const bool geometry = what != FilterAttributes::Light;
     const Groups groups{geometry, what != FilterAttributes::Geometry, geometry && o.emissive,
-                        geometry && !o.directional.color.empty()};
+                        geometry && o.directional.hasColor()};
     const uint32_t start = o.levelStart[size_t(level)];
     const uint32_t count = o.levelNodeCount(level);
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;

@@ -62,6 +62,7 @@ struct DirectionalPool {
     PoolArray<svo::OpacityRadiance> opacityRadiance;
     PoolArray<Half3> color, emission;  // color: empty without OctreeOptions::directionalColor
     void resize(uint32_t bricks, bool withColor);
+    bool hasColor() const { return !color.empty(); }
     size_t bytes() const;
 };
 

@@ -105,7 +105,7 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
                                    dir->y >= 0.0f ? svo::kPosY : svo::kNegY,
                                    dir->z >= 0.0f ? svo::kPosZ : svo::kNegZ};
         const DirectionalPool& d = o.directional;
-        const bool color = !d.color.empty();  // else the isotropic colour stays
+        const bool color = d.hasColor();  // else the isotropic colour stays
         out.opacity = 0.0f;
         if (color) out.color = vec3(0.0f);
         out.emission = out.radiance = vec3(0.0f);
@@ -219,14 +219,21 @@ VCT_AVX2 inline __m256 widenRecord(const Record* r) {
     return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(r)));
 }
 
+// Σ_r w_r × row r, given the four rows widened. (No lambdas in these kernels: a lambda does not
+// take its function's target attribute, and without -march=x86-64-v3 its intrinsics do not
+// compile.)
+VCT_AVX2 inline __m256 weightedRows(const RowWeights& w, __m256 row0, __m256 row1, __m256 row2, __m256 row3) {
+    const __m256 lo = _mm256_fmadd_ps(row1, w.row[1], _mm256_mul_ps(row0, w.row[0]));
+    const __m256 hi = _mm256_fmadd_ps(row3, w.row[3], _mm256_mul_ps(row2, w.row[2]));
+    return _mm256_add_ps(lo, hi);
+}
+
 // Σ_r w_r × row r's record at x-offset dx (16-byte records), or its pair of 8-byte records.
 template <typename Record>
 VCT_AVX2 inline __m256 rowSum(const Record* corner0, const RowWeights& w, uint32_t dx) {
-    const __m256 lo = _mm256_fmadd_ps(widenRecord(corner0 + kRowOffset[1] + dx), w.row[1],
-                                      _mm256_mul_ps(widenRecord(corner0 + kRowOffset[0] + dx), w.row[0]));
-    const __m256 hi = _mm256_fmadd_ps(widenRecord(corner0 + kRowOffset[3] + dx), w.row[3],
-                                      _mm256_mul_ps(widenRecord(corner0 + kRowOffset[2] + dx), w.row[2]));
-    return _mm256_add_ps(lo, hi);
+    const Record* c = corner0 + dx;
+    return weightedRows(w, widenRecord(c + kRowOffset[0]), widenRecord(c + kRowOffset[1]),
+                        widenRecord(c + kRowOffset[2]), widenRecord(c + kRowOffset[3]));
 }
 
 // Σ over the 8 corners of weight × record, for 16-byte records: lane i is half i of the record.
@@ -237,15 +244,15 @@ VCT_AVX2 inline __m256 recordSum(const Record* corner0, const RowWeights& w) {
                            _mm256_mul_ps(rowSum(corner0, w, 0), _mm256_set1_ps(w.a)));
 }
 
+// A row of two Half3 (6 halves), read with a masked load that stays inside the row.
+VCT_AVX2 inline __m256 widenHalf3Row(const Half3* row) {
+    return _mm256_cvtph_ps(
+            _mm_maskload_epi32(reinterpret_cast<const int*>(row), _mm_setr_epi32(-1, -1, -1, 0)));
+}
+
 VCT_AVX2 inline __m256 half3RowSum(const Half3* corner0, const RowWeights& w) {
-    const __m128i mask = _mm_setr_epi32(-1, -1, -1, 0);
-    auto row = [&](int r) {
-        return _mm256_cvtph_ps(
-                _mm_maskload_epi32(reinterpret_cast<const int*>(corner0 + kRowOffset[r]), mask));
-    };
-    const __m256 lo = _mm256_fmadd_ps(row(1), w.row[1], _mm256_mul_ps(row(0), w.row[0]));
-    const __m256 hi = _mm256_fmadd_ps(row(3), w.row[3], _mm256_mul_ps(row(2), w.row[2]));
-    return _mm256_add_ps(lo, hi);
+    return weightedRows(w, widenHalf3Row(corner0 + kRowOffset[0]), widenHalf3Row(corner0 + kRowOffset[1]),
+                        widenHalf3Row(corner0 + kRowOffset[2]), widenHalf3Row(corner0 + kRowOffset[3]));
 }
 
 VCT_AVX2 inline vec3 fold3(__m256 acc) {
@@ -261,9 +268,10 @@ VCT_AVX2 inline vec3 fold3(__m256 acc) {
 // quadrilinear blend costs no second result and no lerp. The isotropic records (surface) count
 // on every level; the opacity, radiance and emission come from the light record on a plain level
 // and from the three faces on a directional one.
+// (Zeroed by its user: default member initialisers would make a constructor without the AVX
+// target.)
 struct ConeSums {
-    __m256 surface = _mm256_setzero_ps(), plainSurface = _mm256_setzero_ps(), light = _mm256_setzero_ps();
-    __m256 opacityRadiance = _mm256_setzero_ps(), emission = _mm256_setzero_ps();
+    __m256 surface, plainSurface, light, opacityRadiance, emission;
 };
 
 // One level's share of a lookup at brick cell `cell` of `brick`.
@@ -342,6 +350,16 @@ ConeSampler::ConeSampler(const Octree& octree, SimdPath path)
     path_[0] = 0;
 }
 
+// The leaf-grid cell of p (the region's max face clamped into the last cell); false outside the
+// region, where a lookup is empty.
+[[gnu::always_inline]] inline bool ConeSampler::leafCell(vec3 p, ivec3& cell) const {
+    const int resolution = octree_.grid.resolution;
+    const float r = float(resolution);
+    if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) return false;
+    cell = glm::min(ivec3(p), ivec3(resolution - 1));
+    return true;
+}
+
 // The path of the nodes containing the leaf-grid cell `cell` down to `level`, started at the
 // deepest cached node that contains it: the half-open halves of descend() are the bits of
 // floor(p) (with the region's max face clamped into the last cell), and the path to a level is
@@ -372,10 +390,8 @@ int ConeSampler::pathTo(ivec3 cell, int level) {
 // descend() of the plain lookup, on the cached path.
 uint32_t ConeSampler::descend(vec3 p, int level, vec3& nodeMin, float& nodeSize) {
     const int resolution = octree_.grid.resolution;
-    const float r = float(resolution);
-    if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) return kNull;
-    const ivec3 cell = glm::min(ivec3(p), ivec3(resolution - 1));
-    if (pathTo(cell, level) < level) return kNull;
+    ivec3 cell;
+    if (!leafCell(p, cell) || pathTo(cell, level) < level) return kNull;
     const uint32_t n = path_[level];
     const int shift = log2Resolution_ - level;
     nodeSize = float(resolution >> level);
@@ -399,16 +415,15 @@ ConeSample ConeSampler::sampleLevel(vec3 p, int level, const vec3* dir) {
 __attribute__((target("avx2,fma,f16c"))) ConeSample ConeSampler::sampleAvx2(vec3 p, int l0, float t,
                                                                             const vec3* dir) {
     const Octree& o = octree_;
-    const int resolution = o.grid.resolution;
-    const float r = float(resolution);
-    if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) return ConeSample{};
+    ivec3 cell;
+    if (!leafCell(p, cell)) return ConeSample{};
     const bool blended = t > 0.0f;
     // One descent to the finer level: the coarser level's node is on its path.
-    const ivec3 cell = glm::min(ivec3(p), ivec3(resolution - 1));
     const int reached = pathTo(cell, l0 + int(blended));
     FaceBlend blend{};
     if (dir) blend = faceBlend(*dir);
-    ConeSums sums;
+    const __m256 zero = _mm256_setzero_ps();
+    ConeSums sums{zero, zero, zero, zero, zero};
     bool any = false;
     for (int at = l0; at <= std::min(reached, l0 + int(blended)); ++at) {
         const uint32_t brick = o.nodes[path_[at]].brick;

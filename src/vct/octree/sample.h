@@ -62,6 +62,7 @@ class ConeSampler {
     // Levels l0 and l0 + 1 with shares 1 − t and t (t = 0: l0 alone) in one AVX2 accumulation.
     ConeSample sampleAvx2(vec3 p, int l0, float t, const vec3* dir);
     uint32_t descend(vec3 p, int level, vec3& nodeMin, float& nodeSize);
+    bool leafCell(vec3 p, ivec3& cell) const;
     int pathTo(ivec3 cell, int level);
 
     const Octree& octree_;
