@@ -56,7 +56,7 @@ Voxelization staticCells() {
 OctreeOptions optionsWithReserve(const Voxelization& dynamicCells, float growth) {
     OctreeOptions o;
     o.shell = true;
-    o.directionalColor = true;  // every attribute is compared
+    o.color = true;  // every attribute is compared
     o.reserve = dynamicReserve(dynamicCells, std::countr_zero(unsigned(kResolution)) - 1, growth, o.shell);
     return o;
 }
@@ -73,7 +73,7 @@ Result<Octree> firstFrame(const Voxelization& fixed, ivec3 at, float growth) {
 Octree plainBuild(const Voxelization& v) {
     OctreeOptions o;
     o.shell = true;
-    o.directionalColor = true;
+    o.color = true;
     Result<Octree> built = buildOctree(v, o);
     EXPECT_TRUE(built.ok());
     return built.ok() ? std::move(built).value() : Octree{};

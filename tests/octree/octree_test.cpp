@@ -51,7 +51,7 @@ TEST(OctreeStructure, MatchesTheCellSet) {
                     tc.resolution, test::randomCells(tc.resolution, tc.seed, tc.density));
             OctreeOptions options;
             options.shell = shell;
-            options.directionalColor = true;
+            options.color = true;
             Result<Octree> built = buildOctree(v, options);
             ASSERT_TRUE(built.ok());
             const Octree& o = *built;
@@ -263,7 +263,7 @@ TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
     EXPECT_EQ(need, full.nodes.size() * nodeRecord + full.bricks.bytes() + full.directional.bytes());
 
     OctreeOptions options;
-    options.directionalColor = true;  // as buildTestOctree
+    options.color = true;  // as buildTestOctree
     options.maxBytes = need;          // exactly enough
     EXPECT_TRUE(buildOctree(v, options).ok());
 

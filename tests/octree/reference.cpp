@@ -327,7 +327,7 @@ void expectSamePools(const Octree& a, const Octree& b) {
 Octree buildTestOctree(const Voxelization& v, bool anisotropic) {
     OctreeOptions options;
     options.anisotropic = anisotropic;
-    options.directionalColor = true;  // every attribute is checked
+    options.color = true;  // every attribute is checked
     Result<Octree> o = buildOctree(v, options);
     EXPECT_TRUE(o.ok()) << (o.ok() ? "" : o.error().message);
     return std::move(o).value();

@@ -20,7 +20,7 @@ VoxelCell makeCell(ivec3 c, float opacity, vec3 albedo, vec3 normal = vec3(0.0f,
 /// unit cube.
 Voxelization makeVoxelization(int resolution, std::vector<VoxelCell> cells);
 
-/// buildOctree with the given filtering and every attribute (OctreeOptions::directionalColor); a
+/// buildOctree with the given filtering and every attribute (OctreeOptions::color); a
 /// failed build fails the calling test.
 Octree buildTestOctree(const Voxelization& v, bool anisotropic = true);
 

@@ -331,39 +331,48 @@ TEST(ConeSampler, Avx2PathEqualsTheScalarPathWithinRounding) {
     }
 }
 
-// The directional colour (OctreeOptions::directionalColor) is a group of its own: without it no
-// other value changes (bit-equal pools, exact), its pool is absent, and a directional lookup's
-// colour is the isotropic one (exact: the same sums).
-TEST(OctreeSample, DirectionalColourIsOptional) {
+// The colour (OctreeOptions::color) is a group of its own: without it no other value changes
+// (bit-equal pools, exact), its arrays are absent (the pools' bytes shrink by exactly theirs), and
+// a lookup's colour is zero; with it, the isotropic and the directional lookups' colours are
+// there and differ, so the comparison covers both arrays.
+TEST(OctreeSample, ColourIsOptional) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 11, 0.05f));
     const Octree with = test::buildTestOctree(v);
     Result<Octree> built = buildOctree(v, OctreeOptions{});
     ASSERT_TRUE(built.ok());
     const Octree& without = *built;
-    ASSERT_FALSE(with.directional.color.empty());
-    EXPECT_TRUE(without.directional.color.empty());
+    ASSERT_TRUE(with.bricks.hasColor() && with.directional.hasColor());
+    EXPECT_FALSE(without.bricks.hasColor());
+    EXPECT_FALSE(without.directional.hasColor());
     EXPECT_EQ(without.bricks.surface, with.bricks.surface);
     EXPECT_EQ(without.bricks.light, with.bricks.light);
-    EXPECT_EQ(without.bricks.color, with.bricks.color);
     EXPECT_EQ(without.directional.opacityRadiance, with.directional.opacityRadiance);
     EXPECT_EQ(without.directional.emission, with.directional.emission);
+    EXPECT_EQ(without.bricks.bytes() + with.bricks.color.size() * sizeof(Half3), with.bricks.bytes());
     EXPECT_EQ(without.directional.bytes() + with.directional.color.size() * sizeof(Half3),
               with.directional.bytes());
     Rng rng(7, 1);
-    int blended = 0;
+    int coloured = 0, blended = 0;
     for (int i = 0; i < 200; ++i) {
         const vec3 p(32.0f * rng.next(), 32.0f * rng.next(), 32.0f * rng.next());
         const float level = 3.0f * rng.next();  // inner levels: directional
         const vec3 dir = glm::normalize(vec3(rng.next(), rng.next(), rng.next()) - 0.5f);
         const VoxelSample a = sampleOctree(without, p, level, dir), b = sampleOctree(with, p, level, dir);
-        const VoxelSample iso = sampleOctree(without, p, level);
+        const VoxelSample isoA = sampleOctree(without, p, level), isoB = sampleOctree(with, p, level);
         EXPECT_EQ(a.opacity, b.opacity);
         EXPECT_EQ(a.radiance, b.radiance);
         EXPECT_EQ(a.emission, b.emission);
-        EXPECT_EQ(a.color, iso.color);
-        blended += a.color != b.color;
+        EXPECT_EQ(a.normal, b.normal);
+        EXPECT_EQ(isoA.opacity, isoB.opacity);
+        EXPECT_EQ(a.color, vec3(0.0f));
+        EXPECT_EQ(isoA.color, vec3(0.0f));
+        coloured += isoB.color != vec3(0.0f);
+        blended += b.color != isoB.color;
     }
-    EXPECT_GT(blended, 20);  // the directional colour is not the isotropic one, so this compares something
+    // Both colours are present where there is geometry, and the directional one is not the
+    // isotropic one: the test compares something.
+    EXPECT_GT(coloured, 20);
+    EXPECT_GT(blended, 20);
 }
 
 }  // namespace

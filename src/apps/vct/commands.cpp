@@ -77,16 +77,14 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
     const size_t samples = b.surface.size();
     json attributes = {{"surface", samples * sizeof(svo::SurfaceRecord)},
                        {"light", samples * sizeof(svo::LightRecord)},
-                       {"color", samples * sizeof(Half3)},
+                       {"color", b.color.size() * sizeof(Half3)},
                        {"directional", o.directional.bytes()}};
     // A dense R³ grid of the same records (one sample per cell) with its mip pyramid (×8/7), plus
     // for anisotropic octrees 6 directional values per inner-level sample.
     const double r3 = std::pow(double(o.grid.resolution), 3.0);
-    double dense = r3 * double(svo::kSampleBytes) * 8.0 / 7.0;
-    if (o.anisotropic)
-        dense += r3 / 7.0 * svo::kFaces *
-                 double(svo::kDirectionalSampleBytes +
-                        (o.directional.hasColor() ? svo::kDirectionalColorBytes : 0));
+    const double colorBytes = b.hasColor() ? double(svo::kColorBytes) : 0.0;
+    double dense = r3 * (double(svo::kSampleBytes) + colorBytes) * 8.0 / 7.0;
+    if (o.anisotropic) dense += r3 / 7.0 * svo::kFaces * (double(svo::kDirectionalSampleBytes) + colorBytes);
     const size_t brickBytes = b.bytes() + o.directional.bytes();
     return {{"resolution", o.grid.resolution},
             {"levels", o.levels()},

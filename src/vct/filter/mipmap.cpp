@@ -33,14 +33,16 @@ constexpr int kIsoLightGroups = 2;  // opacity + radiance, light direction
 // - the emission or not: it is zero throughout an octree without emitters (Octree::emissive), and
 //   its groups, the last ones, are neither filtered nor written (the pools start zeroed), which
 //   skips a third of the directional groups and the directional emission pool;
-// - the directional colour or not (OctreeOptions::directionalColor).
+// - the colour or not (OctreeOptions::color), isotropic and directional.
 struct Groups {
     bool geometry, light, emission, color;
     constexpr int isoCount() const {
         return !geometry ? kIsoLightGroups : emission ? kIsoGroups : kIsoEmission;
     }
     // The light direction is the one group that only the light needs.
-    constexpr bool filters(int isoGroup) const { return isoGroup != kIsoLightDir || light; }
+    constexpr bool filters(int isoGroup) const {
+        return isoGroup == kIsoLightDir ? light : isoGroup != kIsoColor || color;
+    }
     constexpr bool filtersDir(int dirGroup) const {
         return dirGroup == kDirOpacityRadiance || (geometry && (dirGroup == kDirColor ? color : emission));
     }
@@ -199,7 +201,7 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDire
         block.iso[kIsoOpacityRadiance][i] = __builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6});
         if (groups.filters(kIsoLightDir)) block.iso[kIsoLightDir][i] = surfaceHi;
         if (!lightOnly) {
-            block.iso[kIsoColor][i] = load3(b.color[s]);
+            if (color) block.iso[kIsoColor][i] = load3(b.color[s]);
             block.iso[kIsoNormal][i] = __builtin_shuffle(surfaceLo, Float4{}, Int4{1, 2, 3, 4});
         }
         if (emission) {
@@ -380,7 +382,7 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                 }
                 if constexpr (!kLightOnly) {
                     o.bricks.surface[s].opacity = iso[kIsoOpacityRadiance][offset][0];
-                    o.bricks.color[s] = narrow3(iso[kIsoColor][offset], 0);
+                    if constexpr (kGroups.color) o.bricks.color[s] = narrow3(iso[kIsoColor][offset], 0);
                     o.bricks.surface[s].normal = narrow3(iso[kIsoNormal][offset], 0);
                 }
                 if constexpr (kEmission) o.bricks.light[s].emission = narrow3(iso[kIsoEmission][offset], 0);
@@ -454,7 +456,7 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
                  const std::vector<uint8_t>* changed) {
     const bool geometry = what != FilterAttributes::Light;
     const Groups groups{geometry, what != FilterAttributes::Geometry, geometry && o.emissive,
-                        geometry && o.directional.hasColor()};
+                        geometry && o.bricks.hasColor()};
     const uint32_t start = o.levelStart[size_t(level)];
     const uint32_t count = o.levelNodeCount(level);
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;

@@ -17,16 +17,16 @@ namespace vct {
 
 using svo::kNull;
 
-void BrickPool::resize(uint32_t bricks) {
+void BrickPool::resize(uint32_t bricks, bool withColor) {
     count = bricks;
     const size_t n = size_t(bricks) * svo::kBrickSamples;
     surface = PoolArray<svo::SurfaceRecord>(n);
     light = PoolArray<svo::LightRecord>(n);
-    color = PoolArray<Half3>(n);
+    color = withColor ? PoolArray<Half3>(n) : PoolArray<Half3>();
 }
 
 size_t BrickPool::bytes() const {
-    return surface.size() * svo::kSampleBytes;
+    return surface.size() * svo::kSampleBytes + color.size() * svo::kColorBytes;
 }
 
 void DirectionalPool::resize(uint32_t bricks, bool withColor) {
@@ -38,7 +38,7 @@ void DirectionalPool::resize(uint32_t bricks, bool withColor) {
 }
 
 size_t DirectionalPool::bytes() const {
-    return opacityRadiance.size() * svo::kDirectionalSampleBytes + color.size() * svo::kDirectionalColorBytes;
+    return opacityRadiance.size() * svo::kDirectionalSampleBytes + color.size() * svo::kColorBytes;
 }
 
 size_t Octree::nodeBytes() const {
@@ -73,8 +73,8 @@ namespace {
 
 constexpr size_t kNodeRecordBytes = sizeof(svo::Node) + sizeof(uint32_t);
 constexpr size_t kBrickBytes = svo::kBrickSamples * svo::kSampleBytes;
+constexpr size_t kBrickColorBytes = svo::kBrickSamples * svo::kColorBytes;
 constexpr size_t kDirectionalBrickBytes = svo::kBrickSamples * svo::kFaces * svo::kDirectionalSampleBytes;
-constexpr size_t kDirectionalColorBrickBytes = svo::kBrickSamples * svo::kFaces * svo::kDirectionalColorBytes;
 
 // First index of the cells inside the node with `key` at `level` (cells are Morton-sorted).
 size_t firstCell(const std::vector<VoxelCell>& cells, uint32_t key, int shift) {
@@ -334,15 +334,16 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
     if (bricks >= kNull)
         return Error{fmt::format("octree: {} bricks exceed the brick pool's 32-bit index", bricks)};
     const uint32_t innerBricks = o.levelBrickStart[size_t(o.leafLevel)];
-    const uint64_t total = uint64_t(o.nodes.size()) * kNodeRecordBytes + uint64_t(bricks) * kBrickBytes +
-                           (options.anisotropic ? uint64_t(innerBricks) * kDirectionalBrickBytes : 0) +
-                           (options.anisotropic && options.directionalColor
-                                    ? uint64_t(innerBricks) * kDirectionalColorBrickBytes
-                                    : 0);
+    // The colour's bytes per brick, and per inner brick its directions'.
+    const uint64_t colorBytes = options.color ? kBrickColorBytes : 0;
+    const uint64_t total =
+            uint64_t(o.nodes.size()) * kNodeRecordBytes + uint64_t(bricks) * (kBrickBytes + colorBytes) +
+            (options.anisotropic ? uint64_t(innerBricks) * (kDirectionalBrickBytes + svo::kFaces * colorBytes)
+                                 : 0);
     if (options.maxBytes && total > options.maxBytes)
         return limitError("node and brick pools", total, options.maxBytes);
-    o.bricks.resize(uint32_t(bricks));
-    if (options.anisotropic) o.directional.resize(innerBricks, options.directionalColor);
+    o.bricks.resize(uint32_t(bricks), options.color);
+    if (options.anisotropic) o.directional.resize(innerBricks, options.color);
     return o;
 }
 
@@ -446,7 +447,8 @@ namespace {
 
 // Without emitters (Octree::emissive) the emission stays the pool's zero, and the light pool's
 // pages untouched until injection writes the radiance: their first touch is a large part of a build.
-template <typename Centroid>
+// kColor: the pool keeps the colour (OctreeOptions::color).
+template <bool kColor, typename Centroid>
 void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, const Centroid& centroid, bool emissive,
                        uint32_t brick, const std::array<uint32_t, 64>& block) {
     for (uint32_t sz = 0; sz < 3; ++sz)
@@ -457,14 +459,14 @@ void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, const Centroid&
                 forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
                     const VoxelCell& cell = voxels.cells[c];
                     a += w * cell.opacity;
-                    col += w * cell.color;
+                    if (kColor) col += w * cell.color;
                     nrm += w * cell.normal;
                     em += w * cell.emission;
                 });
                 const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
                 b.surface[s].opacity = a;
                 b.surface[s].normal = nrm;
-                b.color[s] = col;
+                if (kColor) b.color[s] = col;
                 if (emissive) b.light[s].emission = em;
             }
 }
@@ -483,17 +485,23 @@ void writeLeafBricks(Octree& o, const Voxelization& voxels) {
     const vec3* centroids = o.leafCells(voxels).cellCentroid.data();
     const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
     forEachLeafBlock(o, voxels, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-        writeLeafGeometry(o.bricks, voxels, centroid, o.emissive, brick, block);
+        if (o.bricks.hasColor())
+            writeLeafGeometry<true>(o.bricks, voxels, centroid, o.emissive, brick, block);
+        else
+            writeLeafGeometry<false>(o.bricks, voxels, centroid, o.emissive, brick, block);
     });
 }
 
 void writeLeafBricks(Octree& o, const Voxelization& voxels, const std::vector<uint32_t>& leaves) {
     o.emissive = o.emissive || anyEmission(voxels);
     const auto centroid = [&voxels](uint32_t c) { return voxels.cells[c].centroid; };
-    forListedLeafBlocks(o, voxels, leaves,
-                        [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-                            writeLeafGeometry(o.bricks, voxels, centroid, o.emissive, brick, block);
-                        });
+    forListedLeafBlocks(
+            o, voxels, leaves, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
+                if (o.bricks.hasColor())
+                    writeLeafGeometry<true>(o.bricks, voxels, centroid, o.emissive, brick, block);
+                else
+                    writeLeafGeometry<false>(o.bricks, voxels, centroid, o.emissive, brick, block);
+            });
 }
 
 void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<CellLight>& light,

@@ -57,7 +57,8 @@ inline constexpr int kFaces = 6;
 /// The attributes are grouped into records by who reads them together, one flat array per record
 /// (on a GPU, one 3D texture of RGBA16F texels per 4 halves): every cone lookup reads a
 /// SurfaceRecord; an isotropic lookup (the leaves, isotropic octrees) also a LightRecord; colour
-/// (its own array of Half3) only the filter and the voxel views. A lookup's pair of x-neighbours
+/// (its own array of Half3, kept only where asked for: OctreeOptions::color) only the filter and
+/// the voxel view. A lookup's pair of x-neighbours
 /// is then 2 records of 16 bytes, two loads, where one array per attribute took 6 (the lookups'
 /// instructions are their time: docs/PERFORMANCE.md). Unused halves are zero.
 struct SurfaceRecord {
@@ -80,8 +81,8 @@ static_assert(sizeof(LightRecord) == 16);
 /// Anisotropic inner levels: per sample and per face direction, the values seen looking along
 /// that direction (composited front to back), for the attributes that cones composite: opacity
 /// and radiance in one record (one RGBA16F texel) that a lookup reads for 3 faces; emission in an
-/// array of Half3; and, only where asked for (OctreeOptions::directionalColor: the voxel view; no
-/// cone reads it), the colour in another.
+/// array of Half3; and, only where asked for (OctreeOptions::color: the voxel view; no cone reads
+/// it), the colour in another.
 struct OpacityRadiance {
     Half opacity;
     Half3 radiance;
@@ -89,12 +90,12 @@ struct OpacityRadiance {
 };
 static_assert(sizeof(OpacityRadiance) == 8);
 
-/// Bytes per sample: isotropic (all levels), and per face of an inner sample (without and with
-/// the optional directional colour).
-inline constexpr size_t kSampleBytes = sizeof(SurfaceRecord) + sizeof(LightRecord) + sizeof(Half3);
+/// Bytes per sample: isotropic (all levels), and per face of an inner sample; the optional colour
+/// adds kColorBytes to each.
+inline constexpr size_t kSampleBytes = sizeof(SurfaceRecord) + sizeof(LightRecord);
 inline constexpr size_t kDirectionalSampleBytes = sizeof(OpacityRadiance) + sizeof(Half3);
-inline constexpr size_t kDirectionalColorBytes = sizeof(Half3);
-static_assert(kSampleBytes == 38 && kDirectionalSampleBytes == 14 && kDirectionalColorBytes == 6);
+inline constexpr size_t kColorBytes = sizeof(Half3);
+static_assert(kSampleBytes == 32 && kDirectionalSampleBytes == 14 && kColorBytes == 6);
 
 /// Index of direction `face` of sample `offset` of inner brick `brick` in the anisotropic arrays.
 inline constexpr size_t directionalIndex(uint32_t brick, uint32_t face, uint32_t offset) {

@@ -39,10 +39,13 @@ struct OctreeOptions {
     uint64_t maxBytes = 0;    // 0 = no limit; else the build fails before allocating more
     OctreeReserve reserve;    // none by default: a static octree
     bool shell = false;       // data leaves include the one-cell shell (dataNodeKeys)
-    // The colour per direction on the anisotropic inner levels (layout.h), which only the voxel
-    // view reads: without it (the default) the directional pool is 30 % smaller and its filter a
-    // third shorter, and a directional lookup's colour is the isotropic one.
-    bool directionalColor = false;
+    // The colour (opacity × albedo) per sample and, on anisotropic inner levels, per direction
+    // (layout.h). Only the voxel view reads it: the cones read the injected radiance, which has the
+    // albedo in it, and further bounces take it from the voxel cells. Without it (the default)
+    // neither colour array exists, the leaves and the filter neither compute nor write it — at
+    // R = 512 on Crytek Sponza 93 MB that a build no longer touches (docs/PERFORMANCE.md) — and a
+    // lookup's colour is zero.
+    bool color = false;
 };
 
 /// Flat arrays, one per record (layout.h), indexed by brickSampleIndex.
@@ -50,8 +53,9 @@ struct BrickPool {
     uint32_t count = 0;
     PoolArray<svo::SurfaceRecord> surface;  // opacity, normal, light direction
     PoolArray<svo::LightRecord> light;      // radiance, emission
-    PoolArray<Half3> color;                 // opacity × albedo
-    void resize(uint32_t bricks);
+    PoolArray<Half3> color;                 // opacity × albedo; empty without OctreeOptions::color
+    void resize(uint32_t bricks, bool withColor);
+    bool hasColor() const { return !color.empty(); }
     size_t bytes() const;
 };
 
@@ -60,7 +64,7 @@ struct BrickPool {
 struct DirectionalPool {
     uint32_t count = 0;
     PoolArray<svo::OpacityRadiance> opacityRadiance;
-    PoolArray<Half3> color, emission;  // color: empty without OctreeOptions::directionalColor
+    PoolArray<Half3> color, emission;  // color: empty without OctreeOptions::color
     void resize(uint32_t bricks, bool withColor);
     bool hasColor() const { return !color.empty(); }
     size_t bytes() const;
@@ -166,8 +170,9 @@ std::vector<std::vector<uint32_t>> dataNodeKeys(const std::vector<uint32_t>& cel
 /// static ones (and no cells is no error: the root alone). Errors when options.maxBytes would be exceeded.
 Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOptions& options);
 
-/// Fills the leaf bricks' opacity, colour, normal and emission from the voxel cells (see the top
-/// comment). Without emitters (Octree::emissive) the emission is left at the pool's zero.
+/// Fills the leaf bricks' opacity, colour (where kept), normal and emission from the voxel cells
+/// (see the top comment). Without emitters (Octree::emissive) the emission is left at the pool's
+/// zero.
 void writeLeafBricks(Octree& octree, const Voxelization& voxels);
 /// The same for the listed leaf nodes only (those without a brick are skipped): the same bits as
 /// the full pass gives them.

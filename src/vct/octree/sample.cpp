@@ -87,11 +87,12 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
     const uint32_t brick = o.nodes[n].brick;
     const Corner c = trilinear(p, nodeMin, nodeSize);
     const BrickPool& b = o.bricks;
+    const bool color = b.hasColor();  // else the colour stays zero (OctreeOptions::color)
     for (int k = 0; k < 8; ++k) {
         const size_t s = svo::brickSampleIndex(brick, c.offset[k]);
         const float w = c.weight[k];
         out.opacity += w * b.surface[s].opacity;
-        out.color += w * vec3(b.color[s]);
+        if (color) out.color += w * vec3(b.color[s]);
         out.normal += w * vec3(b.surface[s].normal);
         out.emission += w * vec3(b.light[s].emission);
         out.radiance += w * vec3(b.light[s].radiance);
@@ -105,7 +106,6 @@ VoxelSample sampleLevel(const Octree& o, vec3 p, int level, const vec3* dir) {
                                    dir->y >= 0.0f ? svo::kPosY : svo::kNegY,
                                    dir->z >= 0.0f ? svo::kPosZ : svo::kNegZ};
         const DirectionalPool& d = o.directional;
-        const bool color = d.hasColor();  // else the isotropic colour stays
         out.opacity = 0.0f;
         if (color) out.color = vec3(0.0f);
         out.emission = out.radiance = vec3(0.0f);

@@ -22,9 +22,9 @@ VoxelSample sampleOctree(const Octree& octree, vec3 voxelPos, float level);
 
 /// Anisotropic lookup along unit direction `dir` (the direction a cone travels): on inner levels,
 /// the three face values facing the direction blended by the squared direction components
-/// (colour, emission, radiance, opacity; normal and light direction are isotropic, and so is the
-/// colour without OctreeOptions::directionalColor: divide it by isoOpacity then); on the leaf
-/// level and for isotropic octrees the isotropic value.
+/// (colour, emission, radiance, opacity; normal and light direction are isotropic); on the leaf
+/// level and for isotropic octrees the isotropic value. The colour is zero in an octree built
+/// without OctreeOptions::color.
 VoxelSample sampleOctree(const Octree& octree, vec3 voxelPos, float level, vec3 dir);
 
 /// What a cone composites (VoxelSample without the colour): the cone tracer's lookups.

@@ -86,7 +86,7 @@ Result<Image> renderImage(const Scene& scene, const RenderOptions& options, Rend
         OctreeOptions oo;
         oo.anisotropic = options.cones.anisotropic;
         oo.maxBytes = options.maxMemoryBytes;
-        oo.directionalColor = true;  // the view shows the colour seen along each ray
+        oo.color = true;  // the view shows the colour seen along each ray
         Result<Octree> octree = buildSceneOctree(scene, options.voxelResolution, oo);
         if (!octree) return octree.error();
         const int level = options.level < 0 ? octree->leafLevel : options.level;
