@@ -122,6 +122,52 @@ TEST(ObjLoader, MissingMtlAndTextureWarnOnceAndFallBack) {
     EXPECT_NE(w[0].find("gone.png"), std::string::npos);
 }
 
+// Decoding in parallel beforehand (TextureCache::prefetch, which the OBJ loader uses) changes
+// nothing that get() gives: the same indices in the order of the get() calls, the same pixels,
+// one warning per missing file, each file decoded once (a duplicate in the list, and a key that
+// differs only in sRGB, which is another texture).
+TEST(TextureCache, PrefetchGivesWhatGetGives) {
+    TempDir dir;
+    const uint8_t a[2 * 2 * 3] = {255, 0, 0, 0, 255, 0, 0, 0, 255, 255, 255, 255};
+    const uint8_t b[3 * 1 * 3] = {10, 20, 30, 40, 50, 60, 70, 80, 90};
+    ASSERT_TRUE(stbi_write_png(dir.file("a.png").c_str(), 2, 2, 3, a, 6));
+    ASSERT_TRUE(stbi_write_png(dir.file("b.png").c_str(), 3, 1, 3, b, 9));
+    const std::vector<TextureCache::Key> calls = {{dir.file("a.png"), true},
+                                                  {dir.file("gone.png"), true},
+                                                  {dir.file("b.png"), false},
+                                                  {dir.file("a.png"), false},
+                                                  {dir.file("a.png"), true}};
+    takeWarnings();
+    Scene plain;
+    TextureCache plainCache(plain);
+    std::vector<int> plainIds;
+    for (const auto& [path, srgb] : calls) plainIds.push_back(plainCache.get(path, srgb));
+    const auto plainWarnings = takeWarnings();
+
+    Scene pre;
+    TextureCache preCache(pre);
+    std::vector<TextureCache::Key> list(calls.rbegin(), calls.rend());  // another order
+    list.push_back(calls[0]);
+    preCache.prefetch(list);
+    std::vector<int> preIds;
+    for (const auto& [path, srgb] : calls) preIds.push_back(preCache.get(path, srgb));
+    const auto preWarnings = takeWarnings();
+
+    EXPECT_EQ(plainIds, (std::vector<int>{0, -1, 1, 2, 0}));
+    EXPECT_EQ(preIds, plainIds);
+    ASSERT_EQ(plainWarnings.size(), 1u);
+    EXPECT_EQ(preWarnings, plainWarnings);
+    ASSERT_EQ(pre.textures.size(), 3u);
+    ASSERT_EQ(plain.textures.size(), 3u);
+    for (size_t i = 0; i < 3; ++i) {
+        EXPECT_EQ(pre.textures[i].path, plain.textures[i].path);
+        EXPECT_EQ(pre.textures[i].srgb, plain.textures[i].srgb);
+        ASSERT_EQ(pre.textures[i].levels.size(), plain.textures[i].levels.size());
+        for (size_t l = 0; l < pre.textures[i].levels.size(); ++l)
+            EXPECT_EQ(pre.textures[i].levels[l].rgba, plain.textures[i].levels[l].rgba);
+    }
+}
+
 struct BadObj {
     const char* name;
     const char* text;

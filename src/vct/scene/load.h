@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "vct/core/result.h"
 #include "vct/scene/scene.h"
@@ -24,14 +25,20 @@ struct MeshImport {
 /// gives -1 (the caller falls back to the constant factor).
 class TextureCache {
   public:
+    using Key = std::pair<std::string, bool>;  // path, sRGB
     explicit TextureCache(Scene& scene) : scene_(scene) {}
+    /// Decodes the listed files that are not loaded yet, in parallel, for the get() calls that
+    /// follow; those then give the same indices and warnings, in the same order, as without.
+    /// (Crytek Sponza's 86 textures were half of its load time, decoded one after another.)
+    void prefetch(const std::vector<Key>& files);
     int get(const std::string& path, bool srgb);
     /// For embedded images (glTF buffers / data URIs): 8-bit pixels already decoded.
     int add(Texture texture);
 
   private:
     Scene& scene_;
-    std::map<std::pair<std::string, bool>, int> byPath_;
+    std::map<Key, int> byPath_;
+    std::map<Key, Result<Texture>> prefetched_;  // decoded, not yet taken by get()
 };
 
 /// OBJ + MTL (tinyobjloader): Kd, Ks, Ns, Ke, map_Kd, map_d (mask, cutoff 0.5), map_bump/bump

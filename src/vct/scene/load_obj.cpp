@@ -174,9 +174,10 @@ Status prescanObj(const std::string& path, GreyColours& greys) {
                 const std::string_view digits(token, size_t(p - token));
                 if (k % 2 == 1 && (digits.empty() || digits.size() > 9 ||
                                    digits.find_first_not_of("0123456789") != std::string_view::npos))
-                    return Error{fmt::format("{}:{}: vw joint {} is not an index (a whole number of at "
-                                             "most 9 digits): {}",
-                                             path, lineNo, (k + 1) / 2, digits)};
+                    return Error{
+                            fmt::format("{}:{}: vw joint {} is not an index (a whole number of at "
+                                        "most 9 digits): {}",
+                                        path, lineNo, (k + 1) / 2, digits)};
             }
         } else if (std::string_view(p, size_t(end - p)).starts_with("mtllib") && end - p > 6 &&
                    (p[6] == ' ' || p[6] == '\t')) {
@@ -241,6 +242,21 @@ std::string texturePath(const fs::path& dir, std::string name) {
     return (dir / name).lexically_normal().string();
 }
 
+// The bump map's name (map_bump, or bump).
+const std::string& bumpName(const tinyobj::material_t& m) {
+    return !m.normal_texname.empty() ? m.normal_texname : m.bump_texname;
+}
+
+// The texture files that convertMaterial asks for, to decode them all at once beforehand.
+void addTextureFiles(const tinyobj::material_t& m, const fs::path& dir,
+                     std::vector<TextureCache::Key>& files) {
+    for (const auto& [name, srgb] : {std::pair<const std::string&, bool>{m.diffuse_texname, true},
+                                     {m.emissive_texname, true},
+                                     {m.alpha_texname, false},
+                                     {bumpName(m), false}})
+        if (!name.empty()) files.emplace_back(texturePath(dir, name), srgb);
+}
+
 Material convertMaterial(const tinyobj::material_t& m, const fs::path& dir, Scene& scene,
                          TextureCache& textures, const GreyColours& greys) {
     Material out;
@@ -266,7 +282,7 @@ Material convertMaterial(const tinyobj::material_t& m, const fs::path& dir, Scen
             out.alphaChannel = (ch == 2 || ch == 4) ? 3 : 0;
         }
     }
-    const std::string& bump = !m.normal_texname.empty() ? m.normal_texname : m.bump_texname;
+    const std::string& bump = bumpName(m);
     if (!bump.empty()) {
         const int t = textures.get(texturePath(dir, bump), false);
         if (t >= 0 && looksLikeNormalMap(scene.textures[size_t(t)])) {
@@ -329,6 +345,9 @@ Status loadObj(const std::string& path, Scene& scene, const MeshImport& import, 
     const tinyobj::attrib_t& attrib = reader.GetAttrib();
 
     const auto materialBase = uint32_t(scene.materials.size());
+    std::vector<TextureCache::Key> files;
+    for (const tinyobj::material_t& m : reader.GetMaterials()) addTextureFiles(m, dir, files);
+    textures.prefetch(files);
     for (const tinyobj::material_t& m : reader.GetMaterials())
         scene.materials.push_back(convertMaterial(m, dir, scene, textures, greys));
     uint32_t defaultMaterial = UINT32_MAX;

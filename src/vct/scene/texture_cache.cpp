@@ -1,12 +1,35 @@
+#include <algorithm>
+#include <optional>
+
+#include <tbb/parallel_for.h>
+
 #include "vct/core/log.h"
 #include "vct/scene/load.h"
 
 namespace vct {
 
+void TextureCache::prefetch(const std::vector<Key>& files) {
+    std::vector<Key> todo;
+    for (const Key& key : files)
+        if (!byPath_.contains(key) && !prefetched_.contains(key) &&
+            std::find(todo.begin(), todo.end(), key) == todo.end())
+            todo.push_back(key);
+    std::vector<std::optional<Result<Texture>>> loaded(todo.size());
+    tbb::parallel_for(size_t(0), todo.size(),
+                      [&](size_t i) { loaded[i].emplace(loadTexture(todo[i].first, todo[i].second)); });
+    for (size_t i = 0; i < todo.size(); ++i) prefetched_.emplace(todo[i], std::move(*loaded[i]));
+}
+
 int TextureCache::get(const std::string& path, bool srgb) {
     const auto key = std::make_pair(path, srgb);
     if (auto it = byPath_.find(key); it != byPath_.end()) return it->second;
-    Result<Texture> tex = loadTexture(path, srgb);
+    Result<Texture> tex = Error{""};
+    if (auto it = prefetched_.find(key); it != prefetched_.end()) {
+        tex = std::move(it->second);
+        prefetched_.erase(it);
+    } else {
+        tex = loadTexture(path, srgb);
+    }
     int index = -1;
     if (tex.ok()) {
         index = add(std::move(tex).value());
