@@ -207,8 +207,8 @@ LevelNeighborhood levelNeighborhood(const Octree& octree, int level, const Level
 const std::vector<LevelNeighborhood>& Octree::neighborhoods() const {
     if (!derived) derived = std::make_shared<DerivedStructure>();
     if (derived->neighborhoods.empty()) {
-        derived->neighborhoods.resize(size_t(levels()));
-        for (int level = 0; level < levels(); ++level)
+        derived->neighborhoods.resize(size_t(leafLevel));
+        for (int level = 0; level < leafLevel; ++level)
             derived->neighborhoods[size_t(level)] = levelNeighborhood(
                     *this, level,
                     level == 0 ? LevelNeighborhood{} : derived->neighborhoods[size_t(level) - 1]);
@@ -349,46 +349,96 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
 
 namespace {
 
+// A tile cell's source (forEachLeafBlock).
+struct TileSource {
+    uint8_t k, child, cell;
+};
+
+// The cells of a leaf tile and its one-cell shell, from its parent's neighbourhood. Not inlined:
+// inlined, it left the leaf passes' own loops spilling to the stack (the radiance write was 20 %
+// slower, 2026-12-13).
+[[gnu::noinline]] void gatherTile(const Octree& o, const uint32_t* cellAt, uint32_t leafStart,
+                                  const std::array<uint32_t, 27>& hood, const TileSource* source,
+                                  std::array<uint32_t, 216>& tile) {
+    for (int i = 0; i < 216; ++i) {
+        const TileSource& src = source[i];
+        const uint32_t p = hood[src.k];
+        const uint32_t first = p == kNull ? kNull : o.nodes[p].children;
+        tile[size_t(i)] =
+                first == kNull ? kNull : cellAt[size_t(first + src.child - leafStart) * 8 + src.cell];
+    }
+}
+
 // Calls fn(node, brick, block) for every leaf with a brick, where block holds the indices (into
 // voxels.cells, or kNull) of the 4×4×4 cells around the leaf: its own 2×2×2 and a one-cell shell
-// taken from the 26 neighbouring leaves. Multi-threaded over leaves.
+// taken from the 26 neighbouring leaves. Multi-threaded over the leaves' parents: a tile's 8 leaves
+// share a 6×6×6 block of cells, found through the parent's neighbourhood (the leaf level's own,
+// 87 MB at R = 512 on Crytek Sponza, is not derived: Octree::neighborhoods).
 template <typename Fn>
 void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
     const int leaf = o.leafLevel;
     const DerivedStructure& derived = o.leafCells(voxels);
-    const LevelNeighborhood& hood = derived.neighborhoods[size_t(leaf)];
     const PoolArray<uint32_t>& cellAt = derived.leafCellAt;
     const uint32_t start = o.levelStart[size_t(leaf)];
-    const uint32_t count = o.levelNodeCount(leaf);
-    // Block coordinate b ∈ [0, 4) per axis = 2·offset + local bit + 1: the neighbour (offset
-    // ∈ {−1, 0, 1}³, index k of the neighbourhood) and local cell position of each block cell.
-    static const std::array<std::array<uint8_t, 2>, 64> source = [] {
-        std::array<std::array<uint8_t, 2>, 64> t{};
+    if (leaf == 0) {  // R = 2: the root is the only leaf
+        const svo::Node& root = o.nodes[start];
+        if (root.brick == kNull) return;
+        std::array<uint32_t, 64> block;
         for (int i = 0; i < 64; ++i) {
             const int b[3] = {i & 3, (i >> 2) & 3, i >> 4};
-            int k = 0, local = 0;
+            const bool inside = b[0] >= 1 && b[0] <= 2 && b[1] >= 1 && b[1] <= 2 && b[2] >= 1 && b[2] <= 2;
+            block[size_t(i)] = inside ? cellAt[svo::childIndex(uint32_t(b[0] - 1), uint32_t(b[1] - 1),
+                                                               uint32_t(b[2] - 1))]
+                                      : kNull;
+        }
+        fn(start, root.brick, block);
+        return;
+    }
+    // Tile cell coordinate q + 1 ∈ [0, 6) per axis (q ∈ [−1, 4]: the tile's 4 cells and the shell):
+    // the parent-level neighbour (offset floor(q / 4), index k of the neighbourhood), the child
+    // leaf within its tile and the cell within that leaf.
+    static const std::array<TileSource, 216> source = [] {
+        std::array<TileSource, 216> t{};
+        for (int i = 0; i < 216; ++i) {
+            const int q[3] = {i % 6 - 1, (i / 6) % 6 - 1, i / 36 - 1};
+            int k = 0, child = 0, cell = 0;
             for (int a = 2; a >= 0; --a) {
-                k = 3 * k + (b[a] + 1) / 2;          // offset + 1
-                local = 2 * local + (b[a] + 1) % 2;  // the bit within the neighbour
+                const int offset = q[a] < 0 ? -1 : q[a] / 4;
+                const int m = q[a] - 4 * offset;  // the cell within that neighbour's tile, [0, 4)
+                k = 3 * k + offset + 1;
+                child = 2 * child + m / 2;
+                cell = 2 * cell + m % 2;
             }
-            t[size_t(i)] = {uint8_t(k), uint8_t(local)};
+            t[size_t(i)] = {uint8_t(k), uint8_t(child), uint8_t(cell)};
         }
         return t;
     }();
-    tbb::parallel_for(
-            tbb::blocked_range<uint32_t>(0, count, 256), [&](const tbb::blocked_range<uint32_t>& r) {
-                std::array<uint32_t, 64> block;
-                for (uint32_t i = r.begin(); i < r.end(); ++i) {
-                    const svo::Node& node = o.nodes[start + i];
-                    if (node.brick == kNull) continue;
-                    for (int c = 0; c < 64; ++c) {
-                        const uint32_t nb = hood[i][source[size_t(c)][0]];
-                        block[size_t(c)] =
-                                nb == kNull ? kNull : cellAt[size_t(nb - start) * 8 + source[size_t(c)][1]];
-                    }
-                    fn(start + i, node.brick, block);
-                }
-            });
+    const int parentLevel = leaf - 1;
+    const LevelNeighborhood& hood = o.neighborhoods()[size_t(parentLevel)];
+    const uint32_t parentStart = o.levelStart[size_t(parentLevel)];
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, o.levelNodeCount(parentLevel), 32),
+                      [&](const tbb::blocked_range<uint32_t>& r) {
+                          std::array<uint32_t, 216> tile;
+                          std::array<uint32_t, 64> block;
+                          for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
+                              const uint32_t children = o.nodes[parentStart + pi].children;
+                              if (children == kNull) continue;
+                              gatherTile(o, cellAt.data(), start, hood[pi], source.data(), tile);
+                              for (uint32_t c = 0; c < 8; ++c) {
+                                  const uint32_t node = children + c;
+                                  const uint32_t brick = o.nodes[node].brick;
+                                  if (brick == kNull) continue;
+                                  // The leaf's block cell b is tile cell q = 2·(its bit) − 1 + b, at q + 1.
+                                  const uint32_t cx = 2 * (c & 1), cy = (c & 2), cz = (c >> 1) & 2;
+                                  for (uint32_t bz = 0; bz < 4; ++bz)
+                                      for (uint32_t by = 0; by < 4; ++by)
+                                          for (uint32_t bx = 0; bx < 4; ++bx)
+                                              block[bx + 4 * by + 16 * bz] =
+                                                      tile[(cx + bx) + 6 * (cy + by) + 36 * (cz + bz)];
+                                  fn(node, brick, block);
+                              }
+                          }
+                      });
 }
 
 // The same for the listed leaves only (nodes of the leaf level; those without a brick are

@@ -82,14 +82,16 @@ struct DynamicPart {
 };
 
 /// Per node of a level, its 27 same-level neighbours (levelNeighborhood); on huge pages (108 B per
-/// node: 113 MB for the 1,045,737 nodes of Crytek Sponza at R = 512).
+/// node: 26 MB for the 239,617 inner nodes of Crytek Sponza at R = 512).
 using LevelNeighborhood = PoolArray<std::array<uint32_t, 27>>;
 
 /// What the passes that gather across node borders derive from the nodes alone (and, for the
 /// leaves' cell runs, from one voxelization): kept while neither changes, so that the frames of a
 /// static scene derive them once (a moving light re-filters every frame).
 struct DerivedStructure {
-    std::vector<LevelNeighborhood> neighborhoods;  // per level 0..leafLevel
+    // Per inner level 0..leafLevel − 1: the leaf passes find a leaf's neighbours through its
+    // parent's (the leaf level's own would be 87 MB of the 113 at R = 512 on Crytek Sponza).
+    std::vector<LevelNeighborhood> neighborhoods;
     // Per leaf-level node (index i − levelStart[leafLevel]), the index of its cell at local
     // position c = x + 2y + 4z (the low 3 Morton bits) in the voxelization they were derived for,
     // at leafCellAt[8i + c], or kNull: 32 B per leaf, read instead of the 60-byte cells themselves.
@@ -136,7 +138,7 @@ struct Octree {
     }
     size_t nodeBytes() const;
 
-    /// levelNeighborhood of every level, derived on first use and kept until forgetDerived(). The
+    /// levelNeighborhood of every inner level, derived on first use and kept until forgetDerived(). The
     /// first use fills the cache: not from two threads at once (the passes call it before their
     /// parallel loops).
     const std::vector<LevelNeighborhood>& neighborhoods() const;
