@@ -85,6 +85,7 @@ int runBench(const BenchArgs& args) {
         setup["bvh"] = msSince(t0);
         Result<VctState> state = buildVctState(scene, vctOptions(options), &setup);
         if (!state) return fail(sceneName + ": " + state.error().message);
+        GBuffer g;                                // re-used, as an interactive renderer would
         for (int k = 0; k <= args.frames; ++k) {  // frame 0: the warm-up
             if (!args.staticLight) {              // as if every light had moved
                 state->lastLight.clear();
@@ -92,7 +93,7 @@ int runBench(const BenchArgs& args) {
             }
             FrameTimes f;
             t0 = Clock::now();
-            const GBuffer g = renderGBuffer(rays, *camera, options.aa, options.seed);
+            renderGBuffer(rays, *camera, options.aa, options.seed, g);
             f.stages["gbuffer"] = msSince(t0);
             Result<Image> image = renderVctFrame(*state, rays, lights, g, &f.stages);
             f.frameMs = msSince(t0);

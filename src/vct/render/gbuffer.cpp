@@ -45,14 +45,24 @@ vec2 pixelSamplePosition(int x, int y, int s, int samplesPerPixel, uint64_t seed
 
 GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesPerPixel, uint64_t seed) {
     GBuffer g;
+    renderGBuffer(rays, camera, samplesPerPixel, seed, g);
+    return g;
+}
+
+void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesPerPixel, uint64_t seed,
+                   GBuffer& g) {
     g.width = camera.width;
     g.height = camera.height;
     g.samplesPerPixel = std::max(1, samplesPerPixel);
-    // ~100 B per sample, 100 MB at 720p, new every frame: on huge pages (core/memory.h), as its
-    // first touch in 4 KB pages cost a fifth of the stage.
+    // ~100 B per sample, 100 MB at 720p: on huge pages (core/memory.h), as its first touch in 4 KB
+    // pages cost a fifth of the stage; and kept from frame to frame by the frame loops, as even
+    // in huge pages the first touch of a new buffer was an eighth of it (perf, 2026-12-13).
     const size_t sampleCount = size_t(g.width) * size_t(g.height) * size_t(g.samplesPerPixel);
-    g.samples.reserve(sampleCount);
-    adviseHugePages(g.samples.data(), sampleCount * sizeof(GSample));
+    if (g.samples.capacity() < sampleCount) {
+        g.samples = {};
+        g.samples.reserve(sampleCount);
+        adviseHugePages(g.samples.data(), sampleCount * sizeof(GSample));
+    }
     g.samples.resize(sampleCount);
     tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 16, 0, g.width, 16), [&](const auto& r) {
         // Neighbouring samples of a row as 8-ray packets (primary rays are coherent).
@@ -63,13 +73,13 @@ GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int sampl
             Hit hits[8];
             rays.intersect8(batch, count, hits);
             for (int k = 0; k < count; ++k) {
-                GSample& gs = *out[k];
+                GSample& gs = *out[k];  // every field a pass reads is written (a re-used buffer)
                 gs.viewDir = batch[k].dir;
-                if (!hits[k].valid()) {
+                gs.hit = hits[k].valid();
+                if (!gs.hit) {
                     gs.depth = std::numeric_limits<float>::infinity();
                     continue;
                 }
-                gs.hit = true;
                 gs.depth = hits[k].t;
                 gs.surface = makeSurfacePoint(rays, hits[k], batch[k].dir, hits[k].t * camera.pixelSpread);
             }
@@ -87,7 +97,6 @@ GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int sampl
             flush();
         }
     });
-    return g;
 }
 
 }  // namespace vct

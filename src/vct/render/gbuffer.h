@@ -36,5 +36,9 @@ vec2 pixelSamplePosition(int x, int y, int s, int samplesPerPixel, uint64_t seed
 
 /// Traces the primary rays (multi-threaded over tiles).
 GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesPerPixel, uint64_t seed);
+/// The same into `out`, re-using its memory (a frame loop keeps one G-buffer: no new pages to
+/// fault in every frame); the result is the same.
+void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesPerPixel, uint64_t seed,
+                   GBuffer& out);
 
 }  // namespace vct

@@ -134,6 +134,7 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
     // lights are read from `now` when sampled, so their animation shows.
     std::unique_ptr<const RayScene> rays;
     std::unique_ptr<const LightSampler> lights;
+    GBuffer g;  // its memory re-used from frame to frame
     for (int frame = range.first; frame <= range.last; ++frame) {
         const auto start = std::chrono::steady_clock::now();
         applyAnimation(scene, float(double(frame) / range.fps), now);
@@ -156,7 +157,7 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
                 times["rays"] = msSince(t0);
                 t0 = std::chrono::steady_clock::now();
             }
-            const GBuffer g = renderGBuffer(*rays, *camera, options.aa, options.seed);
+            renderGBuffer(*rays, *camera, options.aa, options.seed, g);
             times["gbuffer"] = msSince(t0);
             if (!state) {
                 Result<VctState> built = buildVctState(now, vctOptions(options), &times);
