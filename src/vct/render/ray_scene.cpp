@@ -193,4 +193,32 @@ bool RayScene::occluded(const Ray& ray) const {
     return r.tfar < 0.0f;
 }
 
+void RayScene::occluded8(const Ray* rays, int count, bool* occluded) const {
+    VCT_CHECK(count >= 0 && count <= 8);
+    if (count == 0) return;
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    alignas(32) int valid[8];
+    alignas(32) RTCRay8 r;
+    for (int i = 0; i < 8; ++i) {
+        valid[i] = i < count ? -1 : 0;
+        const Ray& ray = rays[i < count ? i : 0];
+        r.org_x[i] = ray.origin.x;
+        r.org_y[i] = ray.origin.y;
+        r.org_z[i] = ray.origin.z;
+        r.dir_x[i] = ray.dir.x;
+        r.dir_y[i] = ray.dir.y;
+        r.dir_z[i] = ray.dir.z;
+        r.tnear[i] = ray.tMin;
+        r.tfar[i] = ray.tMax;
+        r.time[i] = 0.0f;
+        r.mask[i] = 0xFFFFFFFFu;
+        r.id[i] = unsigned(i);
+        r.flags[i] = 0;
+    }
+    rtcOccluded8(valid, impl_->scene, &context, &r);
+    for (int i = 0; i < count; ++i) occluded[i] = r.tfar[i] < 0.0f;
+}
+
 }  // namespace vct

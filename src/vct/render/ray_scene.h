@@ -47,6 +47,9 @@ class RayScene {
     void intersect8(const Ray* rays, int count, Hit* hits) const;
     /// True if anything blocks the ray within (tMin, tMax).
     bool occluded(const Ray& ray) const;
+    /// The same for up to 8 rays at once (count ≤ 8), as one Embree packet: shadow rays of
+    /// neighbouring pixels towards one light share most of their traversal.
+    void occluded8(const Ray* rays, int count, bool* occluded) const;
 
     const Scene& scene() const { return scene_; }
     const WorldMesh& worldMesh(uint32_t mesh) const { return world_[mesh]; }
