@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "support/test_scenes.h"
+#include "vct/core/rng.h"
+#include "vct/render/ray_scene.h"
 #include "vct/render/renderer.h"
 
 namespace vct {
@@ -69,6 +71,45 @@ TEST(AlphaMask, CameraRaysSeeThroughHoles) {
     ASSERT_TRUE(img.ok());
     // Half of the view is holes onto the floor of radiance 1 (a few percent from cell counts).
     EXPECT_NEAR(test::meanPixel(*img).x, 0.5f, 0.05f);
+}
+
+// The packet queries give what one ray at a time gives (exact: the same booleans and hits),
+// through the alpha-mask callbacks too: 400 random rays between the plane and above the masked
+// occluder, in packets of every size 1..8 (a lane beyond the count is left out). The rays cross
+// the occluder's holes and texels alike, so both answers occur (checked).
+TEST(RayPackets, EqualSingleRaysThroughAlphaMasks) {
+    const Scene s = maskedOccluderScene();
+    const RayScene rays(s);
+    Rng rng(3, 1);
+    int occludedCount = 0, hitCount = 0, n = 0;
+    for (int packet = 0; packet < 100; ++packet) {
+        const int count = 1 + packet % 8;
+        Ray batch[8];
+        for (int k = 0; k < count; ++k) {
+            const vec3 from(8.0f * rng.next() - 4.0f, 0.05f + 2.0f * rng.next(), 8.0f * rng.next() - 4.0f);
+            const vec3 to(8.0f * rng.next() - 4.0f, 0.05f + 2.0f * rng.next(), 8.0f * rng.next() - 4.0f);
+            batch[k] = Ray{from, glm::normalize(to - from), 0.0f, glm::length(to - from)};
+        }
+        bool occluded[8];
+        Hit hits[8];
+        rays.occluded8(batch, count, occluded);
+        rays.intersect8(batch, count, hits);
+        for (int k = 0; k < count; ++k) {
+            EXPECT_EQ(occluded[k], rays.occluded(batch[k])) << "packet " << packet << " lane " << k;
+            const Hit single = rays.intersect(batch[k]);
+            EXPECT_EQ(hits[k].valid(), single.valid());
+            if (single.valid() && hits[k].valid()) {
+                EXPECT_EQ(hits[k].t, single.t);
+                EXPECT_EQ(hits[k].triangle, single.triangle);
+            }
+            occludedCount += occluded[k];
+            hitCount += single.valid();
+            ++n;
+        }
+    }
+    EXPECT_GT(occludedCount, n / 10);
+    EXPECT_LT(occludedCount, n - n / 10);
+    EXPECT_GT(hitCount, 0);
 }
 
 }  // namespace
