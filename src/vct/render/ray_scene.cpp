@@ -137,29 +137,46 @@ Hit RayScene::intersect(const Ray& ray) const {
     return hit;
 }
 
-void RayScene::intersect8(const Ray* rays, int count, Hit* hits) const {
+namespace {
+
+// An 8-ray packet of rays [0, count) (count ≤ 8); the other lanes are invalid copies of ray 0.
+void packRays8(const Ray* rays, int count, int valid[8], RTCRay8& r) {
     VCT_CHECK(count >= 0 && count <= 8);
-    if (count == 0) return;
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-    alignas(32) int valid[8];
-    alignas(32) RTCRayHit8 rh;
     for (int i = 0; i < 8; ++i) {
         valid[i] = i < count ? -1 : 0;
         const Ray& ray = rays[i < count ? i : 0];
-        rh.ray.org_x[i] = ray.origin.x;
-        rh.ray.org_y[i] = ray.origin.y;
-        rh.ray.org_z[i] = ray.origin.z;
-        rh.ray.dir_x[i] = ray.dir.x;
-        rh.ray.dir_y[i] = ray.dir.y;
-        rh.ray.dir_z[i] = ray.dir.z;
-        rh.ray.tnear[i] = ray.tMin;
-        rh.ray.tfar[i] = ray.tMax;
-        rh.ray.time[i] = 0.0f;
-        rh.ray.mask[i] = 0xFFFFFFFFu;
-        rh.ray.id[i] = unsigned(i);
-        rh.ray.flags[i] = 0;
+        r.org_x[i] = ray.origin.x;
+        r.org_y[i] = ray.origin.y;
+        r.org_z[i] = ray.origin.z;
+        r.dir_x[i] = ray.dir.x;
+        r.dir_y[i] = ray.dir.y;
+        r.dir_z[i] = ray.dir.z;
+        r.tnear[i] = ray.tMin;
+        r.tfar[i] = ray.tMax;
+        r.time[i] = 0.0f;
+        r.mask[i] = 0xFFFFFFFFu;
+        r.id[i] = unsigned(i);
+        r.flags[i] = 0;
+    }
+}
+
+// For packets of rays that start side by side and run nearly parallel.
+RTCIntersectContext coherentContext() {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    return context;
+}
+
+}  // namespace
+
+void RayScene::intersect8(const Ray* rays, int count, Hit* hits) const {
+    if (count == 0) return;
+    RTCIntersectContext context = coherentContext();
+    alignas(32) int valid[8];
+    alignas(32) RTCRayHit8 rh;
+    packRays8(rays, count, valid, rh.ray);
+    for (int i = 0; i < 8; ++i) {
         rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
@@ -194,29 +211,11 @@ bool RayScene::occluded(const Ray& ray) const {
 }
 
 void RayScene::occluded8(const Ray* rays, int count, bool* occluded) const {
-    VCT_CHECK(count >= 0 && count <= 8);
     if (count == 0) return;
-    RTCIntersectContext context;
-    rtcInitIntersectContext(&context);
-    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    RTCIntersectContext context = coherentContext();
     alignas(32) int valid[8];
     alignas(32) RTCRay8 r;
-    for (int i = 0; i < 8; ++i) {
-        valid[i] = i < count ? -1 : 0;
-        const Ray& ray = rays[i < count ? i : 0];
-        r.org_x[i] = ray.origin.x;
-        r.org_y[i] = ray.origin.y;
-        r.org_z[i] = ray.origin.z;
-        r.dir_x[i] = ray.dir.x;
-        r.dir_y[i] = ray.dir.y;
-        r.dir_z[i] = ray.dir.z;
-        r.tnear[i] = ray.tMin;
-        r.tfar[i] = ray.tMax;
-        r.time[i] = 0.0f;
-        r.mask[i] = 0xFFFFFFFFu;
-        r.id[i] = unsigned(i);
-        r.flags[i] = 0;
-    }
+    packRays8(rays, count, valid, r);
     rtcOccluded8(valid, impl_->scene, &context, &r);
     for (int i = 0; i < count; ++i) occluded[i] = r.tfar[i] < 0.0f;
 }
