@@ -1,9 +1,14 @@
 // Alpha masks: rays pass through masked texels (Embree filter callbacks), for shadows and for
 // camera rays, without counting a bounce.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "support/test_scenes.h"
 #include "vct/core/rng.h"
+#include "vct/render/direct.h"
+#include "vct/render/gbuffer.h"
+#include "vct/render/lights.h"
 #include "vct/render/ray_scene.h"
 #include "vct/render/renderer.h"
 
@@ -110,6 +115,45 @@ TEST(RayPackets, EqualSingleRaysThroughAlphaMasks) {
     EXPECT_GT(occludedCount, n / 10);
     EXPECT_LT(occludedCount, n - n / 10);
     EXPECT_GT(hitCount, 0);
+}
+
+// The direct pass traces its delta lights' shadow rays in packets (render/direct.cpp); each
+// pixel must still be emission + directFromDeltaLights, per sample, averaged: the same sums in the
+// same order, equal within 2·10⁻⁷ relative (the compiler may fuse a contribution's last multiply
+// into the sum in one and not the other: an ulp; a wrong shadow test would be the whole light).
+// A sun and a point light through the alpha-masked occluder (shadowed and lit samples both,
+// checked), 4 samples per pixel.
+TEST(RayPackets, DirectPassEqualsThePerSampleSum) {
+    Scene s = maskedOccluderScene();
+    s.lights.push_back(
+            Light{.type = LightType::Point, .position = vec3(0.5f, 3.0f, 0.2f), .intensity = vec3(6.0f)});
+    const RayScene rays(s);
+    const LightSampler lights(rays);
+    Result<CameraFrame> camera = makeCameraFrame(s.camera, 24, 24);
+    ASSERT_TRUE(camera.ok());
+    const GBuffer g = renderGBuffer(rays, *camera, 4, 9);
+    const Image img = shadeDirect(rays, lights, g, 4, 9, false);
+    int lit = 0, dark = 0;
+    for (int y = 0; y < g.height; ++y)
+        for (int x = 0; x < g.width; ++x) {
+            vec3 sum(0.0f);
+            for (int k = 0; k < g.samplesPerPixel; ++k) {
+                const GSample& gs = g.at(x, y, k);
+                if (!gs.hit) {
+                    sum += lights.environment(gs.viewDir);
+                    continue;
+                }
+                const vec3 l =
+                        gs.surface.emission + directFromDeltaLights(rays, lights, gs.surface, -gs.viewDir);
+                sum += l;
+                (maxComponent(l) > 0.0f ? lit : dark) += 1;
+            }
+            const vec3 expected = sum / float(g.samplesPerPixel);
+            for (int c = 0; c < 3; ++c)
+                EXPECT_NEAR(img.at(x, y)[c], expected[c], 2e-7f * std::abs(expected[c])) << x << ", " << y;
+        }
+    EXPECT_GT(lit, 100);
+    EXPECT_GT(dark, 100);
 }
 
 }  // namespace

@@ -36,16 +36,31 @@ bool visible(const RayScene& rays, const SurfacePoint& sp, const LightSample& ls
 
 }  // namespace
 
+namespace {
+
+// What delta light i adds at sp seen from wo if nothing blocks `shadow`; false if it adds nothing
+// anyway (behind the surface, black, or no reflection that way), without a ray.
+bool deltaContribution(const LightSampler& lights, size_t i, const SurfacePoint& sp, vec3 wo, vec3& added,
+                       Ray& shadow) {
+    const LightSample ls = lights.sampleDelta(i, sp.position);
+    const float cosN = glm::dot(ls.wi, sp.n);
+    if (cosN <= 0.0f || maxComponent(ls.radiance) <= 0.0f) return false;
+    const vec3 f = evalBsdf(sp, wo, ls.wi);
+    if (maxComponent(f) <= 0.0f) return false;
+    added = f * ls.radiance * cosN;
+    shadow = shadowRay(sp, ls.wi, ls.distance);
+    return true;
+}
+
+}  // namespace
+
 vec3 directFromDeltaLights(const RayScene& rays, const LightSampler& lights, const SurfacePoint& sp,
                            vec3 wo) {
     vec3 sum(0.0f);
     for (size_t i = 0; i < lights.deltaCount(); ++i) {
-        const LightSample ls = lights.sampleDelta(i, sp.position);
-        const float cosN = glm::dot(ls.wi, sp.n);
-        if (cosN <= 0.0f || maxComponent(ls.radiance) <= 0.0f) continue;
-        const vec3 f = evalBsdf(sp, wo, ls.wi);
-        if (maxComponent(f) <= 0.0f || !visible(rays, sp, ls.wi, ls.distance)) continue;
-        sum += f * ls.radiance * cosN;
+        vec3 added;
+        Ray shadow;
+        if (deltaContribution(lights, i, sp, wo, added, shadow) && !rays.occluded(shadow)) sum += added;
     }
     return sum;
 }
@@ -127,15 +142,9 @@ void deltaLightsOfRow(const RayScene& rays, const LightSampler& lights, const GS
     for (size_t i = 0; i < lights.deltaCount(); ++i) {
         for (int k = 0; k < count; ++k) {
             const GSample& gs = first[k];
-            if (!gs.hit) continue;
-            const SurfacePoint& sp = gs.surface;
-            const LightSample ls = lights.sampleDelta(i, sp.position);
-            const float cosN = glm::dot(ls.wi, sp.n);
-            if (cosN <= 0.0f || maxComponent(ls.radiance) <= 0.0f) continue;
-            const vec3 f = evalBsdf(sp, -gs.viewDir, ls.wi);
-            if (maxComponent(f) <= 0.0f) continue;
-            batch[pending] = shadowRay(sp, ls.wi, ls.distance);
-            contribution[pending] = f * ls.radiance * cosN;
+            if (!gs.hit ||
+                !deltaContribution(lights, i, gs.surface, -gs.viewDir, contribution[pending], batch[pending]))
+                continue;
             slot[pending++] = k;
             if (pending == 8) flush();
         }

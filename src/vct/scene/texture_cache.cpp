@@ -23,13 +23,9 @@ void TextureCache::prefetch(const std::vector<Key>& files) {
 int TextureCache::get(const std::string& path, bool srgb) {
     const auto key = std::make_pair(path, srgb);
     if (auto it = byPath_.find(key); it != byPath_.end()) return it->second;
-    Result<Texture> tex = Error{""};
-    if (auto it = prefetched_.find(key); it != prefetched_.end()) {
-        tex = std::move(it->second);
-        prefetched_.erase(it);
-    } else {
-        tex = loadTexture(path, srgb);
-    }
+    const auto pre = prefetched_.find(key);
+    Result<Texture> tex = pre != prefetched_.end() ? std::move(pre->second) : loadTexture(path, srgb);
+    if (pre != prefetched_.end()) prefetched_.erase(pre);
     int index = -1;
     if (tex.ok()) {
         index = add(std::move(tex).value());
