@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <chrono>
+#include <cstring>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -495,6 +496,10 @@ void forCornerCells(const Centroid& centroid, const std::array<uint32_t, 64>& bl
 
 namespace {
 
+// Four floats as one SSE register (GCC vector extensions), for the leaf radiance sums.
+typedef float Float4 __attribute__((vector_size(16)));
+static_assert(sizeof(CellLight) == 6 * sizeof(float), "a cell's light is read as floats 0–3 and 2–5");
+
 // Without emitters (Octree::emissive) the emission stays the pool's zero, and the light pool's
 // pages untouched until injection writes the radiance: their first touch is a large part of a build.
 // kColor: the pool keeps the colour (OctreeOptions::color).
@@ -574,17 +579,26 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
             if (!differs) return;
         }
         if (changed) (*changed)[node] = 1;
+        const char* lightBytes = reinterpret_cast<const char*>(light.data());
         for (uint32_t sz = 0; sz < 3; ++sz)
             for (uint32_t sy = 0; sy < 3; ++sy)
                 for (uint32_t sx = 0; sx < 3; ++sx) {
-                    vec3 rad(0.0f), dir(0.0f);
+                    // A cell's light as two overlapping groups of 4 floats, (r.x, r.y, r.z, d.x)
+                    // and (r.z, d.x, d.y, d.z): one FMA each instead of six scalar ones, the same
+                    // sums per component in the same order (the moving sun's leaf radiance write
+                    // 152–185 → 139–159 ms, six runs each, alternating, 2026-12-13).
+                    Float4 lo = {}, hi = {};
                     forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
-                        rad += w * light[c].radiance;
-                        dir += w * light[c].lightDir;
+                        Float4 first, second;
+                        std::memcpy(&first, lightBytes + sizeof(CellLight) * c, sizeof(first));
+                        std::memcpy(&second, lightBytes + sizeof(CellLight) * c + 2 * sizeof(float),
+                                    sizeof(second));
+                        lo += w * first;
+                        hi += w * second;
                     });
                     const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
-                    b.light[s].radiance = rad;
-                    b.surface[s].lightDir = dir;
+                    b.light[s].radiance = vec3(lo[0], lo[1], lo[2]);
+                    b.surface[s].lightDir = vec3(hi[1], hi[2], hi[3]);
                 }
     });
 }
