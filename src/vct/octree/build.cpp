@@ -526,6 +526,16 @@ void writeLeafGeometry(BrickPool& b, const Voxelization& voxels, const Centroid&
             }
 }
 
+// The leaf's geometry with the octree's attributes: the colour where the pool keeps it.
+template <typename Centroid>
+void writeLeafGeometry(Octree& o, const Voxelization& voxels, const Centroid& centroid, uint32_t brick,
+                       const std::array<uint32_t, 64>& block) {
+    if (o.bricks.hasColor())
+        writeLeafGeometry<true>(o.bricks, voxels, centroid, o.emissive, brick, block);
+    else
+        writeLeafGeometry<false>(o.bricks, voxels, centroid, o.emissive, brick, block);
+}
+
 }  // namespace
 
 namespace {
@@ -540,23 +550,17 @@ void writeLeafBricks(Octree& o, const Voxelization& voxels) {
     const vec3* centroids = o.leafCells(voxels).cellCentroid.data();
     const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
     forEachLeafBlock(o, voxels, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-        if (o.bricks.hasColor())
-            writeLeafGeometry<true>(o.bricks, voxels, centroid, o.emissive, brick, block);
-        else
-            writeLeafGeometry<false>(o.bricks, voxels, centroid, o.emissive, brick, block);
+        writeLeafGeometry(o, voxels, centroid, brick, block);
     });
 }
 
 void writeLeafBricks(Octree& o, const Voxelization& voxels, const std::vector<uint32_t>& leaves) {
     o.emissive = o.emissive || anyEmission(voxels);
     const auto centroid = [&voxels](uint32_t c) { return voxels.cells[c].centroid; };
-    forListedLeafBlocks(
-            o, voxels, leaves, [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
-                if (o.bricks.hasColor())
-                    writeLeafGeometry<true>(o.bricks, voxels, centroid, o.emissive, brick, block);
-                else
-                    writeLeafGeometry<false>(o.bricks, voxels, centroid, o.emissive, brick, block);
-            });
+    forListedLeafBlocks(o, voxels, leaves,
+                        [&](uint32_t, uint32_t brick, const std::array<uint32_t, 64>& block) {
+                            writeLeafGeometry(o, voxels, centroid, brick, block);
+                        });
 }
 
 void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<CellLight>& light,
