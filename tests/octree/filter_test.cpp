@@ -469,5 +469,68 @@ TEST(OctreeFilter, RefilteringTheChangedNodesEqualsFilteringEverything) {
     }
 }
 
+// BrickPool::lit's contract: a brick flagged dark holds zero light at every sample (radiance,
+// light direction, and on inner bricks every face's radiance). Returns how many are so flagged.
+size_t expectDarkBricksHoldZeros(const Octree& o) {
+    size_t dark = 0;
+    for (uint32_t brick = 0; brick < o.bricks.count; ++brick) {
+        if (o.bricks.lit[brick]) continue;
+        ++dark;
+        for (uint32_t k = 0; k < uint32_t(svo::kBrickSamples); ++k) {
+            const size_t s = svo::brickSampleIndex(brick, k);
+            EXPECT_EQ(vec3(o.bricks.light[s].radiance), vec3(0.0f)) << "brick " << brick;
+            EXPECT_EQ(vec3(o.bricks.surface[s].lightDir), vec3(0.0f)) << "brick " << brick;
+            if (brick >= o.directional.count) continue;
+            for (uint32_t f = 0; f < svo::kFaces; ++f)
+                EXPECT_EQ(vec3(o.directional.opacityRadiance[svo::directionalIndex(brick, f, k)].radiance),
+                          vec3(0.0f))
+                        << "brick " << brick << " face " << f;
+        }
+    }
+    return dark;
+}
+
+// A light pass leaves the bricks whose inputs are all dark as they are where they hold zeros
+// already (BrickPool::lit): a light that darkens half of the cells, then lights them again, gives
+// the same bits (and flags) as writing and filtering that light into a fresh octree, through the
+// full pass and through the changed nodes' one; and the dark bricks hold zeros throughout.
+TEST(OctreeFilter, DarkBricksKeptAsTheyAreEqualFilteringThemAnew) {
+    for (bool aniso : {true, false}) {
+        SCOPED_TRACE(aniso ? "aniso" : "iso");
+        const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 51, 0.1f));
+        Octree o = test::buildTestOctree(v, aniso);
+        EXPECT_EQ(expectDarkBricksHoldZeros(o), o.bricks.count);  // no light yet
+        const std::vector<CellLight> lit = randomLight(v, 52);
+        std::vector<CellLight> half = randomLight(v, 53);
+        for (size_t i = 0; i < v.cells.size(); ++i)
+            if (mortonDecode(v.cells[i].morton).x < 16) half[i] = CellLight{};
+        const auto fresh = [&](const std::vector<CellLight>& light) {
+            Octree scratch = test::buildTestOctree(v, aniso);
+            writeLeafRadiance(scratch, v, light);
+            filterOctree(scratch, FilterAttributes::Light);
+            return scratch;
+        };
+
+        writeLeafRadiance(o, v, lit);
+        filterOctree(o, FilterAttributes::Light);
+        EXPECT_LT(expectDarkBricksHoldZeros(o), o.bricks.count / 20);  // empty bricks only
+        writeLeafRadiance(o, v, half);  // lit → dark: the dark half's bricks get zeros
+        filterOctree(o, FilterAttributes::Light);
+        test::expectSamePools(o, fresh(half));
+        // The dark half (x < 16 of 32, less the one-cell shell of the leaf filter and the
+        // inner levels' reach across x = 16) holds over a third of the bricks.
+        EXPECT_GT(expectDarkBricksHoldZeros(o), o.bricks.count / 3);
+        writeLeafRadiance(o, v, half);  // dark → dark: kept as they are
+        filterOctree(o, FilterAttributes::Light);
+        test::expectSamePools(o, fresh(half));
+
+        std::vector<uint8_t> changed(o.nodes.size(), 0);  // dark → lit, the changed nodes only
+        writeLeafRadiance(o, v, lit, &half, &changed);
+        refilterChanged(o, changed, FilterAttributes::Light);
+        test::expectSamePools(o, fresh(lit));
+        expectDarkBricksHoldZeros(o);
+    }
+}
+
 }  // namespace
 }  // namespace vct

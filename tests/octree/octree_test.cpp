@@ -132,8 +132,9 @@ TEST(OctreeStructure, MatchesTheCellSet) {
             EXPECT_EQ(o.directional.opacityRadiance.size(), dirSamples);
             for (const auto* a : {&o.directional.color, &o.directional.emission})
                 EXPECT_EQ(a->size(), dirSamples);
-            EXPECT_EQ(o.bricks.bytes(), samples * 38);          // 16 + 16 + 6 (layout.h)
-            EXPECT_EQ(o.directional.bytes(), dirSamples * 20);  // 8 + 6 + 6
+            EXPECT_EQ(o.bricks.lit.size(), o.bricks.count);
+            EXPECT_EQ(o.bricks.bytes(), samples * 38 + o.bricks.count);  // 16 + 16 + 6 (layout.h), lit
+            EXPECT_EQ(o.directional.bytes(), dirSamples * 20);           // 8 + 6 + 6
         }
 }
 
@@ -256,15 +257,17 @@ TEST(OctreeLimits, MaxBytesTooSmallIsAnErrorNamingTheOptionAndTheNeed) {
     const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 5, 0.02f));
     const Octree full = test::buildTestOctree(v);
     // The build's own accounting (build.cpp): per node its word pair and key; per brick 27
-    // samples × 38 B (layout.h's records); per inner brick 27 × 6 × 20 B of directional values.
+    // samples × 38 B (layout.h's records) and its lit flag (BrickPool::lit); per inner brick
+    // 27 × 6 × 20 B of directional values.
     const uint64_t nodeRecord = sizeof(svo::Node) + 4;
-    const uint64_t need = uint64_t(full.nodes.size()) * nodeRecord + uint64_t(full.bricks.count) * 27 * 38 +
+    const uint64_t need = uint64_t(full.nodes.size()) * nodeRecord +
+                          uint64_t(full.bricks.count) * (27 * 38 + 1) +
                           uint64_t(full.directional.count) * 27 * 6 * 20;
     EXPECT_EQ(need, full.nodes.size() * nodeRecord + full.bricks.bytes() + full.directional.bytes());
 
     OctreeOptions options;
-    options.color = true;  // as buildTestOctree
-    options.maxBytes = need;          // exactly enough
+    options.color = true;     // as buildTestOctree
+    options.maxBytes = need;  // exactly enough
     EXPECT_TRUE(buildOctree(v, options).ok());
 
     options.maxBytes = need - 1;

@@ -322,6 +322,7 @@ void expectSamePools(const Octree& a, const Octree& b) {
     EXPECT_EQ(a.directional.opacityRadiance, b.directional.opacityRadiance);
     EXPECT_EQ(a.directional.color, b.directional.color);
     EXPECT_EQ(a.directional.emission, b.directional.emission);
+    EXPECT_EQ(a.bricks.lit, b.bricks.lit);
 }
 
 Octree buildTestOctree(const Voxelization& v, bool anisotropic) {

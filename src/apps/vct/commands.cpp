@@ -78,6 +78,7 @@ json octreeJson(const Octree& o, const OctreeTimings& t) {
     json attributes = {{"surface", samples * sizeof(svo::SurfaceRecord)},
                        {"light", samples * sizeof(svo::LightRecord)},
                        {"color", b.color.size() * sizeof(Half3)},
+                       {"lit", b.lit.size()},
                        {"directional", o.directional.bytes()}};
     // A dense R³ grid of the same records (one sample per cell) with its mip pyramid (×8/7), plus
     // for anisotropic octrees 6 directional values per inner-level sample.

@@ -475,8 +475,22 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
         for (uint32_t i = r.begin(); i < r.end(); ++i) {
             if (!filtered(i)) continue;
             childBricksOf(o, hood[i], bricks);
+            const uint32_t brick = o.nodes[start + i].brick;
+            if (groups.light) {
+                // A node's light is a weighted sum of its children's: with all of them dark, its
+                // is zero, and a light pass leaves it as it is where it holds zeros already
+                // (BrickPool::lit).
+                bool dark = true;
+                for (const uint32_t c : bricks)
+                    if (c != kNull && o.bricks.lit[c]) {
+                        dark = false;
+                        break;
+                    }
+                if (dark && !groups.geometry && !o.bricks.lit[brick]) continue;
+                o.bricks.lit[brick] = !dark;
+            }
             gatherBlock(o, bricks, childDirectional, groups, *block);
-            filter(o, o.nodes[start + i].brick, *block);
+            filter(o, brick, *block);
         }
     });
 }

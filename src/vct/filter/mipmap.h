@@ -23,7 +23,8 @@ namespace vct {
 /// or a bounce), reading the opacities that the directional compositing needs; the geometry
 /// (opacity, colour, normal, emission) is left as it is. Geometry: the geometry only, the light
 /// left as it is — a new octree's, which has no light yet (its light records are not touched).
-/// All: both.
+/// All: both. A pass that writes the light keeps BrickPool::lit, and a light pass leaves the
+/// bricks whose children are all dark as they are where they hold zeros already.
 enum class FilterAttributes { All, Geometry, Light };
 
 /// Filters every inner level from the level below, bottom-up.

@@ -24,10 +24,11 @@ void BrickPool::resize(uint32_t bricks, bool withColor) {
     surface = PoolArray<svo::SurfaceRecord>(n);
     light = PoolArray<svo::LightRecord>(n);
     color = withColor ? PoolArray<Half3>(n) : PoolArray<Half3>();
+    lit = PoolArray<uint8_t>(bricks);
 }
 
 size_t BrickPool::bytes() const {
-    return surface.size() * svo::kSampleBytes + color.size() * svo::kColorBytes;
+    return surface.size() * svo::kSampleBytes + color.size() * svo::kColorBytes + lit.size();
 }
 
 void DirectionalPool::resize(uint32_t bricks, bool withColor) {
@@ -73,7 +74,7 @@ uint32_t Octree::findNode(int level, ivec3 c) const {
 namespace {
 
 constexpr size_t kNodeRecordBytes = sizeof(svo::Node) + sizeof(uint32_t);
-constexpr size_t kBrickBytes = svo::kBrickSamples * svo::kSampleBytes;
+constexpr size_t kBrickBytes = svo::kBrickSamples * svo::kSampleBytes + sizeof(uint8_t);  // + BrickPool::lit
 constexpr size_t kBrickColorBytes = svo::kBrickSamples * svo::kColorBytes;
 constexpr size_t kDirectionalBrickBytes = svo::kBrickSamples * svo::kFaces * svo::kDirectionalSampleBytes;
 
@@ -583,6 +584,15 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
             if (!differs) return;
         }
         if (changed) (*changed)[node] = 1;
+        // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already.
+        bool dark = true;
+        for (const uint32_t c : block)
+            if (c != kNull && (light[c].radiance != vec3(0.0f) || light[c].lightDir != vec3(0.0f))) {
+                dark = false;
+                break;
+            }
+        if (dark && !b.lit[brick]) return;
+        b.lit[brick] = !dark;
         const char* lightBytes = reinterpret_cast<const char*>(light.data());
         for (uint32_t sz = 0; sz < 3; ++sz)
             for (uint32_t sy = 0; sy < 3; ++sy)

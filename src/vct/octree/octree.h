@@ -54,6 +54,12 @@ struct BrickPool {
     PoolArray<svo::SurfaceRecord> surface;  // opacity, normal, light direction
     PoolArray<svo::LightRecord> light;      // radiance, emission
     PoolArray<Half3> color;                 // opacity × albedo; empty without OctreeOptions::color
+    // Per brick: 0 where its light — radiance and light direction, and on an inner brick its
+    // directional radiance — is known to be zero at every sample (as the pools start), else 1.
+    // Every pass that writes light keeps it (writeLeafRadiance, the light filters of
+    // filter/mipmap.h): a light pass leaves a brick whose inputs are all dark as it is when it
+    // holds zeros already (a sun lights a third of Crytek Sponza's leaves).
+    PoolArray<uint8_t> lit;
     void resize(uint32_t bricks, bool withColor);
     bool hasColor() const { return !color.empty(); }
     size_t bytes() const;
@@ -192,7 +198,8 @@ struct CellLight {
 /// differs are rewritten — this is how a frame finds what its light injection changed, exactly
 /// (finer than the paper's light-view map) — and, with `changed` (one flag per node), they are
 /// flagged for refilterChanged (filter/mipmap.h). Leaves already flagged in `changed` (their
-/// geometry was rewritten: octree/dynamic.h) are rewritten whatever `previous` says.
+/// geometry was rewritten: octree/dynamic.h) are rewritten whatever `previous` says. Keeps
+/// BrickPool::lit: a leaf whose cells are all dark is left as it is where it holds zeros already.
 void writeLeafRadiance(Octree& octree, const Voxelization& voxels, const std::vector<CellLight>& light,
                        const std::vector<CellLight>* previous = nullptr,
                        std::vector<uint8_t>* changed = nullptr);
