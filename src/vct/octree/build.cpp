@@ -572,6 +572,14 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     BrickPool& b = o.bricks;
     const vec3* centroids = o.leafCells(voxels).cellCentroid.data();
     const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
+    // Which cells have light, as bytes: the leaves' test of their 64 cells read the light itself,
+    // 24 times the bytes, and its cache misses were a third of the write (perf, Sponza R = 512).
+    PoolArray<uint8_t> cellLit(light.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, light.size(), 4096),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t c = r.begin(); c < r.end(); ++c)
+                              cellLit[c] = light[c].radiance != vec3(0.0f) || light[c].lightDir != vec3(0.0f);
+                      });
     forEachLeafBlock(o, voxels, [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
         if (previous && !(changed && (*changed)[node])) {
             bool differs = false;
@@ -587,7 +595,7 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
         // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already.
         bool dark = true;
         for (const uint32_t c : block)
-            if (c != kNull && (light[c].radiance != vec3(0.0f) || light[c].lightDir != vec3(0.0f))) {
+            if (c != kNull && cellLit[c]) {
                 dark = false;
                 break;
             }
