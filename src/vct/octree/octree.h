@@ -58,7 +58,8 @@ struct BrickPool {
     // directional radiance — is known to be zero at every sample (as the pools start), else 1.
     // Every pass that writes light keeps it (writeLeafRadiance, the light filters of
     // filter/mipmap.h): a light pass leaves a brick whose inputs are all dark as it is when it
-    // holds zeros already (a sun lights a third of Crytek Sponza's leaves).
+    // holds zeros already (a sun over Crytek Sponza lights the neighbourhoods of 30 % of the
+    // leaves' parents at R = 512).
     PoolArray<uint8_t> lit;
     void resize(uint32_t bricks, bool withColor);
     bool hasColor() const { return !color.empty(); }
