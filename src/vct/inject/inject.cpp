@@ -21,15 +21,29 @@ using Splat = PhotonSplat;
 // search over all cells — each of its ~21 steps a cache miss at R = 512.
 class CellFinder {
   public:
-    explicit CellFinder(const Voxelization& voxels) : voxels_(voxels) {
+    // `buffer`: memory to re-use for the bucket table (its contents are not read).
+    CellFinder(const Voxelization& voxels, std::vector<uint32_t>&& buffer)
+        : voxels_(voxels), start_(std::move(buffer)) {
         const int bits = 3 * std::bit_width(uint32_t(std::max(voxels.grid.resolution, 1) - 1));
         const int bucketBits =
                 std::clamp(int(std::bit_width(voxels.cells.size() / 4 + 1)), 1, std::max(bits, 1));
         shift_ = std::max(0, bits - bucketBits);
-        start_.assign((size_t(1) << bucketBits) + 1, 0);
-        for (const VoxelCell& c : voxels.cells) ++start_[size_t(c.morton >> shift_) + 1];
-        for (size_t b = 1; b < start_.size(); ++b) start_[b] += start_[b - 1];
+        // start_[b]: the first cell whose bucket is b or later (the cells are sorted). Each entry
+        // is written once, by that cell, in parallel (a serial count over the 60-byte cells was
+        // 7 ms of a moving sun's injection at R = 512).
+        const size_t buckets = size_t(1) << bucketBits, n = voxels.cells.size();
+        start_.resize(buckets + 1);
+        const auto bucket = [&](size_t i) { return size_t(voxels.cells[i].morton >> shift_); };
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const size_t first = i == 0 ? 0 : bucket(i - 1) + 1;
+                for (size_t b = first; b <= bucket(i); ++b) start_[b] = uint32_t(i);
+            }
+        });
+        for (size_t b = n == 0 ? 0 : bucket(n - 1) + 1; b <= buckets; ++b) start_[b] = uint32_t(n);
     }
+    /// Gives back the bucket table's memory.
+    std::vector<uint32_t> release() { return std::move(start_); }
     uint32_t find(vec3 p, float slack = 1e-3f) const {
         const ivec3 c(glm::floor(p));
         uint32_t found = lookup(c);
@@ -248,7 +262,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     InjectionStats stats;
     std::vector<std::vector<Splat>> perLight(scene.lights.size());
     const bool cached = cache && cache->splats.size() == scene.lights.size();
-    const CellFinder cells(voxels);
+    CellFinder cells(voxels, cache ? std::move(cache->finderBuffer) : std::vector<uint32_t>{});
     uint64_t keptBytes = 0;
 
     for (size_t li = 0; li < scene.lights.size(); ++li) {
@@ -353,6 +367,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         l.lightDir = len > 0.0f ? cell.opacity * l.lightDir / len : vec3(0.0f);
     });
     if (cache) {
+        cache->finderBuffer = cells.release();
         cache->lights = scene.lights;
         cache->splats.assign(scene.lights.size(), {});
         for (size_t li = 0; li < perLight.size(); ++li) {

@@ -54,6 +54,7 @@ struct InjectionCache {
     // A buffer the next injection writes its result into (give it the last result once done with
     // it): at R = 512 hundreds of MB that would otherwise be fresh memory, page faults, each frame.
     std::vector<CellLight> spare;
+    std::vector<uint32_t> finderBuffer;  // the same for the cell search's bucket table (4 MB)
     /// Forgets the photons (for cells that changed) and keeps their memory for the next injection.
     void clear() {
         lights.clear();
