@@ -63,6 +63,7 @@ TEST(SurfacePoint, AlbedoDetailHasTheFullShadingsAlbedo) {
             const SurfacePoint a = makeSurfacePoint(rays, hit, dir, footprint, SurfaceDetail::Albedo);
             ASSERT_TRUE(sameBits(a.position, full.position));
             ASSERT_TRUE(sameBits(a.ng, full.ng));
+            ASSERT_TRUE(sameBits(a.n, a.ng));  // no interpolated normals (render/surface.h)
             ASSERT_TRUE(sameBits(a.albedo, full.albedo)) << i << " " << j;
             ASSERT_TRUE(sameBits(a.specular, full.specular));
             ASSERT_EQ(std::bit_cast<uint32_t>(a.exponent), std::bit_cast<uint32_t>(full.exponent));

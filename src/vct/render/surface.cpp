@@ -60,7 +60,7 @@ SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, fl
     if (glm::dot(ng, dir) > 0.0f) ng = -ng;
     sp.ng = ng;
     vec3 n = ng;
-    if (!wm.normals.empty()) {
+    if (!wm.normals.empty() && detail == SurfaceDetail::Full) {
         const vec3 ns = w0 * wm.normals[idx[0]] + hit.u * wm.normals[idx[1]] + hit.v * wm.normals[idx[2]];
         const float len = glm::length(ns);
         if (len > 1e-8f) n = ns / len;

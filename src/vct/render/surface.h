@@ -23,9 +23,10 @@ struct SurfacePoint {
     uint32_t triangle = 0;
 };
 
-/// What a caller reads of a SurfacePoint. Albedo: the position, the normals without a normal map,
-/// the albedo and the specular terms (light injection's photons), not the normal map's and the
-/// emission texture's lookups (the normal map is half of a Sponza hit's texture lookups).
+/// What a caller reads of a SurfacePoint. Albedo: the position, the geometric normal (also as
+/// `n`), the albedo and the specular terms (light injection's photons), not the interpolated
+/// normals nor the normal map's and the emission texture's lookups (the normal map is half of a
+/// Sponza hit's texture lookups; the normals' loads a tenth of a sun's injection at R = 512).
 enum class SurfaceDetail { Full, Albedo };
 
 /// Shades a hit of a ray with direction `dir`. `footprint` is the width (m) of the ray's
