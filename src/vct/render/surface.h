@@ -26,7 +26,7 @@ struct SurfacePoint {
 /// What a caller reads of a SurfacePoint. Albedo: the position, the geometric normal (also as
 /// `n`), the albedo and the specular terms (light injection's photons), not the interpolated
 /// normals nor the normal map's and the emission texture's lookups (the normal map is half of a
-/// Sponza hit's texture lookups; the normals' loads a tenth of a sun's injection at R = 512).
+/// Sponza hit's texture lookups, and no photon reads a normal: docs/PERFORMANCE.md).
 enum class SurfaceDetail { Full, Albedo };
 
 /// Shades a hit of a ray with direction `dir`. `footprint` is the width (m) of the ray's
