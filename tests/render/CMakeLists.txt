@@ -1,5 +1,4 @@
 vct_test(render_tests render
   analytic_test.cpp
   direct_vs_reference_test.cpp
-  alpha_mask_test.cpp
-  surface_test.cpp)
+  alpha_mask_test.cpp)

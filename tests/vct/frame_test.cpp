@@ -133,7 +133,7 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     const auto samePhotons = [](const std::vector<PhotonSplat>& x, const std::vector<PhotonSplat>& y) {
         return x.size() == y.size() &&
                std::equal(x.begin(), x.end(), y.begin(), [](const PhotonSplat& p, const PhotonSplat& q) {
-                   return p.cell == q.cell && p.radianceArea == q.radianceArea && p.toLight == q.toLight;
+                   return p.cell == q.cell && p.flux == q.flux && p.toLight == q.toLight;
                });
     };
 

@@ -159,6 +159,49 @@ TEST(Injection, LitPlaneMeanIsEtimesRhoOverPiAtEveryResolution) {
     }
 }
 
+// A photon reflects its cell's mean albedo (the voxelization's colour / opacity), not the texel it
+// hits (inject.h). The plane gets a checker texture whose squares (1.4 cells) do not line up with
+// the cells, so most cells hold two albedos and their photons hit both in proportions that vary
+// with the jitter: with the texel's albedo per photon, a cell's radiance / its albedo differed from
+// the untextured plane's by up to 144 % (measured before the change). Against the same plane untextured (the
+// same cells, photons and seeds, so the same flux per cell), each cell's radiance / its albedo must agree to
+// float rounding (1e-5: a few roundings of sums of ≤ 16 photons).
+TEST(Injection, PhotonsReflectTheirCellsMeanAlbedo) {
+    constexpr int kSquares = 16, kR = 32;
+    std::vector<uint8_t> checker(kSquares * kSquares * 4);
+    for (int y = 0; y < kSquares; ++y)
+        for (int x = 0; x < kSquares; ++x) {
+            uint8_t* t = &checker[size_t(y * kSquares + x) * 4];
+            t[0] = t[1] = t[2] = (x + y) % 2 ? 230 : 40;
+            t[3] = 255;
+        }
+    const Scene plain = planeScene({kSun});
+    Scene textured = planeScene({kSun});
+    textured.textures.push_back(makeTexture("checker", kSquares, kSquares, 4, checker.data(), false));
+    textured.materials[0].albedoTexture = 0;
+    const Injected a = inject(plain, kR), b = inject(textured, kR);
+    ASSERT_EQ(a.voxels.cells.size(), b.voxels.cells.size());
+    int mixed = 0, lit = 0;
+    double worst = 0.0;
+    for (size_t c = 0; c < a.voxels.cells.size(); ++c) {
+        const VoxelCell &ca = a.voxels.cells[c], &cb = b.voxels.cells[c];
+        ASSERT_EQ(ca.morton, cb.morton);
+        if (a.light[c].radiance.x <= 0.0f) continue;
+        ++lit;
+        const float rhoA = ca.color.x / ca.opacity, rhoB = cb.color.x / cb.opacity;
+        worst = std::max(
+                worst,
+                std::abs(double(b.light[c].radiance.x / rhoB) / double(a.light[c].radiance.x / rhoA) - 1.0));
+        // Neither square's albedo (40/255 and 230/255) alone.
+        mixed += std::abs(rhoB - 40.0f / 255.0f) > 0.02f && std::abs(rhoB - 230.0f / 255.0f) > 0.02f;
+    }
+    std::printf("[measured] %d lit cells, %d of two albedos, worst relative difference %.2e\n", lit, mixed,
+                worst);
+    EXPECT_GT(lit, 400);
+    EXPECT_GT(mixed, lit / 3) << "the texture should give most cells two albedos";
+    EXPECT_LT(worst, 1e-5);
+}
+
 TEST(Injection, LitPlaneMeanDoesNotDependOnTheLightViewResolution) {
     for (const Light& light : {kSun, kPoint}) {
         const Scene s = planeScene({light});

@@ -7,7 +7,7 @@
 #include <tbb/parallel_for.h>
 
 #include "vct/core/rng.h"
-#include "vct/render/surface.h"
+#include "vct/render/lights.h"
 
 namespace vct {
 namespace {
@@ -76,13 +76,13 @@ class CellFinder {
 };
 
 // Where a photon along `ray` carrying `flux` lands, given what the ray hit: its splat into the
-// voxel cell it hits, if any.
-void landHit(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const Ray& ray,
-             const Hit& hit, vec3 flux, vec3 toLight, float footprint, std::vector<Splat>& out) {
+// voxel cell it hits, if any. The hit point is taken along the ray: the triangle's vertices and
+// its texture are not read (the cell's albedo reflects the light, at the reduce).
+void landHit(const CellFinder& cells, const VoxelGrid& grid, const Ray& ray, const Hit& hit, vec3 flux,
+             vec3 toLight, std::vector<Splat>& out) {
     if (!hit.valid()) return;
-    const SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, footprint, SurfaceDetail::Albedo);
-    const uint32_t cell = cells.find(grid.voxelFromWorld(sp.position));
-    if (cell != UINT32_MAX) out.push_back(Splat{cell, sp.albedo * flux * kInvPi, toLight});
+    const uint32_t cell = cells.find(grid.voxelFromWorld(ray.origin + hit.t * ray.dir));
+    if (cell != UINT32_MAX) out.push_back(Splat{cell, flux, toLight});
 }
 
 // Photons [i0, i1) × [j0, j1) of a light view's grid.
@@ -94,8 +94,7 @@ struct PhotonRange {
 // returning false for texels outside the light's support.
 template <typename PhotonFn>
 void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, PhotonRange range,
-               float footprint, uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out,
-               InjectionStats& stats) {
+               uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
     const int rowCount = std::max(0, range.j1 - range.j0);
     std::vector<std::vector<Splat>> rows(static_cast<size_t>(rowCount));
     std::vector<uint64_t> traced(static_cast<size_t>(rowCount), 0);
@@ -116,8 +115,7 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
                 Hit hits[8];
                 rays.intersect8(batch, count, hits);
                 for (int k = 0; k < count; ++k)
-                    landHit(rays, cells, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir),
-                            footprint, row);
+                    landHit(cells, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir), row);
             }
         }
     });
@@ -163,8 +161,7 @@ constexpr int kCoarse = 8;
 
 void tracePerspective(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid,
                       const Light& light, vec3 forward, vec3 right, vec3 up, float extent, int n,
-                      float spacing, float farthest, uint64_t seed, std::vector<Splat>& out,
-                      InjectionStats& stats) {
+                      float farthest, uint64_t seed, std::vector<Splat>& out, InjectionStats& stats) {
     const int nc = (n + kCoarse - 1) / kCoarse;
     const float coarseStep = 2.0f * extent / float(nc);
     auto rayAt = [&](float u, float v) {
@@ -208,7 +205,7 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                     Hit hits[8];
                     rays.intersect8(batch, count, hits);
                     for (int k = 0; k < count; ++k)
-                        landHit(rays, cells, grid, batch[k], hits[k], flux[k], -batch[k].dir, spacing, row);
+                        landHit(cells, grid, batch[k], hits[k], flux[k], -batch[k].dir, row);
                     count = 0;
                 };
                 for (int b = 0; b < m; ++b)
@@ -290,7 +287,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             const vec3 flux = light.irradiance * step * step;
             const PhotonRange range = photonsOverBounds(rays.bounds(), centre, t, b, radius, step, n);
             traceView(
-                    rays, cells, g, range, step, seed,
+                    rays, cells, g, range, seed,
                     [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
                         const float u = -radius + (float(i) + rng.next()) * step;
                         const float v = -radius + (float(j) + rng.next()) * step;
@@ -331,7 +328,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         for (size_t fi = 0; fi < faces.size(); ++fi) {
             const Face& face = faces[fi];
             const int n = std::clamp(int(std::ceil(2.0f * face.extent / angular)), 1, 4096);
-            tracePerspective(rays, cells, g, light, face.forward, face.right, face.up, face.extent, n, s,
+            tracePerspective(rays, cells, g, light, face.forward, face.right, face.up, face.extent, n,
                              farthest, hashSeed(seed, fi), splats, stats);
         }
     }
@@ -349,11 +346,13 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     out.assign(voxels.cells.size(), CellLight{});
     for (const std::vector<Splat>& splats : perLight) {
         for (const Splat& sp : splats) {
-            out[sp.cell].radiance += sp.radianceArea;
-            out[sp.cell].lightDir += luminance(sp.radianceArea) * sp.toLight;
+            out[sp.cell].radiance += sp.flux;
+            out[sp.cell].lightDir += luminance(sp.flux) * sp.toLight;
         }
         stats.splatted += splats.size();
     }
+    // Σ Φ · ρ/π over the cell's photons, ρ the cell's mean albedo (its colour / opacity), divided
+    // by its area: the opacities cancel.
     const float h2 = h * h;
     tbb::parallel_for(size_t(0), out.size(), [&](size_t c) {
         const VoxelCell& cell = voxels.cells[c];
@@ -362,7 +361,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             l = CellLight{};
             return;
         }
-        l.radiance = cell.opacity * l.radiance / (cell.area * h2);
+        l.radiance = cell.color * l.radiance * (kInvPi / (cell.area * h2));
         const float len = glm::length(l.lightDir);
         l.lightDir = len > 0.0f ? cell.opacity * l.lightDir / len : vec3(0.0f);
     });

@@ -12,10 +12,13 @@
 // voxelization): the mean over all its surface, shadowed parts counting as zero. A uniformly lit
 // plane stores E·ρ/π on average whatever the voxel size or light-view resolution; a cell half in
 // shadow half of it. Per cell, the count of photons varies by the light-view sampling (stratified
-// jitter keeps it unbiased).
+// jitter keeps it unbiased). ρ is the cell's mean albedo (the voxelization's colour / opacity), as
+// in the paper's implementations (light colour × voxel albedo): a photon reads neither the
+// triangle nor its texture, which were 40 % of a moving sun's injection. What this leaves out is
+// how albedo and light vary together inside one cell (a texture's bright spot in the shadow).
 //
-// The light direction (towards the light, radiance-weighted mean) is stored with the radiance so
-// that cones can tell the lit side of a thin wall from the unlit one (cone/cone_trace.h).
+// The light direction (towards the light, mean weighted by the photons' luminance) is stored with the
+// radiance so that cones can tell the lit side of a thin wall from the unlit one (cone/cone_trace.h).
 #pragma once
 
 #include <cstdint>
@@ -39,7 +42,7 @@ struct InjectionStats {
 /// A photon that landed: its cell (index into voxels.cells) and what it adds there.
 struct PhotonSplat {
     uint32_t cell;
-    vec3 radianceArea;  // ρ·Φ/π, W/sr
+    vec3 flux;  // Φ, W (the cell's albedo and 1/π are applied at the reduce)
     vec3 toLight;
 };
 

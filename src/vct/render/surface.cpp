@@ -40,8 +40,7 @@ vec3 emissionAt(const Scene& scene, uint32_t mesh, uint32_t triangle, float u, f
     return e;
 }
 
-SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, float footprint,
-                              SurfaceDetail detail) {
+SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, float footprint) {
     const Scene& scene = rays.scene();
     const Mesh& mesh = scene.meshes[hit.mesh];
     const WorldMesh& wm = rays.worldMesh(hit.mesh);
@@ -60,7 +59,7 @@ SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, fl
     if (glm::dot(ng, dir) > 0.0f) ng = -ng;
     sp.ng = ng;
     vec3 n = ng;
-    if (!wm.normals.empty() && detail == SurfaceDetail::Full) {
+    if (!wm.normals.empty()) {
         const vec3 ns = w0 * wm.normals[idx[0]] + hit.u * wm.normals[idx[1]] + hit.v * wm.normals[idx[2]];
         const float len = glm::length(ns);
         if (len > 1e-8f) n = ns / len;
@@ -110,10 +109,6 @@ SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, fl
         sp.albedo = vec3(base);
         sp.specular = mat.specular;
         sp.exponent = mat.exponent;
-    }
-    if (detail == SurfaceDetail::Albedo) {
-        sp.n = n;
-        return sp;
     }
     sp.emission = mat.emission;
     if (mat.emissionTexture >= 0 && !mesh.uvs.empty() && maxComponent(sp.emission) > 0.0f)

@@ -23,16 +23,9 @@ struct SurfacePoint {
     uint32_t triangle = 0;
 };
 
-/// What a caller reads of a SurfacePoint. Albedo: the position, the geometric normal (also as
-/// `n`), the albedo and the specular terms (light injection's photons), not the interpolated
-/// normals nor the normal map's and the emission texture's lookups (the normal map is half of a
-/// Sponza hit's texture lookups, and no photon reads a normal: docs/PERFORMANCE.md).
-enum class SurfaceDetail { Full, Albedo };
-
 /// Shades a hit of a ray with direction `dir`. `footprint` is the width (m) of the ray's
 /// footprint at the hit, used to pick texture mip levels (0 = finest).
-SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, float footprint,
-                              SurfaceDetail detail = SurfaceDetail::Full);
+SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, float footprint);
 
 /// Emitted radiance of an emissive triangle at barycentrics (u, v), both sides.
 vec3 emissionAt(const Scene& scene, uint32_t mesh, uint32_t triangle, float u, float v);
