@@ -521,8 +521,10 @@ uint32_t refilterChanged(Octree& o, std::vector<uint8_t>& changed, FilterAttribu
                                   for (int k = 0; k < 27 && !dirty; ++k) {
                                       const uint32_t p = hood[i][size_t(k)];
                                       if (p == kNull || o.nodes[p].children == kNull) continue;
-                                      for (uint32_t c = 0; c < 8 && !dirty; ++c)
-                                          dirty = changed[o.nodes[p].children + c] != 0;
+                                      // The tile's 8 flags as one word.
+                                      uint64_t flags;
+                                      std::memcpy(&flags, &changed[o.nodes[p].children], sizeof(flags));
+                                      dirty = flags != 0;
                                   }
                                   changed[start + i] = dirty;
                                   count += dirty;

@@ -18,12 +18,15 @@ using Splat = PhotonSplat;
 // UINT32_MAX; a point within `slack` cells of a face also tries the cell across it (a hit on a cell
 // face may belong to either). The Morton-sorted cells are bucketed by their top key bits (about one
 // bucket per 4 cells), so that a lookup is a table read and a short search instead of a binary
-// search over all cells — each of its ~21 steps a cache miss at R = 512.
+// search over all cells — each of its ~21 steps a cache miss at R = 512. The search runs over a
+// copy of the cells' keys, 4 bytes each, so that a bucket's keys share a cache line: over the
+// 60-byte cells each step was a cache miss of its own (the wait on them was two fifths of the
+// photons' landing in perf samples; the moving sun's injection 63.9 → 61.0 ms).
 class CellFinder {
   public:
-    // `buffer`: memory to re-use for the bucket table (its contents are not read).
-    CellFinder(const Voxelization& voxels, std::vector<uint32_t>&& buffer)
-        : voxels_(voxels), start_(std::move(buffer)) {
+    // `buffers`: memory to re-use for the bucket table and the keys (their contents are not read).
+    CellFinder(const Voxelization& voxels, CellFinderBuffers&& buffers)
+        : start_(std::move(buffers.buckets)), keys_(std::move(buffers.keys)), grid_(voxels.grid) {
         const int bits = 3 * std::bit_width(uint32_t(std::max(voxels.grid.resolution, 1) - 1));
         const int bucketBits =
                 std::clamp(int(std::bit_width(voxels.cells.size() / 4 + 1)), 1, std::max(bits, 1));
@@ -33,17 +36,19 @@ class CellFinder {
         // 7 ms of a moving sun's injection at R = 512).
         const size_t buckets = size_t(1) << bucketBits, n = voxels.cells.size();
         start_.resize(buckets + 1);
+        keys_.resize(n);
         const auto bucket = [&](size_t i) { return size_t(voxels.cells[i].morton >> shift_); };
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
+                keys_[i] = voxels.cells[i].morton;
                 const size_t first = i == 0 ? 0 : bucket(i - 1) + 1;
                 for (size_t b = first; b <= bucket(i); ++b) start_[b] = uint32_t(i);
             }
         });
         for (size_t b = n == 0 ? 0 : bucket(n - 1) + 1; b <= buckets; ++b) start_[b] = uint32_t(n);
     }
-    /// Gives back the bucket table's memory.
-    std::vector<uint32_t> release() { return std::move(start_); }
+    /// Gives back the memory.
+    CellFinderBuffers release() { return CellFinderBuffers{std::move(start_), std::move(keys_)}; }
     uint32_t find(vec3 p, float slack = 1e-3f) const {
         const ivec3 c(glm::floor(p));
         uint32_t found = lookup(c);
@@ -61,18 +66,17 @@ class CellFinder {
 
   private:
     uint32_t lookup(ivec3 c) const {
-        const int r = voxels_.grid.resolution;
+        const int r = grid_.resolution;
         if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= r || c.y >= r || c.z >= r) return UINT32_MAX;
         const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
         const size_t b = key >> shift_;
-        const auto first = voxels_.cells.begin() + start_[b], last = voxels_.cells.begin() + start_[b + 1];
-        const auto it = std::lower_bound(first, last, key,
-                                         [](const VoxelCell& cell, uint32_t k) { return cell.morton < k; });
-        return (it != last && it->morton == key) ? uint32_t(it - voxels_.cells.begin()) : UINT32_MAX;
+        const auto first = keys_.begin() + start_[b], last = keys_.begin() + start_[b + 1];
+        const auto it = std::lower_bound(first, last, key);
+        return (it != last && *it == key) ? uint32_t(it - keys_.begin()) : UINT32_MAX;
     }
-    const Voxelization& voxels_;
+    std::vector<uint32_t> start_, keys_;
+    const VoxelGrid& grid_;
     int shift_ = 0;
-    std::vector<uint32_t> start_;
 };
 
 // Where a photon along `ray` carrying `flux` lands, given what the ray hit: its splat into the
@@ -259,7 +263,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     InjectionStats stats;
     std::vector<std::vector<Splat>> perLight(scene.lights.size());
     const bool cached = cache && cache->splats.size() == scene.lights.size();
-    CellFinder cells(voxels, cache ? std::move(cache->finderBuffer) : std::vector<uint32_t>{});
+    CellFinder cells(voxels, cache ? std::move(cache->finder) : CellFinderBuffers{});
     uint64_t keptBytes = 0;
 
     for (size_t li = 0; li < scene.lights.size(); ++li) {
@@ -343,7 +347,16 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         out.reserve(voxels.cells.size());
         adviseHugePages(out.data(), out.capacity() * sizeof(CellLight));
     }
-    out.assign(voxels.cells.size(), CellLight{});
+    if (out.size() == voxels.cells.size()) {
+        // The last frame's buffer: cleared in parallel (serially, 2 ms of a moving sun's frame).
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 1 << 16),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                              std::fill(out.begin() + ptrdiff_t(r.begin()), out.begin() + ptrdiff_t(r.end()),
+                                        CellLight{});
+                          });
+    } else {
+        out.assign(voxels.cells.size(), CellLight{});
+    }
     for (const std::vector<Splat>& splats : perLight) {
         for (const Splat& sp : splats) {
             out[sp.cell].radiance += sp.flux;
@@ -355,8 +368,10 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     // by its area: the opacities cancel.
     const float h2 = h * h;
     tbb::parallel_for(size_t(0), out.size(), [&](size_t c) {
-        const VoxelCell& cell = voxels.cells[c];
         CellLight& l = out[c];
+        // Most cells got no photon: they stay zero, and their 60-byte cells are not read.
+        if (l.radiance == vec3(0.0f) && l.lightDir == vec3(0.0f)) return;
+        const VoxelCell& cell = voxels.cells[c];
         if (cell.area <= 0.0f) {
             l = CellLight{};
             return;
@@ -366,7 +381,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         l.lightDir = len > 0.0f ? cell.opacity * l.lightDir / len : vec3(0.0f);
     });
     if (cache) {
-        cache->finderBuffer = cells.release();
+        cache->finder = cells.release();
         cache->lights = scene.lights;
         cache->splats.assign(scene.lights.size(), {});
         for (size_t li = 0; li < perLight.size(); ++li) {

@@ -46,6 +46,11 @@ struct PhotonSplat {
     vec3 toLight;
 };
 
+/// The cell search's tables (inject.cpp), kept between injections for their memory.
+struct CellFinderBuffers {
+    std::vector<uint32_t> buckets, keys;
+};
+
 /// What a frame sequence keeps of the last injection: each light's photons, with the light they
 /// came from, for cells that have not changed since. A light that holds still is not traced
 /// again; the photons of all lights are then reduced in light order as always, so the result has
@@ -57,7 +62,7 @@ struct InjectionCache {
     // A buffer the next injection writes its result into (give it the last result once done with
     // it): at R = 512 hundreds of MB that would otherwise be fresh memory, page faults, each frame.
     std::vector<CellLight> spare;
-    std::vector<uint32_t> finderBuffer;  // the same for the cell search's bucket table (4 MB)
+    CellFinderBuffers finder;  // the same for the cell search's tables (4 bytes per cell)
     /// Forgets the photons (for cells that changed) and keeps their memory for the next injection.
     void clear() {
         lights.clear();

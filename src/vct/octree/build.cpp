@@ -581,6 +581,17 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                               cellLit[c] = light[c].radiance != vec3(0.0f) || light[c].lightDir != vec3(0.0f);
                       });
     forEachLeafBlock(o, voxels, [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
+        // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
+        // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
+        // Tested first: most leaves are dark, and their test of the bytes is cheaper than
+        // comparing their cells' light with the last.
+        bool dark = true;
+        for (const uint32_t c : block)
+            if (c != kNull && cellLit[c]) {
+                dark = false;
+                break;
+            }
+        if (dark && !b.lit[brick]) return;
         if (previous && !(changed && (*changed)[node])) {
             bool differs = false;
             for (const uint32_t c : block)
@@ -592,14 +603,6 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
             if (!differs) return;
         }
         if (changed) (*changed)[node] = 1;
-        // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already.
-        bool dark = true;
-        for (const uint32_t c : block)
-            if (c != kNull && cellLit[c]) {
-                dark = false;
-                break;
-            }
-        if (dark && !b.lit[brick]) return;
         b.lit[brick] = !dark;
         const char* lightBytes = reinterpret_cast<const char*>(light.data());
         for (uint32_t sz = 0; sz < 3; ++sz)
