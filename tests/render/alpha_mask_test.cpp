@@ -1,5 +1,6 @@
 // Alpha masks: rays pass through masked texels (Embree filter callbacks), for shadows and for
 // camera rays, without counting a bounce.
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -79,37 +80,46 @@ TEST(AlphaMask, CameraRaysSeeThroughHoles) {
 }
 
 // The packet queries give what one ray at a time gives (exact: the same booleans and hits),
-// through the alpha-mask callbacks too: 400 random rays between the plane and above the masked
-// occluder, in packets of every size 1..8 (a lane beyond the count is left out). The rays cross
-// the occluder's holes and texels alike, so both answers occur (checked).
+// through the alpha-mask callbacks too: 826 random rays between the plane and above the masked
+// occluder, in packets of every size 1..16 (8 at most for the 8-ray queries; a lane beyond the
+// count is left out). The rays cross the occluder's holes and texels alike, so both answers occur
+// (checked).
 TEST(RayPackets, EqualSingleRaysThroughAlphaMasks) {
     const Scene s = maskedOccluderScene();
     const RayScene rays(s);
     Rng rng(3, 1);
     int occludedCount = 0, hitCount = 0, n = 0;
     for (int packet = 0; packet < 100; ++packet) {
-        const int count = 1 + packet % 8;
-        Ray batch[8];
+        const int count = 1 + packet % 16;
+        Ray batch[16];
         for (int k = 0; k < count; ++k) {
             const vec3 from(8.0f * rng.next() - 4.0f, 0.05f + 2.0f * rng.next(), 8.0f * rng.next() - 4.0f);
             const vec3 to(8.0f * rng.next() - 4.0f, 0.05f + 2.0f * rng.next(), 8.0f * rng.next() - 4.0f);
             batch[k] = Ray{from, glm::normalize(to - from), 0.0f, glm::length(to - from)};
         }
         bool occluded[8];
-        Hit hits[8];
-        rays.occluded8(batch, count, occluded);
-        rays.intersect8(batch, count, hits);
+        Hit hits[8], hits16[16];
+        const int count8 = std::min(count, 8);
+        rays.occluded8(batch, count8, occluded);
+        rays.intersect8(batch, count8, hits);
+        rays.intersect16(batch, count, hits16);
         for (int k = 0; k < count; ++k) {
-            EXPECT_EQ(occluded[k], rays.occluded(batch[k])) << "packet " << packet << " lane " << k;
             const Hit single = rays.intersect(batch[k]);
-            EXPECT_EQ(hits[k].valid(), single.valid());
-            if (single.valid() && hits[k].valid()) {
-                EXPECT_EQ(hits[k].t, single.t);
-                EXPECT_EQ(hits[k].triangle, single.triangle);
+            const auto expectSame = [&](const Hit& h, const char* what) {
+                EXPECT_EQ(h.valid(), single.valid()) << what << " packet " << packet << " lane " << k;
+                if (single.valid() && h.valid()) {
+                    EXPECT_EQ(h.t, single.t) << what;
+                    EXPECT_EQ(h.triangle, single.triangle) << what;
+                }
+            };
+            expectSame(hits16[k], "16");
+            if (k < count8) {
+                EXPECT_EQ(occluded[k], rays.occluded(batch[k])) << "packet " << packet << " lane " << k;
+                expectSame(hits[k], "8");
+                occludedCount += occluded[k];
+                ++n;
             }
-            occludedCount += occluded[k];
             hitCount += single.valid();
-            ++n;
         }
     }
     EXPECT_GT(occludedCount, n / 10);

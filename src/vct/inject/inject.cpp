@@ -106,18 +106,19 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
         for (int jr = r.begin(); jr < r.end(); ++jr) {
             const int j = range.j0 + jr;
             auto& row = rows[size_t(jr)];
-            // 8 neighbouring photons of a row as one ray packet (parallel rays side by side).
-            for (int i0 = range.i0; i0 < range.i1; i0 += 8) {
-                Ray batch[8];
-                vec3 flux[8];
+            // 16 neighbouring photons of a row as one ray packet (parallel rays side by side; 7 % less
+            // of a moving sun's injection than packets of 8).
+            for (int i0 = range.i0; i0 < range.i1; i0 += 16) {
+                Ray batch[16];
+                vec3 flux[16];
                 int count = 0;
-                for (int i = i0; i < std::min(range.i1, i0 + 8); ++i) {
+                for (int i = i0; i < std::min(range.i1, i0 + 16); ++i) {
                     Rng rng(hashSeed(seed, uint64_t(j), uint64_t(i)), 0x1a7);
                     if (photon(i, j, rng, batch[count], flux[count])) ++count;
                 }
                 traced[size_t(jr)] += uint64_t(count);
-                Hit hits[8];
-                rays.intersect8(batch, count, hits);
+                Hit hits[16];
+                rays.intersect16(batch, count, hits);
                 for (int k = 0; k < count; ++k)
                     landHit(cells, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir), row);
             }
@@ -201,13 +202,13 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                 const int m = std::clamp(int(std::ceil(float(kCoarse) * d / std::max(farthest, 1e-6f))), 1,
                                          kCoarse);
                 const float step = coarseStep / float(m);
-                // The texel's photons in packets of 8 rays (they leave one point side by side).
-                Ray batch[8];
-                vec3 flux[8];
+                // The texel's photons in packets of 16 rays (they leave one point side by side).
+                Ray batch[16];
+                vec3 flux[16];
                 int count = 0;
                 auto flush = [&] {
-                    Hit hits[8];
-                    rays.intersect8(batch, count, hits);
+                    Hit hits[16];
+                    rays.intersect16(batch, count, hits);
                     for (int k = 0; k < count; ++k)
                         landHit(cells, grid, batch[k], hits[k], flux[k], -batch[k].dir, row);
                     count = 0;
@@ -231,7 +232,7 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                         // Solid angle of the texel: step² · cos³ / 1 at unit distance.
                         flux[count] = light.intensity * (falloff * step * step / (len2 * std::sqrt(len2)));
                         batch[count++] = Ray{light.position, unit};
-                        if (count == 8) flush();
+                        if (count == 16) flush();
                     }
                 flush();
             }

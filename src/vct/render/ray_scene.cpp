@@ -1,5 +1,7 @@
 #include "vct/render/ray_scene.h"
 
+#include <algorithm>
+
 #include <embree3/rtcore.h>
 #include <fmt/format.h>
 
@@ -11,6 +13,7 @@ struct RayScene::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
     std::vector<uint32_t> meshOfGeometry;
+    bool native16 = false;  // the CPU traces 16-ray packets as such (AVX-512)
     struct FilterData {
         const RayScene* owner;
         uint32_t mesh;
@@ -43,6 +46,7 @@ bool meshHasAlphaMask(const Scene& scene, const Mesh& mesh) {
 RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<Impl>()) {
     impl_->device = rtcNewDevice("threads=0");
     VCT_CHECK(impl_->device != nullptr);
+    impl_->native16 = rtcGetDeviceProperty(impl_->device, RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED) != 0;
     impl_->scene = rtcNewScene(impl_->device);
     rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
     rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
@@ -139,10 +143,12 @@ Hit RayScene::intersect(const Ray& ray) const {
 
 namespace {
 
-// An 8-ray packet of rays [0, count) (count ≤ 8); the other lanes are invalid copies of ray 0.
-void packRays8(const Ray* rays, int count, int valid[8], RTCRay8& r) {
-    VCT_CHECK(count >= 0 && count <= 8);
-    for (int i = 0; i < 8; ++i) {
+// An N-ray packet (RTCRay8, RTCRay16) of rays [0, count) (count ≤ N); the other lanes are invalid
+// copies of ray 0.
+template <int N, typename RayN>
+void packRays(const Ray* rays, int count, int valid[N], RayN& r) {
+    VCT_CHECK(count >= 0 && count <= N);
+    for (int i = 0; i < N; ++i) {
         valid[i] = i < count ? -1 : 0;
         const Ray& ray = rays[i < count ? i : 0];
         r.org_x[i] = ray.origin.x;
@@ -170,27 +176,47 @@ RTCIntersectContext coherentContext() {
 
 }  // namespace
 
-void RayScene::intersect8(const Ray* rays, int count, Hit* hits) const {
+namespace {
+
+// rtcIntersect8 or rtcIntersect16 (RTCRayHit8, RTCRayHit16) of rays [0, count).
+template <int N, typename RayHitN, typename IntersectN>
+void intersectN(RTCScene scene, const std::vector<uint32_t>& meshOfGeometry, IntersectN intersect,
+                const Ray* rays, int count, Hit* hits) {
     if (count == 0) return;
     RTCIntersectContext context = coherentContext();
-    alignas(32) int valid[8];
-    alignas(32) RTCRayHit8 rh;
-    packRays8(rays, count, valid, rh.ray);
-    for (int i = 0; i < 8; ++i) {
+    alignas(64) int valid[N];
+    alignas(64) RayHitN rh;
+    packRays<N>(rays, count, valid, rh.ray);
+    for (int i = 0; i < N; ++i) {
         rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
         rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
-    rtcIntersect8(valid, impl_->scene, &context, &rh);
+    intersect(valid, scene, &context, &rh);
     for (int i = 0; i < count; ++i) {
         Hit& hit = hits[i];
         hit = Hit{};
         if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
         hit.t = rh.ray.tfar[i];
-        hit.mesh = impl_->meshOfGeometry[rh.hit.geomID[i]];
+        hit.mesh = meshOfGeometry[rh.hit.geomID[i]];
         hit.triangle = rh.hit.primID[i];
         hit.u = rh.hit.u[i];
         hit.v = rh.hit.v[i];
     }
+}
+
+}  // namespace
+
+void RayScene::intersect8(const Ray* rays, int count, Hit* hits) const {
+    intersectN<8, RTCRayHit8>(impl_->scene, impl_->meshOfGeometry, rtcIntersect8, rays, count, hits);
+}
+
+void RayScene::intersect16(const Ray* rays, int count, Hit* hits) const {
+    if (!impl_->native16) {  // emulated 16-ray packets would be slower than two of 8
+        intersect8(rays, std::min(count, 8), hits);
+        intersect8(rays + 8, std::max(count - 8, 0), hits + 8);
+        return;
+    }
+    intersectN<16, RTCRayHit16>(impl_->scene, impl_->meshOfGeometry, rtcIntersect16, rays, count, hits);
 }
 
 bool RayScene::occluded(const Ray& ray) const {
@@ -215,7 +241,7 @@ void RayScene::occluded8(const Ray* rays, int count, bool* occluded) const {
     RTCIntersectContext context = coherentContext();
     alignas(32) int valid[8];
     alignas(32) RTCRay8 r;
-    packRays8(rays, count, valid, r);
+    packRays<8>(rays, count, valid, r);
     rtcOccluded8(valid, impl_->scene, &context, &r);
     for (int i = 0; i < count; ++i) occluded[i] = r.tfar[i] < 0.0f;
 }

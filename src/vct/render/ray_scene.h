@@ -45,6 +45,9 @@ class RayScene {
     /// The same for up to 8 rays at once (count ≤ 8), as one Embree packet: rays that start near
     /// each other and run nearly parallel (a light's view) share most of their traversal.
     void intersect8(const Ray* rays, int count, Hit* hits) const;
+    /// The same for up to 16 rays (count ≤ 16): a light view's photons, parallel rays side by
+    /// side, are traced faster in 16s (Embree's AVX-512 packets where the machine has them).
+    void intersect16(const Ray* rays, int count, Hit* hits) const;
     /// True if anything blocks the ray within (tMin, tMax).
     bool occluded(const Ray& ray) const;
     /// The same for up to 8 rays at once (count ≤ 8), as one Embree packet: shadow rays of
