@@ -375,9 +375,11 @@ struct TileSource {
 // voxels.cells, or kNull) of the 4×4×4 cells around the leaf: its own 2×2×2 and a one-cell shell
 // taken from the 26 neighbouring leaves. Multi-threaded over the leaves' parents: a tile's 8 leaves
 // share a 6×6×6 block of cells, found through the parent's neighbourhood (the leaf level's own,
-// 87 MB at R = 512 on Crytek Sponza, is not derived: Octree::neighborhoods).
-template <typename Fn>
-void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
+// 87 MB at R = 512 on Crytek Sponza, is not derived: Octree::neighborhoods). `skipParent(i)`
+// (i: the parent's index within its level) leaves out a parent's leaves before their cells are
+// gathered (not at R = 2, whose only leaf is the root).
+template <typename Fn, typename SkipParent>
+void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, SkipParent&& skipParent) {
     const int leaf = o.leafLevel;
     const DerivedStructure& derived = o.leafCells(voxels);
     const PoolArray<uint32_t>& cellAt = derived.leafCellAt;
@@ -424,7 +426,7 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
                           std::array<uint32_t, 64> block;
                           for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
                               const uint32_t children = o.nodes[parentStart + pi].children;
-                              if (children == kNull) continue;
+                              if (children == kNull || skipParent(pi)) continue;
                               gatherTile(o, cellAt.data(), start, hood[pi], source.data(), tile);
                               for (uint32_t c = 0; c < 8; ++c) {
                                   const uint32_t node = children + c;
@@ -441,6 +443,11 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
                               }
                           }
                       });
+}
+
+template <typename Fn>
+void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn) {
+    forEachLeafBlock(o, voxels, fn, [](uint32_t) { return false; });
 }
 
 // The same for the listed leaves only (nodes of the leaf level; those without a brick are
@@ -580,6 +587,39 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                           for (size_t c = r.begin(); c < r.end(); ++c)
                               cellLit[c] = light[c].radiance != vec3(0.0f) || light[c].lightDir != vec3(0.0f);
                       });
+    // A tile of leaves whose cells and shell are dark and whose bricks hold zeros keeps them, and
+    // is left out before its cells are gathered (that gather, for every parent, was a third of
+    // the write's perf samples; the sun lights 30 % of the tiles of Sponza at R = 512). Whether a
+    // parent's own 4×4×4 cells have light: its 8 leaves' cells are 64 consecutive entries of
+    // leafCellAt. A tile's cells are within its parent's 27-neighbourhood's.
+    const int leaf = o.leafLevel;
+    const DerivedStructure& derived = o.leafCells(voxels);
+    const uint32_t leafStart = o.levelStart[size_t(leaf)];
+    const uint32_t parentStart = leaf > 0 ? o.levelStart[size_t(leaf - 1)] : 0;
+    const uint32_t parents = leaf > 0 ? o.levelNodeCount(leaf - 1) : 0;
+    PoolArray<uint8_t> ownLit(parents);
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, parents, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+        for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
+            const uint32_t children = o.nodes[parentStart + pi].children;
+            bool any = false;
+            if (children != kNull) {
+                const uint32_t* cells = &derived.leafCellAt[size_t(children - leafStart) * 8];
+                for (int k = 0; k < 64 && !any; ++k) any = cells[k] != kNull && cellLit[cells[k]];
+            }
+            ownLit[pi] = any;
+        }
+    });
+    const LevelNeighborhood* hood = leaf > 0 ? &o.neighborhoods()[size_t(leaf - 1)] : nullptr;
+    const auto skipParent = [&](uint32_t pi) {
+        const uint32_t children = o.nodes[parentStart + pi].children;
+        for (uint32_t c = 0; c < 8; ++c) {
+            const uint32_t brick = o.nodes[children + c].brick;
+            if ((brick != kNull && b.lit[brick]) || (changed && (*changed)[children + c])) return false;
+        }
+        for (const uint32_t p : (*hood)[pi])
+            if (p != kNull && ownLit[p - parentStart]) return false;
+        return true;
+    };
     forEachLeafBlock(o, voxels, [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
         // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
         // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
@@ -625,7 +665,7 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                     b.light[s].radiance = vec3(lo[0], lo[1], lo[2]);
                     b.surface[s].lightDir = vec3(hi[1], hi[2], hi[3]);
                 }
-    });
+    }, skipParent);
 }
 
 Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const OctreeOptions& options,
