@@ -461,6 +461,29 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
     const uint32_t count = o.levelNodeCount(level);
     const bool childDirectional = o.anisotropic && level + 1 < o.leafLevel;
     const Filter filter = pickFilter(groups, childDirectional);
+    // A light pass: whether each node's own children have light (BrickPool::lit), so that a node
+    // whose neighbourhood's children are all dark and which holds zeros is left out before its 64
+    // children are looked up (the neighbourhood's children are among its 27 nodes' own).
+    const bool lightOnly = groups.light && !groups.geometry;
+    PoolArray<uint8_t> ownLit(lightOnly ? count : 0);
+    if (lightOnly)
+        tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
+                          [&](const tbb::blocked_range<uint32_t>& r) {
+                              for (uint32_t i = r.begin(); i < r.end(); ++i) {
+                                  const uint32_t children = o.nodes[start + i].children;
+                                  bool any = false;
+                                  for (uint32_t c = 0; c < 8 && children != kNull && !any; ++c) {
+                                      const uint32_t brick = o.nodes[children + c].brick;
+                                      any = brick != kNull && o.bricks.lit[brick];
+                                  }
+                                  ownLit[i] = any;
+                              }
+                          });
+    const auto darkAround = [&](uint32_t i) {
+        for (const uint32_t p : hood[i])
+            if (p != kNull && ownLit[p - start]) return false;
+        return true;
+    };
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
         // One block per thread, kept: a new 126 KB block per task (value-initialised) was a
         // page fault and a clearing of fresh pages each time — the kernel's page clearing under
@@ -474,6 +497,7 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
         uint32_t bricks[64];
         for (uint32_t i = r.begin(); i < r.end(); ++i) {
             if (!filtered(i)) continue;
+            if (lightOnly && !o.bricks.lit[o.nodes[start + i].brick] && darkAround(i)) continue;
             childBricksOf(o, hood[i], bricks);
             const uint32_t brick = o.nodes[start + i].brick;
             if (groups.light) {
