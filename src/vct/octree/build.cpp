@@ -621,55 +621,53 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
             if (p != kNull && ownLit[p - parentStart]) return false;
         return true;
     };
-    forEachLeafBlock(
-            o, voxels,
-            [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
-                // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
-                // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
-                // Tested first: most leaves are dark, and their test of the bytes is cheaper than
-                // comparing their cells' light with the last.
-                bool dark = true;
-                for (const uint32_t c : block)
-                    if (c != kNull && cellLit[c]) {
-                        dark = false;
-                        break;
-                    }
-                if (dark && !b.lit[brick]) return;
-                if (previous && !(changed && (*changed)[node])) {
-                    bool differs = false;
-                    for (const uint32_t c : block)
-                        if (c != kNull && (light[c].radiance != (*previous)[c].radiance ||
-                                           light[c].lightDir != (*previous)[c].lightDir)) {
-                            differs = true;
-                            break;
-                        }
-                    if (!differs) return;
+    const auto writeLeaf = [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
+        // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
+        // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
+        // Tested first: most leaves are dark, and their test of the bytes is cheaper than
+        // comparing their cells' light with the last.
+        bool dark = true;
+        for (const uint32_t c : block)
+            if (c != kNull && cellLit[c]) {
+                dark = false;
+                break;
+            }
+        if (dark && !b.lit[brick]) return;
+        if (previous && !(changed && (*changed)[node])) {
+            bool differs = false;
+            for (const uint32_t c : block)
+                if (c != kNull && (light[c].radiance != (*previous)[c].radiance ||
+                                   light[c].lightDir != (*previous)[c].lightDir)) {
+                    differs = true;
+                    break;
                 }
-                if (changed) (*changed)[node] = 1;
-                b.lit[brick] = !dark;
-                const char* lightBytes = reinterpret_cast<const char*>(light.data());
-                for (uint32_t sz = 0; sz < 3; ++sz)
-                    for (uint32_t sy = 0; sy < 3; ++sy)
-                        for (uint32_t sx = 0; sx < 3; ++sx) {
-                            // A cell's light as two overlapping groups of 4 floats, (r.x, r.y, r.z, d.x)
-                            // and (r.z, d.x, d.y, d.z): one FMA each instead of six scalar ones, the same
-                            // sums per component in the same order (the moving sun's leaf radiance write
-                            // 152–185 → 139–159 ms, six runs each, alternating, 2026-12-13).
-                            Float4 lo = {}, hi = {};
-                            forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
-                                Float4 first, second;
-                                std::memcpy(&first, lightBytes + sizeof(CellLight) * c, sizeof(first));
-                                std::memcpy(&second, lightBytes + sizeof(CellLight) * c + 2 * sizeof(float),
-                                            sizeof(second));
-                                lo += w * first;
-                                hi += w * second;
-                            });
-                            const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
-                            b.light[s].radiance = vec3(lo[0], lo[1], lo[2]);
-                            b.surface[s].lightDir = vec3(hi[1], hi[2], hi[3]);
-                        }
-            },
-            skipParent);
+            if (!differs) return;
+        }
+        if (changed) (*changed)[node] = 1;
+        b.lit[brick] = !dark;
+        const char* lightBytes = reinterpret_cast<const char*>(light.data());
+        for (uint32_t sz = 0; sz < 3; ++sz)
+            for (uint32_t sy = 0; sy < 3; ++sy)
+                for (uint32_t sx = 0; sx < 3; ++sx) {
+                    // A cell's light as two overlapping groups of 4 floats, (r.x, r.y, r.z, d.x)
+                    // and (r.z, d.x, d.y, d.z): one FMA each instead of six scalar ones, the same
+                    // sums per component in the same order (the moving sun's leaf radiance write
+                    // 152–185 → 139–159 ms, six runs each, alternating, 2026-12-13).
+                    Float4 lo = {}, hi = {};
+                    forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
+                        Float4 first, second;
+                        std::memcpy(&first, lightBytes + sizeof(CellLight) * c, sizeof(first));
+                        std::memcpy(&second, lightBytes + sizeof(CellLight) * c + 2 * sizeof(float),
+                                    sizeof(second));
+                        lo += w * first;
+                        hi += w * second;
+                    });
+                    const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
+                    b.light[s].radiance = vec3(lo[0], lo[1], lo[2]);
+                    b.surface[s].lightDir = vec3(hi[1], hi[2], hi[3]);
+                }
+    };
+    forEachLeafBlock(o, voxels, writeLeaf, skipParent);
 }
 
 Result<Octree> buildSceneOctree(const Scene& scene, int resolution, const OctreeOptions& options,
