@@ -14,11 +14,13 @@
 // shadow half of it. Per cell, the count of photons varies by the light-view sampling (stratified
 // jitter keeps it unbiased). ρ is the cell's mean albedo (the voxelization's colour / opacity), as
 // in the paper's implementations (light colour × voxel albedo): a photon reads neither the
-// triangle nor its texture, which were 40 % of a moving sun's injection. What this leaves out is
-// how albedo and light vary together inside one cell (a texture's bright spot in the shadow).
+// triangle nor its texture, which were 43 of the 103 ms of a moving sun's injection. What this
+// leaves out is how albedo and light vary together inside one cell (a texture's bright spot in the
+// shadow).
 //
-// The light direction (towards the light, mean weighted by the photons' luminance) is stored with the
-// radiance so that cones can tell the lit side of a thin wall from the unlit one (cone/cone_trace.h).
+// The light direction (towards the light, mean weighted by the photons' luminance) is stored with
+// the radiance so that cones can tell the lit side of a thin wall from the unlit one
+// (cone/cone_trace.h).
 #pragma once
 
 #include <cstdint>
