@@ -497,9 +497,9 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
         uint32_t bricks[64];
         for (uint32_t i = r.begin(); i < r.end(); ++i) {
             if (!filtered(i)) continue;
-            if (lightOnly && !o.bricks.lit[o.nodes[start + i].brick] && darkAround(i)) continue;
-            childBricksOf(o, hood[i], bricks);
             const uint32_t brick = o.nodes[start + i].brick;
+            if (lightOnly && !o.bricks.lit[brick] && darkAround(i)) continue;
+            childBricksOf(o, hood[i], bricks);
             if (groups.light) {
                 // A node's light is a weighted sum of its children's: with all of them dark, its
                 // is zero, and a light pass leaves it as it is where it holds zeros already

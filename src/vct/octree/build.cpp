@@ -577,7 +577,8 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     if (previous) VCT_CHECK_EQ(previous->size(), light.size());
     if (changed) VCT_CHECK_EQ(changed->size(), o.nodes.size());
     BrickPool& b = o.bricks;
-    const vec3* centroids = o.leafCells(voxels).cellCentroid.data();
+    const DerivedStructure& derived = o.leafCells(voxels);
+    const vec3* centroids = derived.cellCentroid.data();
     const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
     // Which cells have light, as bytes: the leaves' test of their 64 cells read the light itself,
     // 24 times the bytes, and its cache misses were a third of the write (perf, Sponza R = 512).
@@ -593,7 +594,6 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     // parent's own 4×4×4 cells have light: its 8 leaves' cells are 64 consecutive entries of
     // leafCellAt. A tile's cells are within its parent's 27-neighbourhood's.
     const int leaf = o.leafLevel;
-    const DerivedStructure& derived = o.leafCells(voxels);
     const uint32_t leafStart = o.levelStart[size_t(leaf)];
     const uint32_t parentStart = leaf > 0 ? o.levelStart[size_t(leaf - 1)] : 0;
     const uint32_t parents = leaf > 0 ? o.levelNodeCount(leaf - 1) : 0;

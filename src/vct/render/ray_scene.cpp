@@ -174,10 +174,6 @@ RTCIntersectContext coherentContext() {
     return context;
 }
 
-}  // namespace
-
-namespace {
-
 // rtcIntersect8 or rtcIntersect16 (RTCRayHit8, RTCRayHit16) of rays [0, count).
 template <int N, typename RayHitN, typename IntersectN>
 void intersectN(RTCScene scene, const std::vector<uint32_t>& meshOfGeometry, IntersectN intersect,
