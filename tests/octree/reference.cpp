@@ -8,6 +8,7 @@
 
 #include "vct/core/check.h"
 #include "vct/core/rng.h"
+#include "vct/filter/mipmap.h"
 
 namespace vct::test {
 namespace {
@@ -332,6 +333,44 @@ Octree buildTestOctree(const Voxelization& v, bool anisotropic) {
     Result<Octree> o = buildOctree(v, options);
     EXPECT_TRUE(o.ok()) << (o.ok() ? "" : o.error().message);
     return std::move(o).value();
+}
+
+Voxelization shellScene(int resolution, uint64_t seed) {
+    std::vector<VoxelCell> cells = randomCells(resolution, seed, 0.004f);
+    std::vector<uint8_t> taken(size_t(resolution) * resolution * resolution, 0);
+    for (const VoxelCell& c : cells) {
+        const ivec3 p = mortonDecode(c.morton);
+        taken[size_t(p.x) + size_t(resolution) * (size_t(p.y) + size_t(resolution) * size_t(p.z))] = 1;
+    }
+    const vec3 centre(0.45f * float(resolution), 0.5f * float(resolution), 0.55f * float(resolution));
+    const float radius = 0.3f * float(resolution);
+    for (int z = 0; z < resolution; ++z)
+        for (int y = 0; y < resolution; ++y)
+            for (int x = 0; x < resolution; ++x) {
+                const vec3 p = vec3(x, y, z) + 0.5f;
+                if (std::abs(glm::length(p - centre) - radius) > 0.75f) continue;
+                if (taken[size_t(x) + size_t(resolution) * (size_t(y) + size_t(resolution) * size_t(z))])
+                    continue;
+                const vec3 n = glm::normalize(p - centre);
+                cells.push_back(makeCell(ivec3(x, y, z), 0.9f, 0.5f + 0.5f * n, n, vec3(0.0f)));
+            }
+    return makeVoxelization(resolution, std::move(cells));
+}
+
+Octree litShellOctree(int resolution, bool anisotropic) {
+    Voxelization v = shellScene(resolution, 77);
+    Rng rng(uint64_t(resolution), 4);
+    std::vector<CellLight> light(v.cells.size());
+    for (size_t i = 0; i < v.cells.size(); ++i) {
+        const float a = v.cells[i].opacity;
+        light[i].radiance = a * vec3(rng.next(), rng.next(), rng.next());
+        light[i].lightDir = a * glm::normalize(vec3(rng.next(), rng.next(), rng.next()) - 0.45f);
+        if (i % 7 == 0) v.cells[i].emission = a * vec3(rng.next(), 0.5f, rng.next());
+    }
+    Octree o = buildTestOctree(v, anisotropic);
+    writeLeafRadiance(o, v, light);
+    filterOctree(o);
+    return o;
 }
 
 }  // namespace vct::test

@@ -33,6 +33,15 @@ void expectSamePools(const Octree& a, const Octree& b);
 /// region's borders are always exercised.
 std::vector<VoxelCell> randomCells(int resolution, uint64_t seed, float density);
 
+/// A surface-like set: the cells of a spherical shell (radius 0.3 R, about 1.5 cells thick) plus
+/// a few scattered cells, so that many nodes on every level are empty and many are not.
+Voxelization shellScene(int resolution, uint64_t seed);
+
+/// The shell scene's octree (every attribute filtered) with random light (radiance, light
+/// direction) and emission in every cell, so that every attribute the cone sampler reads is
+/// nonzero somewhere on every level.
+Octree litShellOctree(int resolution, bool anisotropic);
+
 /// The cells x ∈ [x0, x1), all y and z, of the R³ grid, with the given plain values.
 std::vector<VoxelCell> slabCells(int resolution, int x0, int x1, float opacity, vec3 albedo,
                                  vec3 normal = vec3(1.0f, 0.0f, 0.0f), vec3 emission = vec3(0.0f));

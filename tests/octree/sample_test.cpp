@@ -20,30 +20,6 @@ Attributes toAttributes(const VoxelSample& s) {
     return Attributes{s.opacity, s.color, s.normal, s.emission, s.radiance, s.lightDir};
 }
 
-// A surface-like set: the cells of a spherical shell (radius 0.3 R, about 1.5 cells thick) plus
-// a few scattered cells, so that many nodes on every level are empty and many are not.
-Voxelization shellScene(int resolution, uint64_t seed) {
-    std::vector<VoxelCell> cells = test::randomCells(resolution, seed, 0.004f);
-    std::vector<uint8_t> taken(size_t(resolution) * resolution * resolution, 0);
-    for (const VoxelCell& c : cells) {
-        const ivec3 p = mortonDecode(c.morton);
-        taken[size_t(p.x) + size_t(resolution) * (size_t(p.y) + size_t(resolution) * size_t(p.z))] = 1;
-    }
-    const vec3 centre(0.45f * float(resolution), 0.5f * float(resolution), 0.55f * float(resolution));
-    const float radius = 0.3f * float(resolution);
-    for (int z = 0; z < resolution; ++z)
-        for (int y = 0; y < resolution; ++y)
-            for (int x = 0; x < resolution; ++x) {
-                const vec3 p = vec3(x, y, z) + 0.5f;
-                if (std::abs(glm::length(p - centre) - radius) > 0.75f) continue;
-                if (taken[size_t(x) + size_t(resolution) * (size_t(y) + size_t(resolution) * size_t(z))])
-                    continue;
-                const vec3 n = glm::normalize(p - centre);
-                cells.push_back(test::makeCell(ivec3(x, y, z), 0.9f, 0.5f + 0.5f * n, n, vec3(0.0f)));
-            }
-    return test::makeVoxelization(resolution, std::move(cells));
-}
-
 // The node of `level` containing p (the region's max face belongs to the last node) has a brick.
 bool hasBrick(const Octree& o, vec3 p, int level) {
     const float size = float(o.grid.resolution >> level);
@@ -67,7 +43,7 @@ Attributes reference(const Octree& o, const test::DensePyramid& dense, vec3 p, i
 TEST(OctreeSample, EqualsQuadrilinearInterpolationOfTheDensePyramid) {
     for (const int resolution : {16, 32}) {
         SCOPED_TRACE("R=" + std::to_string(resolution));
-        const Voxelization v = shellScene(resolution, 31 + uint64_t(resolution));
+        const Voxelization v = test::shellScene(resolution, 31 + uint64_t(resolution));
         const Octree o = test::buildTestOctree(v);
         const test::DensePyramid dense = test::buildDensePyramid(v);
         Rng rng(uint64_t(resolution), 3);
@@ -102,7 +78,7 @@ TEST(OctreeSample, EqualsQuadrilinearInterpolationOfTheDensePyramid) {
 // Exact zeros: every attribute of a point in a node without a brick (at the sampled level), or
 // outside the region [0, R]³, or at a non-finite position.
 TEST(OctreeSample, EmptyNodesAndOutsideTheRegionAreExactlyZero) {
-    const Voxelization v = shellScene(32, 41);
+    const Voxelization v = test::shellScene(32, 41);
     const Octree o = test::buildTestOctree(v);
     Rng rng(5, 9);
     size_t checked = 0;
@@ -130,7 +106,7 @@ TEST(OctreeSample, EmptyNodesAndOutsideTheRegionAreExactlyZero) {
 // Level 2.25 is ¾ of level 2 plus ¼ of level 3, and levels outside [0, leafLevel] clamp.
 // Tolerance 1e-6 relative: one float lerp. The clamps are exact (the same computation).
 TEST(OctreeSample, FractionalLevelsInterpolateTheIntegerLevels) {
-    const Voxelization v = shellScene(32, 51);
+    const Voxelization v = test::shellScene(32, 51);
     const Octree o = test::buildTestOctree(v);
     Rng rng(6, 1);
     size_t nonzero = 0;
@@ -219,24 +195,6 @@ TEST(OctreeSample, DirectionalLookupBlendsTheFacesBySquaredComponents) {
     EXPECT_EQ(a.color, b.color);
 }
 
-// The shell scene with random light (radiance, light direction) and emission in every cell, so
-// that every attribute the cone sampler reads is nonzero somewhere on every level.
-Octree litShellOctree(int resolution, bool anisotropic) {
-    Voxelization v = shellScene(resolution, 77);
-    Rng rng(uint64_t(resolution), 4);
-    std::vector<CellLight> light(v.cells.size());
-    for (size_t i = 0; i < v.cells.size(); ++i) {
-        const float a = v.cells[i].opacity;
-        light[i].radiance = a * vec3(rng.next(), rng.next(), rng.next());
-        light[i].lightDir = a * glm::normalize(vec3(rng.next(), rng.next(), rng.next()) - 0.45f);
-        if (i % 7 == 0) v.cells[i].emission = a * vec3(rng.next(), 0.5f, rng.next());
-    }
-    Octree o = test::buildTestOctree(v, anisotropic);
-    writeLeafRadiance(o, v, light);
-    filterOctree(o);
-    return o;
-}
-
 // A query sequence like the cone tracer's — marches along random rays, at growing fractional
 // levels, with random jumps between them and points outside the region — so that the path the
 // sampler re-uses is sometimes right, sometimes partly and sometimes not at all.
@@ -283,7 +241,7 @@ bool nearlyEqual(const ConeSample& a, const ConeSample& b) {
 TEST(ConeSampler, ScalarPathEqualsSampleOctree) {
     for (const bool anisotropic : {true, false}) {
         SCOPED_TRACE(anisotropic ? "anisotropic" : "isotropic");
-        const Octree o = litShellOctree(32, anisotropic);
+        const Octree o = test::litShellOctree(32, anisotropic);
         ConeSampler sampler(o, SimdPath::kScalar);
         uint64_t fromRoot = 0;
         size_t nonzero = 0;
@@ -314,7 +272,7 @@ TEST(ConeSampler, Avx2PathEqualsTheScalarPathWithinRounding) {
     if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
     for (const bool anisotropic : {true, false}) {
         SCOPED_TRACE(anisotropic ? "anisotropic" : "isotropic");
-        const Octree o = litShellOctree(32, anisotropic);
+        const Octree o = test::litShellOctree(32, anisotropic);
         ConeSampler scalar(o, SimdPath::kScalar), avx2(o, SimdPath::kAvx2);
         size_t differ = 0, n = 0;
         for (const Query& q : coneLikeQueries(o, 5)) {

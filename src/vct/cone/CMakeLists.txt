@@ -1,1 +1,1 @@
-target_sources(vct_lib PRIVATE cone_trace.cpp)
+target_sources(vct_lib PRIVATE cone_batch.cpp cone_trace.cpp)

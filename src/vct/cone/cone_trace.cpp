@@ -1,42 +1,13 @@
 #include "vct/cone/cone_trace.h"
 
 #include <algorithm>
-#include <bit>
 #include <cstdint>
 
+#include "vct/cone/march.h"
 #include "vct/octree/sample.h"
 
 namespace vct {
 namespace {
-// Footprint clearance. A sample of spacing h (the cone diameter picks the level) interpolates
-// lattice values that each filter the cells within one spacing of them, so it takes in geometry up
-// to about 2h away, and the leaf box filter adds a cell: a surface's own voxels (one cell thick)
-// enter a sample whose centre is less than ≈ 1 + 3h above the surface's tangent plane. The ring
-// cones of the diffuse set are tangent to that plane, so at their own level they always see the
-// surface they leave (an open plane lit itself by 8 % (iso) and 34 % (aniso) of its radiance, its
-// AO was 0.78). Samples therefore use the spacing min(d, (height − kSurfaceReach) / kClearance):
-// near the surface a finer level than the cone's diameter, i.e. the cone's cross-section is
-// represented by its part away from the surface. Measured (tests/vct/furnace_test.cpp, R = 32,
-// 64): clearance 2 leaves 2 % (iso) / 10 % (aniso) self-lighting, 3 leaves < 0.5 %; the Cornell
-// box's indirect energy rises from 0.64 to 0.92 of the reference, as the cones stop mistaking
-// their own surface for an occluder. This replaced a lift of the sample centres along the normal,
-// which bent the cones towards it.
-constexpr float kClearance = 3.0f;
-constexpr float kSurfaceReach = 1.0f;  // cells: the surface's own voxels and the leaf box filter
-
-// A pseudo-random fraction of a cell from the origin's bits: the first sample's distance is
-// jittered by up to one cell, so that the finer samples near surfaces, which would alias into
-// bands parallel to nearby walls (visible in --mode ao), give fine noise instead. Deterministic:
-// the same origin always gives the same march (no frame history).
-float startJitter(vec3 origin) {
-    uint32_t h = std::bit_cast<uint32_t>(origin.x) * 0x9E3779B1u;
-    h = (h ^ std::bit_cast<uint32_t>(origin.y)) * 0x85EBCA77u;
-    h = (h ^ std::bit_cast<uint32_t>(origin.z)) * 0xC2B2AE3Du;
-    h ^= h >> 16;
-    h *= 0x7FEB352Du;
-    h ^= h >> 15;
-    return float(h >> 8) * (1.0f / 16777216.0f);
-}
 
 ConeSample average3(const ConeSample& a, const ConeSample& b, const ConeSample& c) {
     constexpr float k = 1.0f / 3.0f;
@@ -72,7 +43,7 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
     const float leaf = float(o.leafLevel);
     float transmittance = 1.0f;
     bool last = false;
-    const float t0 = surface ? startJitter(origin) : 0.0f;
+    const float t0 = surface ? coneStartJitter(origin) : 0.0f;
     ConeSampler sampler(o);
     const vec3* lookDir = options.anisotropic ? &dir : nullptr;
     for (float t = t0; t < maxDistance && transmittance > 0.01f && !last;) {
@@ -81,7 +52,7 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
         float spacing = diameter;
         if (surface) {
             const float height = glm::dot(p - surface->point, surface->normal);
-            spacing = std::clamp((height - kSurfaceReach) / kClearance, 1.0f, diameter);
+            spacing = std::clamp((height - kConeSurfaceReach) / kConeClearance, 1.0f, diameter);
         }
         if (!(p.x >= 0.0f && p.y >= 0.0f && p.z >= 0.0f && p.x <= r && p.y <= r && p.z <= r)) {
             // A wide cone's step can jump over the region's border and the surfaces just inside it

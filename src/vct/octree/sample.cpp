@@ -412,32 +412,39 @@ ConeSample ConeSampler::sampleLevel(vec3 p, int level, const vec3* dir) {
 }
 
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-__attribute__((target("avx2,fma,f16c"))) ConeSample ConeSampler::sampleAvx2(vec3 p, int l0, float t,
-                                                                            const vec3* dir) {
+__attribute__((target("avx2,fma,f16c"))) ConeSample coneSampleFromBricks(const Octree& o, vec3 p, ivec3 cell,
+                                                                         int l0, float t, uint32_t brick0,
+                                                                         uint32_t brick1, const vec3* dir) {
+    if (brick0 == kNull && brick1 == kNull) return ConeSample{};
+    const int log2Resolution = o.leafLevel + 1;
+    FaceBlend blend{};
+    if (dir) blend = faceBlend(*dir);
+    const __m256 zero = _mm256_setzero_ps();
+    ConeSums sums{zero, zero, zero, zero, zero};
+    const uint32_t bricks[2] = {brick0, brick1};
+    for (int k = 0; k < 2; ++k) {
+        if (bricks[k] == kNull) continue;
+        const int at = l0 + k;
+        const int shift = log2Resolution - at;
+        // 2 / the node's size, exact: a power of two.
+        const float scale = std::bit_cast<float>(uint32_t(127 + 1 - shift) << 23);
+        const float share = t > 0.0f ? (k == 0 ? 1.0f - t : t) : 1.0f;
+        addLevel(o, bricks[k], dir && o.anisotropic && at < o.leafLevel,
+                 brickCell(p, vec3((cell >> shift) << shift), scale), share, blend, sums);
+    }
+    return coneSample(sums);
+}
+
+ConeSample ConeSampler::sampleAvx2(vec3 p, int l0, float t, const vec3* dir) {
     const Octree& o = octree_;
     ivec3 cell;
     if (!leafCell(p, cell)) return ConeSample{};
     const bool blended = t > 0.0f;
     // One descent to the finer level: the coarser level's node is on its path.
     const int reached = pathTo(cell, l0 + int(blended));
-    FaceBlend blend{};
-    if (dir) blend = faceBlend(*dir);
-    const __m256 zero = _mm256_setzero_ps();
-    ConeSums sums{zero, zero, zero, zero, zero};
-    bool any = false;
-    for (int at = l0; at <= std::min(reached, l0 + int(blended)); ++at) {
-        const uint32_t brick = o.nodes[path_[at]].brick;
-        if (brick == kNull) continue;
-        const int shift = log2Resolution_ - at;
-        // 2 / the node's size, exact: a power of two.
-        const float scale = std::bit_cast<float>(uint32_t(127 + 1 - shift) << 23);
-        const float share = blended ? (at == l0 ? 1.0f - t : t) : 1.0f;
-        addLevel(o, brick, dir && o.anisotropic && at < o.leafLevel,
-                 brickCell(p, vec3((cell >> shift) << shift), scale), share, blend, sums);
-        any = true;
-    }
-    if (!any) return ConeSample{};
-    return coneSample(sums);
+    const uint32_t brick0 = reached >= l0 ? o.nodes[path_[l0]].brick : kNull;
+    const uint32_t brick1 = blended && reached > l0 ? o.nodes[path_[l0 + 1]].brick : kNull;
+    return coneSampleFromBricks(o, p, cell, l0, t, brick0, brick1, dir);
 }
 #endif
 

@@ -3,12 +3,14 @@
 #include <atomic>
 #include <bit>
 #include <chrono>
+#include <span>
 #include <utility>
 
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "vct/cone/cone_batch.h"
 #include "vct/cone/cone_trace.h"
 #include "vct/core/check.h"
 #include "vct/filter/mipmap.h"
@@ -40,27 +42,80 @@ struct GatherResult {
     uint32_t lookups = 0;
 };
 
-// Cosine-weighted diffuse gather at voxel-space point p with normal n.
-GatherResult gatherDiffuse(const Octree& o, const ConeSet& cones, vec3 p, vec3 n, float tanHalf,
-                           const ConeOptions& co, const LightSampler* sky) {
-    vec3 t, b;
-    makeBasis(n, t, b);
-    GatherResult g;
-    const vec3 origin = p + n * kConeOriginOffset;
-    const ConeSurface surface{p, n};
-    for (size_t k = 0; k < cones.dirs.size(); ++k) {
-        const vec3 d = glm::normalize(cones.dirs[k].x * t + cones.dirs[k].y * b + cones.dirs[k].z * n);
-        const ConeResult r = traceCone(o, origin, d, tanHalf, co, &surface);
-        g.radiance += cones.weights[k] * r.radiance;
-        g.occlusion += cones.weights[k] * r.occlusion;
-        g.lookups += r.samples;
-        if (sky) {
-            const vec3 seen = cones.weights[k] * (1.0f - r.opacity) * sky->environment(d);
-            g.sky += seen;
-            g.emissionAndSky += cones.weights[k] * r.emission + seen;
+// A batch's cone queries and results, kept for the next batch of the same thread.
+struct GatherBuffers {
+    std::vector<ConeQuery> queries;
+    std::vector<ConeResult> results;
+};
+
+// Cosine-weighted diffuse gathers at voxel-space points with unit normals: out[i] for
+// (points[i], normals[i]). The cones of all of them are traced together (cone_batch.h: a SIMD lane
+// per cone), so that a batch of a few hundred cones keeps the lanes full.
+void gatherDiffuse(const Octree& o, const ConeSet& cones, std::span<const vec3> points,
+                   std::span<const vec3> normals, float tanHalf, const ConeOptions& co,
+                   const LightSampler* sky, GatherBuffers& buffers, std::span<GatherResult> out) {
+    VCT_CHECK_EQ(points.size(), normals.size());
+    VCT_CHECK_EQ(points.size(), out.size());
+    const size_t perSample = cones.dirs.size();
+    buffers.queries.resize(points.size() * perSample);
+    buffers.results.resize(points.size() * perSample);
+    for (size_t i = 0; i < points.size(); ++i) {
+        const vec3 n = normals[i];
+        vec3 t, b;
+        makeBasis(n, t, b);
+        for (size_t k = 0; k < perSample; ++k) {
+            ConeQuery& q = buffers.queries[i * perSample + k];
+            q.origin = points[i] + n * kConeOriginOffset;
+            q.dir = glm::normalize(cones.dirs[k].x * t + cones.dirs[k].y * b + cones.dirs[k].z * n);
+            q.surface = ConeSurface{points[i], n};
         }
     }
-    return g;
+    traceCones(o, buffers.queries, tanHalf, co, buffers.results);
+    for (size_t i = 0; i < points.size(); ++i) {
+        GatherResult g;
+        for (size_t k = 0; k < perSample; ++k) {
+            const ConeResult& r = buffers.results[i * perSample + k];
+            g.radiance += cones.weights[k] * r.radiance;
+            g.occlusion += cones.weights[k] * r.occlusion;
+            g.lookups += r.samples;
+            if (sky) {
+                const vec3 d = buffers.queries[i * perSample + k].dir;
+                const vec3 seen = cones.weights[k] * (1.0f - r.opacity) * sky->environment(d);
+                g.sky += seen;
+                g.emissionAndSky += cones.weights[k] * r.emission + seen;
+            }
+        }
+        out[i] = g;
+    }
+}
+
+// A block's surface samples to gather (voxel-space points, unit normals) and where each result goes.
+struct GatherBatch {
+    std::vector<uint32_t> slot;
+    std::vector<vec3> points, normals;
+    std::vector<GatherResult> out;
+    GatherBuffers buffers;
+
+    void clear() {
+        slot.clear();
+        points.clear();
+        normals.clear();
+    }
+    void add(uint32_t where, vec3 p, vec3 n) {
+        slot.push_back(where);
+        points.push_back(p);
+        normals.push_back(n);
+    }
+};
+
+// The 8×8 blocks of an image range (a range of the partitioner can be larger than its grain):
+// a block's cones are one batch, and neighbouring samples' cones share bricks.
+template <typename Range, typename Fn>
+void forEachBlock(const Range& r, Fn&& fn) {
+    constexpr int kBlock = 8;
+    for (int y0 = r.rows().begin(); y0 < r.rows().end(); y0 += kBlock)
+        for (int x0 = r.cols().begin(); x0 < r.cols().end(); x0 += kBlock)
+            fn(x0, std::min(x0 + kBlock, r.cols().end()), y0, std::min(y0 + kBlock, r.rows().end()));
 }
 
 // A voxel-space gather at every cell: the light albedo × gathered light that each cell adds to its
@@ -75,6 +130,9 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
     std::vector<CellLight> added(voxels.cells.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, voxels.cells.size(), 64),
                       [&](const tbb::blocked_range<size_t>& r) {
+                          // Both sides of every cell of the range in one batch of cones.
+                          std::vector<size_t> gathered;
+                          std::vector<vec3> points, normals;
                           for (size_t c = r.begin(); c < r.end(); ++c) {
                               const VoxelCell& cell = voxels.cells[c];
                               if (cell.opacity <= 0.0f || maxComponent(cell.color) <= 0.0f) continue;
@@ -82,17 +140,27 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
                               if (len < 1e-6f) continue;
                               const vec3 n = cell.normal / len;
                               const vec3 p = vec3(mortonDecode(cell.morton)) + 0.5f;
-                              vec3 best(0.0f), bestSide = n;
+                              gathered.push_back(c);
                               for (const vec3 sideNormal : {n, -n}) {
-                                  const GatherResult g = gatherDiffuse(o, cones, p, sideNormal, tanHalf, co,
-                                                                       emitters ? &lights : nullptr);
-                                  const vec3 e = emitters ? g.emissionAndSky : g.radiance;
-                                  if (luminance(e) > luminance(best)) best = e, bestSide = sideNormal;
+                                  points.push_back(p);
+                                  normals.push_back(sideNormal);
+                              }
+                          }
+                          std::vector<GatherResult> sides(points.size());
+                          GatherBuffers buffers;
+                          gatherDiffuse(o, cones, points, normals, tanHalf, co, emitters ? &lights : nullptr,
+                                        buffers, sides);
+                          for (size_t i = 0; i < gathered.size(); ++i) {
+                              vec3 best(0.0f), bestSide = normals[2 * i];
+                              for (size_t side = 2 * i; side < 2 * i + 2; ++side) {
+                                  const vec3 e = emitters ? sides[side].emissionAndSky : sides[side].radiance;
+                                  if (luminance(e) > luminance(best)) best = e, bestSide = normals[side];
                               }
                               // cell.color is opacity × albedo: the result is premultiplied like the
                               // radiance.
-                              added[c].radiance = cell.color * best;
-                              added[c].lightDir = cell.opacity * bestSide;
+                              const VoxelCell& cell = voxels.cells[gathered[i]];
+                              added[gathered[i]].radiance = cell.color * best;
+                              added[gathered[i]].lightDir = cell.opacity * bestSide;
                           }
                       });
     return added;
@@ -387,102 +455,131 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         LowResGather low;
         const int scale = haveOctree ? std::max(1, options.cones.gatherScale) : 1;
         std::atomic<uint64_t> lookups{0}, gathered{0};
-        // A surface sample's diffuse gather; the sky it sees through the cones is its light too.
-        auto gatherAt = [&](vec3 p, vec3 n) {
-            GatherResult gr = gatherDiffuse(octree, cones, p, n, tanHalf, co, coneSky);
-            gr.radiance += gr.sky;
-            return gr;
+        // The diffuse gathers of a block's surface samples, one batch of cones; the sky a sample
+        // sees through the cones is its light too.
+        auto gatherBatch = [&](GatherBatch& batch) {
+            batch.out.resize(batch.points.size());
+            gatherDiffuse(octree, cones, batch.points, batch.normals, tanHalf, co, coneSky, batch.buffers,
+                          batch.out);
+            for (GatherResult& gr : batch.out) gr.radiance += gr.sky;
         };
         if (scale > 1) {
             low.resize(g.width, g.height, scale);
-            // In 8×8 tiles, as the full-resolution gather: neighbouring samples' cones share bricks.
-            tbb::parallel_for(tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8),
-                              [&](const auto& r) {
-                                  uint64_t localLookups = 0, localGathered = 0;
-                                  for (int Y = r.rows().begin(); Y < r.rows().end(); ++Y)
-                                      for (int X = r.cols().begin(); X < r.cols().end(); ++X) {
-                                          const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
-                                          const GSample& gs = g.at(px.x, px.y, 0);
-                                          if (!gs.hit) continue;
-                                          const size_t i = size_t(Y) * size_t(low.width) + size_t(X);
-                                          const vec3 p = state.grid.voxelFromWorld(gs.surface.position);
-                                          const GatherResult gr = gatherAt(p, gs.surface.n);
-                                          low.value[i] = gr.radiance;
-                                          low.extra[i] = gr.occlusion;
-                                          low.position[i] = p;
-                                          low.normal[i] = gs.surface.n;
-                                          low.valid[i] = 1;
-                                          localLookups += gr.lookups;
-                                          ++localGathered;
-                                      }
-                                  lookups += localLookups;
-                                  gathered += localGathered;
-                              });
+            // In 8×8 blocks, as the full-resolution gather: neighbouring samples' cones share bricks.
+            tbb::parallel_for(
+                    tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8), [&](const auto& r) {
+                        uint64_t localLookups = 0, localGathered = 0;
+                        GatherBatch batch;
+                        forEachBlock(r, [&](int x0, int x1, int y0, int y1) {
+                            batch.clear();
+                            for (int Y = y0; Y < y1; ++Y)
+                                for (int X = x0; X < x1; ++X) {
+                                    const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
+                                    const GSample& gs = g.at(px.x, px.y, 0);
+                                    if (!gs.hit) continue;
+                                    const uint32_t i = uint32_t(Y) * uint32_t(low.width) + uint32_t(X);
+                                    const vec3 p = state.grid.voxelFromWorld(gs.surface.position);
+                                    batch.add(i, p, gs.surface.n);
+                                    low.position[i] = p;
+                                    low.normal[i] = gs.surface.n;
+                                    low.valid[i] = 1;
+                                }
+                            gatherBatch(batch);
+                            for (size_t k = 0; k < batch.out.size(); ++k) {
+                                low.value[batch.slot[k]] = batch.out[k].radiance;
+                                low.extra[batch.slot[k]] = batch.out[k].occlusion;
+                                localLookups += batch.out[k].lookups;
+                            }
+                            localGathered += batch.out.size();
+                        });
+                        lookups += localLookups;
+                        gathered += localGathered;
+                    });
         }
         std::atomic<int64_t> glossyNs{0};
         tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 8, 0, g.width, 8), [&](const auto& r) {
             int64_t localGlossy = 0;
             uint64_t localLookups = 0, localGathered = 0;
-            for (int y = r.rows().begin(); y < r.rows().end(); ++y)
-                for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
-                    vec3 sum(0.0f);
-                    for (int s = 0; s < g.samplesPerPixel; ++s) {
-                        const GSample& gs = g.at(x, y, s);
-                        if (!gs.hit) {
-                            if (options.aoOnly) sum += vec3(1.0f);
-                            continue;
-                        }
-                        const SurfacePoint& sp = gs.surface;
-                        const vec3 p = state.grid.voxelFromWorld(sp.position);
-                        const bool diffuse =
-                                haveOctree && (options.aoOnly || maxComponent(sp.albedo) > 0.0f ||
-                                               options.cones.aoStrength > 0.0f);
-                        GatherResult gr;
-                        if (diffuse && scale > 1) {
-                            const Upsampled up = upsampleGather(low, x, y, p, sp.n);
-                            if (up.ok) {
-                                gr.radiance = up.value;
-                                gr.occlusion = up.extra;
-                            } else {
-                                gr = gatherAt(p, sp.n);
-                                ++localGathered;
+            GatherBatch batch;
+            std::vector<GatherResult> diffuseLight;  // per sample of the block
+            const int spp = g.samplesPerPixel;
+            forEachBlock(r, [&](int x0, int x1, int y0, int y1) {
+                const int blockWidth = x1 - x0;
+                auto slot = [&](int x, int y, int s) {
+                    return uint32_t(((y - y0) * blockWidth + (x - x0)) * spp + s);
+                };
+                // The block's diffuse light first: upsampled, or gathered in one batch.
+                diffuseLight.assign(size_t(blockWidth * (y1 - y0) * spp), GatherResult{});
+                batch.clear();
+                for (int y = y0; y < y1; ++y)
+                    for (int x = x0; x < x1; ++x)
+                        for (int s = 0; s < spp; ++s) {
+                            const GSample& gs = g.at(x, y, s);
+                            if (!gs.hit) continue;
+                            const SurfacePoint& sp = gs.surface;
+                            const bool diffuse =
+                                    haveOctree && (options.aoOnly || maxComponent(sp.albedo) > 0.0f ||
+                                                   options.cones.aoStrength > 0.0f);
+                            if (!diffuse) continue;
+                            const vec3 p = state.grid.voxelFromWorld(sp.position);
+                            if (scale > 1) {
+                                const Upsampled up = upsampleGather(low, x, y, p, sp.n);
+                                if (up.ok) {
+                                    diffuseLight[slot(x, y, s)].radiance = up.value;
+                                    diffuseLight[slot(x, y, s)].occlusion = up.extra;
+                                    continue;
+                                }
                             }
-                        } else if (diffuse) {
-                            gr = gatherAt(p, sp.n);
-                            ++localGathered;
+                            batch.add(slot(x, y, s), p, sp.n);
                         }
-                        localLookups += gr.lookups;
-                        const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
-                        if (options.aoOnly) {
-                            sum += vec3(ao);
-                            continue;
+                gatherBatch(batch);
+                for (size_t k = 0; k < batch.out.size(); ++k) diffuseLight[batch.slot[k]] = batch.out[k];
+                localGathered += batch.out.size();
+                for (int y = y0; y < y1; ++y)
+                    for (int x = x0; x < x1; ++x) {
+                        vec3 sum(0.0f);
+                        for (int s = 0; s < spp; ++s) {
+                            const GSample& gs = g.at(x, y, s);
+                            if (!gs.hit) {
+                                if (options.aoOnly) sum += vec3(1.0f);
+                                continue;
+                            }
+                            const SurfacePoint& sp = gs.surface;
+                            const vec3 p = state.grid.voxelFromWorld(sp.position);
+                            const GatherResult& gr = diffuseLight[slot(x, y, s)];
+                            localLookups += gr.lookups;
+                            const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
+                            if (options.aoOnly) {
+                                sum += vec3(ao);
+                                continue;
+                            }
+                            vec3 indirect =
+                                    sp.albedo * gr.radiance * (1.0f + options.cones.aoStrength * (ao - 1.0f));
+                            if (haveOctree && maxComponent(sp.specular) > 0.0f) {
+                                const auto gt = Clock::now();
+                                const vec3 wo = -gs.viewDir;
+                                const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
+                                const ConeSurface surface{p, sp.n};
+                                const ConeResult cr =
+                                        traceCone(octree, p + sp.n * kConeOriginOffset, refl,
+                                                  glossyConeTanHalf(sp.exponent), glossyOptions, &surface);
+                                // Normalized Phong: ∫ f cos dω over the lobe ≈ cos θ_r·(n+2)/(n+1).
+                                const vec3 seen = coneSky ? cr.radiance + (1.0f - cr.opacity) *
+                                                                                  coneSky->environment(refl)
+                                                          : cr.radiance;
+                                indirect += sp.specular * seen *
+                                            (std::max(0.0f, glm::dot(sp.n, refl)) * (sp.exponent + 2.0f) /
+                                             (sp.exponent + 1.0f));
+                                localLookups += cr.samples;
+                                localGlossy += std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                       Clock::now() - gt)
+                                                       .count();
+                            }
+                            sum += indirect;
                         }
-                        vec3 indirect =
-                                sp.albedo * gr.radiance * (1.0f + options.cones.aoStrength * (ao - 1.0f));
-                        if (haveOctree && maxComponent(sp.specular) > 0.0f) {
-                            const auto gt = Clock::now();
-                            const vec3 wo = -gs.viewDir;
-                            const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
-                            const ConeSurface surface{p, sp.n};
-                            const ConeResult cr =
-                                    traceCone(octree, p + sp.n * kConeOriginOffset, refl,
-                                              glossyConeTanHalf(sp.exponent), glossyOptions, &surface);
-                            // Normalized Phong: ∫ f cos dω over the lobe ≈ cos θ_r·(n+2)/(n+1).
-                            const vec3 seen =
-                                    coneSky ? cr.radiance + (1.0f - cr.opacity) * coneSky->environment(refl)
-                                            : cr.radiance;
-                            indirect += sp.specular * seen *
-                                        (std::max(0.0f, glm::dot(sp.n, refl)) * (sp.exponent + 2.0f) /
-                                         (sp.exponent + 1.0f));
-                            localLookups += cr.samples;
-                            localGlossy +=
-                                    std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - gt)
-                                            .count();
-                        }
-                        sum += indirect;
+                        image.at(x, y) += sum / float(spp);
                     }
-                    image.at(x, y) += sum / float(g.samplesPerPixel);
-                }
+            });
             glossyNs += localGlossy;
             lookups += localLookups;
             gathered += localGathered;

@@ -1,0 +1,122 @@
+// traceCones (cone/cone_batch.h): eight cones per SIMD lane set give what traceCone gives for each,
+// in the queries' order, for batches of any size.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "octree/reference.h"
+#include "vct/cone/cone_batch.h"
+#include "vct/core/rng.h"
+
+namespace vct {
+namespace {
+
+// Cones leaving random surface points of the region: unit normals, directions in the normal's
+// hemisphere, origins two cells off the surface as the gather's. Some points lie near the
+// region's border (the cones' last sample is clamped onto it) and some outside it (the cone ends
+// before its first sample).
+std::vector<ConeQuery> randomQueries(const Octree& o, size_t count, uint64_t seed) {
+    Rng rng(seed, 2);
+    const float r = float(o.grid.resolution);
+    std::vector<ConeQuery> q(count);
+    for (size_t i = 0; i < count; ++i) {
+        vec3 p = vec3(rng.next(), rng.next(), rng.next()) * r;
+        if (i % 10 == 0) p.x = r * (i % 20 == 0 ? 1.02f : 0.98f);
+        const vec3 n = glm::normalize(vec3(rng.next(), rng.next(), rng.next()) - 0.5f);
+        vec3 d = glm::normalize(vec3(rng.next(), rng.next(), rng.next()) - 0.5f);
+        if (glm::dot(d, n) < 0.0f) d = -d;
+        q[i] = ConeQuery{p + 2.0f * n, d, ConeSurface{p, n}};
+    }
+    return q;
+}
+
+float relativeDifference(float a, float b) {
+    return std::abs(a - b) / std::max(1.0f, std::abs(b));
+}
+
+float largestDifference(const ConeResult& a, const ConeResult& b) {
+    float d =
+            std::max(relativeDifference(a.opacity, b.opacity), relativeDifference(a.occlusion, b.occlusion));
+    for (int c = 0; c < 3; ++c)
+        d = std::max({d, relativeDifference(a.radiance[c], b.radiance[c]),
+                      relativeDifference(a.emission[c], b.emission[c])});
+    return d;
+}
+
+// The AVX2 lanes against traceCone, cone by cone, for the diffuse aperture (60°) and a narrow one,
+// the square-root and the power opacity corrections (step factors ½ and 0.7), a maximum distance
+// that ends cones early, both filterings, and batches of 1, 7 and 1003 cones (lanes left empty,
+// lanes refilled). Tolerance 1e-5 relative to max(1, |value|) for all but 1 % of the cones: the
+// lanes' log2 and power are polynomials a few ulps from log2f and powf, and a march adds ~10–40
+// lookups (measured: at most 3.6e-7); the 1 % are cones where a rounding difference could move
+// the transmittance across the march's 0.01 cut-off, one sample more or less, whose difference is
+// then at most that sample's share (< 0.01 of the cone's value, the second bound; none measured).
+TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
+    if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+    for (const bool anisotropic : {true, false}) {
+        const Octree o = test::litShellOctree(32, anisotropic);
+        for (const float tanHalf : {std::tan(0.5236f), 0.1f}) {
+            for (const float stepFactor : {0.5f, 0.7f}) {
+                for (const float maxDistance : {0.0f, 12.0f}) {
+                    SCOPED_TRACE(testing::Message() << (anisotropic ? "aniso" : "iso") << " tan " << tanHalf
+                                                    << " step " << stepFactor << " max " << maxDistance);
+                    ConeOptions co;
+                    co.anisotropic = anisotropic;
+                    co.stepFactor = stepFactor;
+                    co.maxDistance = maxDistance;
+                    co.aoFalloff = 0.05f;
+                    for (const size_t count : {size_t(1), size_t(7), size_t(1003)}) {
+                        const std::vector<ConeQuery> q = randomQueries(o, count, count + 5);
+                        std::vector<ConeResult> lanes(count);
+                        traceCones(o, q, tanHalf, co, lanes, SimdPath::kAvx2);
+                        size_t off = 0, lit = 0;
+                        float largest = 0.0f;
+                        for (size_t i = 0; i < count; ++i) {
+                            const ConeResult want =
+                                    traceCone(o, q[i].origin, q[i].dir, tanHalf, co, &q[i].surface);
+                            const float d = largestDifference(lanes[i], want);
+                            ASSERT_LE(d, 0.01f) << "cone " << i;
+                            ASSERT_LE(std::abs(int(lanes[i].samples) - int(want.samples)), 1) << "cone " << i;
+                            off += d > 1e-5f;
+                            lit += want.radiance.x > 0.0f;
+                            largest = std::max(largest, lanes[i].samples == want.samples ? d : 0.0f);
+                        }
+                        if (count > 100) {
+                            EXPECT_GT(lit, count / 4) << "too few cones see light to compare";
+                            std::printf(
+                                    "[measured] %s tan %.3f step %.1f max %.0f: largest difference %.3g, "
+                                    "%zu of %zu cones beyond 1e-5\n",
+                                    anisotropic ? "aniso" : "iso", tanHalf, stepFactor, maxDistance, largest,
+                                    off, count);
+                        }
+                        EXPECT_LE(off, count / 100);
+                    }
+                }
+            }
+        }
+    }
+}
+
+// An empty batch does nothing; the scalar path is traceCone itself, bit for bit.
+TEST(ConeBatch, ScalarPathIsTraceCone) {
+    const Octree o = test::litShellOctree(16, true);
+    ConeOptions co;
+    co.anisotropic = true;
+    traceCones(o, {}, 0.5f, co, {}, SimdPath::kScalar);
+    traceCones(o, {}, 0.5f, co, {}, detectedSimdPath());
+    const std::vector<ConeQuery> q = randomQueries(o, 50, 3);
+    std::vector<ConeResult> got(q.size());
+    traceCones(o, q, 0.5f, co, got, SimdPath::kScalar);
+    for (size_t i = 0; i < q.size(); ++i) {
+        const ConeResult want = traceCone(o, q[i].origin, q[i].dir, 0.5f, co, &q[i].surface);
+        EXPECT_EQ(got[i].radiance, want.radiance);
+        EXPECT_EQ(got[i].opacity, want.opacity);
+        EXPECT_EQ(got[i].samples, want.samples);
+    }
+}
+
+}  // namespace
+}  // namespace vct
