@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <utility>
 #include <vector>
 
 #include "octree/reference.h"
@@ -56,13 +57,17 @@ float largestDifference(const ConeResult& a, const ConeResult& b) {
 // then at most that sample's share (< 0.01 of the cone's value, the second bound; none measured).
 TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
     if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
-    for (const bool anisotropic : {true, false}) {
-        const Octree o = test::litShellOctree(32, anisotropic);
+    // R = 32: the top levels' table holds every level; R = 128: the descent goes on below it.
+    for (const auto& [resolution, anisotropic] :
+         {std::pair{32, true}, std::pair{32, false}, std::pair{128, true}}) {
+        const Octree o = test::litShellOctree(resolution, anisotropic);
+        const TopNodes top = topNodes(o);
         for (const float tanHalf : {std::tan(0.5236f), 0.1f}) {
             for (const float stepFactor : {0.5f, 0.7f}) {
                 for (const float maxDistance : {0.0f, 12.0f}) {
-                    SCOPED_TRACE(testing::Message() << (anisotropic ? "aniso" : "iso") << " tan " << tanHalf
-                                                    << " step " << stepFactor << " max " << maxDistance);
+                    SCOPED_TRACE(testing::Message()
+                                 << "R " << resolution << (anisotropic ? " aniso" : " iso") << " tan "
+                                 << tanHalf << " step " << stepFactor << " max " << maxDistance);
                     ConeOptions co;
                     co.anisotropic = anisotropic;
                     co.stepFactor = stepFactor;
@@ -71,7 +76,7 @@ TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
                     for (const size_t count : {size_t(1), size_t(7), size_t(1003)}) {
                         const std::vector<ConeQuery> q = randomQueries(o, count, count + 5);
                         std::vector<ConeResult> lanes(count);
-                        traceCones(o, q, tanHalf, co, lanes, SimdPath::kAvx2);
+                        traceCones(o, top, q, tanHalf, co, lanes, SimdPath::kAvx2);
                         size_t off = 0, lit = 0;
                         float largest = 0.0f;
                         for (size_t i = 0; i < count; ++i) {
@@ -87,10 +92,11 @@ TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
                         if (count > 100) {
                             EXPECT_GT(lit, count / 4) << "too few cones see light to compare";
                             std::printf(
-                                    "[measured] %s tan %.3f step %.1f max %.0f: largest difference %.3g, "
+                                    "[measured] R %d %s tan %.3f step %.1f max %.0f: largest difference "
+                                    "%.3g, "
                                     "%zu of %zu cones beyond 1e-5\n",
-                                    anisotropic ? "aniso" : "iso", tanHalf, stepFactor, maxDistance, largest,
-                                    off, count);
+                                    resolution, anisotropic ? "aniso" : "iso", tanHalf, stepFactor,
+                                    maxDistance, largest, off, count);
                         }
                         EXPECT_LE(off, count / 100);
                     }
@@ -100,16 +106,48 @@ TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
     }
 }
 
+// topNodes: each entry is the node a descent from the root finds for that cell of its level's grid
+// (kNull where the descent meets empty space first).
+TEST(ConeBatch, TopNodesAreTheDescentsNodes) {
+    const Octree o = test::litShellOctree(64, true);
+    const TopNodes top = topNodes(o);
+    ASSERT_EQ(top.depth, std::min(TopNodes::kMaxDepth, o.leafLevel));
+    size_t start = 0, present = 0;
+    for (int k = 0; k <= top.depth; ++k) {
+        const int side = 1 << k;
+        for (int z = 0; z < side; ++z)
+            for (int y = 0; y < side; ++y)
+                for (int x = 0; x < side; ++x) {
+                    uint32_t n = 0;
+                    for (int l = 0; l < k && n != svo::kNull; ++l) {
+                        const int bit = k - 1 - l;
+                        n = o.nodes[n].children == svo::kNull
+                                    ? svo::kNull
+                                    : o.nodes[n].children +
+                                              svo::childIndex((x >> bit) & 1, (y >> bit) & 1, (z >> bit) & 1);
+                    }
+                    ASSERT_EQ(top.nodes[start + size_t(x + side * (y + side * z))], n)
+                            << k << ": " << x << " " << y << " " << z;
+                    present += n != svo::kNull;
+                }
+        start += size_t(side) * size_t(side) * size_t(side);
+    }
+    EXPECT_EQ(start, top.nodes.size());
+    EXPECT_GT(present, 1000u);
+    EXPECT_LT(present, top.nodes.size());  // some empty space on some level
+}
+
 // An empty batch does nothing; the scalar path is traceCone itself, bit for bit.
 TEST(ConeBatch, ScalarPathIsTraceCone) {
     const Octree o = test::litShellOctree(16, true);
     ConeOptions co;
     co.anisotropic = true;
-    traceCones(o, {}, 0.5f, co, {}, SimdPath::kScalar);
-    traceCones(o, {}, 0.5f, co, {}, detectedSimdPath());
+    const TopNodes top = topNodes(o);
+    traceCones(o, top, {}, 0.5f, co, {}, SimdPath::kScalar);
+    traceCones(o, top, {}, 0.5f, co, {}, detectedSimdPath());
     const std::vector<ConeQuery> q = randomQueries(o, 50, 3);
     std::vector<ConeResult> got(q.size());
-    traceCones(o, q, 0.5f, co, got, SimdPath::kScalar);
+    traceCones(o, top, q, 0.5f, co, got, SimdPath::kScalar);
     for (size_t i = 0; i < q.size(); ++i) {
         const ConeResult want = traceCone(o, q[i].origin, q[i].dir, 0.5f, co, &q[i].surface);
         EXPECT_EQ(got[i].radiance, want.radiance);

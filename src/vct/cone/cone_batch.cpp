@@ -181,199 +181,279 @@ VCT_AVX2 inline void addMasked(float* acc, __m256 value, __m256 mask) {
 }
 
 // The bricks of the nodes containing each sampling lane's leaf-grid cell on its levels l0 and
-// l1 (l1 = l0 + 1 where the lookup blends two levels, else l0), kNull where there is none: a
-// descent from the root for the eight lanes at once, one gather per level. (ConeSampler instead
-// re-uses each cone's last path; lanes taking turns in one scalar sampler scramble its branches'
-// history, which made the lookups a quarter slower than the march's arithmetic saved.)
-VCT_AVX2 inline void descendLanes(const Octree& o, __m256i cx, __m256i cy, __m256i cz, __m256i l0, __m256i l1,
-                                  __m256i blended, __m256i sampling, int deepest, __m256i& brick0,
+// l1 (l1 = l0 + 1 where the lookup blends two levels, else l0), kNull where there is none, for the
+// eight lanes at once: each lane starts at depth min(l0, top.depth) with one gather from the top
+// levels' table, then descends with one gather per level (at most leafLevel − top.depth + 1).
+// The gathers are a chain of dependent loads: the table cut it from up to 10 to up to 5.
+// (ConeSampler instead re-uses each cone's last path; lanes taking turns in one scalar sampler
+// scramble its branches' history, which made the lookups a quarter slower than the march's
+// arithmetic saved.)
+VCT_AVX2 inline void descendLanes(const Octree& o, const TopNodes& top, __m256i cx, __m256i cy, __m256i cz,
+                                  __m256i l0, __m256i l1, __m256i blended, __m256i sampling, __m256i& brick0,
                                   __m256i& brick1) {
     const int* nodes = reinterpret_cast<const int*>(o.nodes.data());  // svo::Node: children, brick
     const __m256i none = _mm256_set1_epi32(-1), one = _mm256_set1_epi32(1);
-    const int log2Resolution = o.leafLevel + 1;
-    __m256i n = _mm256_setzero_si256(), alive = sampling;
-    brick0 = brick1 = none;
-    for (int d = 0;; ++d) {
-        const __m256i depth = _mm256_set1_epi32(d);
-        const __m256i at0 = _mm256_and_si256(alive, _mm256_cmpeq_epi32(l0, depth));
-        const __m256i at1 = _mm256_and_si256(_mm256_and_si256(alive, blended), _mm256_cmpeq_epi32(l1, depth));
-        const __m256i at = _mm256_or_si256(at0, at1);
-        if (!_mm256_testz_si256(at, at)) {
-            const __m256i brick =
-                    _mm256_mask_i32gather_epi32(none, nodes + 1, _mm256_slli_epi32(n, 1), at, 4);
-            brick0 = _mm256_blendv_epi8(brick0, brick, at0);
-            brick1 = _mm256_blendv_epi8(brick1, brick, at1);
+    const __m256i log2Resolution = _mm256_set1_epi32(o.leafLevel + 1);
+    __m256i depth = _mm256_min_epi32(l0, _mm256_set1_epi32(top.depth));
+    {
+        const __m256i shift = _mm256_sub_epi32(log2Resolution, depth);
+        const __m256i x = _mm256_srlv_epi32(cx, shift), y = _mm256_srlv_epi32(cy, shift),
+                      z = _mm256_srlv_epi32(cz, shift);
+        const __m256i levelStart = _mm256_permutevar8x32_epi32(
+                _mm256_setr_epi32(0, 1, 9, 73, 585, 4681, 37449, 299593), depth);  // (8^k − 1) / 7
+        const __m256i index =
+                _mm256_add_epi32(_mm256_add_epi32(levelStart, x),
+                                 _mm256_add_epi32(_mm256_sllv_epi32(y, depth),
+                                                  _mm256_sllv_epi32(z, _mm256_add_epi32(depth, depth))));
+        brick0 = brick1 = none;
+        const __m256i n0 = _mm256_mask_i32gather_epi32(none, reinterpret_cast<const int*>(top.nodes.data()),
+                                                       index, sampling, 4);
+        // n is each lane's node at `depth`.
+        __m256i n = n0, alive = _mm256_andnot_si256(_mm256_cmpeq_epi32(n0, none), sampling);
+        for (;;) {
+            const __m256i at0 = _mm256_and_si256(alive, _mm256_cmpeq_epi32(l0, depth));
+            const __m256i at1 =
+                    _mm256_and_si256(_mm256_and_si256(alive, blended), _mm256_cmpeq_epi32(l1, depth));
+            const __m256i at = _mm256_or_si256(at0, at1);
+            if (!_mm256_testz_si256(at, at)) {
+                const __m256i brick =
+                        _mm256_mask_i32gather_epi32(none, nodes + 1, _mm256_slli_epi32(n, 1), at, 4);
+                brick0 = _mm256_blendv_epi8(brick0, brick, at0);
+                brick1 = _mm256_blendv_epi8(brick1, brick, at1);
+            }
+            alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(l1, depth));
+            if (_mm256_testz_si256(alive, alive)) return;
+            const __m256i children =
+                    _mm256_mask_i32gather_epi32(none, nodes, _mm256_slli_epi32(n, 1), alive, 4);
+            alive = _mm256_andnot_si256(_mm256_cmpeq_epi32(children, none), alive);
+            const __m256i bit = _mm256_sub_epi32(_mm256_sub_epi32(log2Resolution, one), depth);
+            const __m256i bx = _mm256_and_si256(_mm256_srlv_epi32(cx, bit), one);
+            const __m256i by = _mm256_and_si256(_mm256_srlv_epi32(cy, bit), one);
+            const __m256i bz = _mm256_and_si256(_mm256_srlv_epi32(cz, bit), one);
+            const __m256i child =
+                    _mm256_or_si256(bx, _mm256_or_si256(_mm256_slli_epi32(by, 1), _mm256_slli_epi32(bz, 2)));
+            n = _mm256_blendv_epi8(n, _mm256_add_epi32(children, child), alive);
+            depth = _mm256_add_epi32(depth, one);
         }
-        if (d == deepest) return;
-        alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(l1, depth));
-        if (_mm256_testz_si256(alive, alive)) return;
-        const __m256i children = _mm256_mask_i32gather_epi32(none, nodes, _mm256_slli_epi32(n, 1), alive, 4);
-        alive = _mm256_andnot_si256(_mm256_cmpeq_epi32(children, none), alive);
-        const int bit = log2Resolution - 1 - d;
-        const __m256i bx = _mm256_and_si256(_mm256_srli_epi32(cx, bit), one);
-        const __m256i by = _mm256_and_si256(_mm256_srli_epi32(cy, bit), one);
-        const __m256i bz = _mm256_and_si256(_mm256_srli_epi32(cz, bit), one);
-        const __m256i child =
-                _mm256_or_si256(bx, _mm256_or_si256(_mm256_slli_epi32(by, 1), _mm256_slli_epi32(bz, 2)));
-        n = _mm256_blendv_epi8(n, _mm256_add_epi32(children, child), alive);
     }
 }
 
-VCT_AVX2 void traceConesAvx2(const Octree& o, std::span<const ConeQuery> queries, float tanHalfAngle,
-                             const ConeOptions& options, std::span<ConeResult> results) {
-    const float r = float(o.grid.resolution);
-    const float maxDistance = options.maxDistance > 0.0f ? options.maxDistance : r * std::sqrt(3.0f);
+// A march step's first half (positions, levels, the descent) leaves in Step what its second half
+// (the brick sums, the compositing, the lanes' ends) needs.
+struct alignas(32) Step {
+    float spacing[kLanes], step[kLanes], share[kLanes];
+    int32_t sampling[kLanes], last[kLanes];  // masks
+    int32_t level0[kLanes], brick0[kLanes], brick1[kLanes];
+    int32_t cellX[kLanes], cellY[kLanes], cellZ[kLanes];
+};
+
+// Eight lanes. Two groups take turns: one group's descent (a chain of dependent gathers) runs while
+// the other's brick sums do, so that each hides the other's latency.
+struct LaneGroup {
     LaneState s{};
     LaneSamples ls{};
-    size_t next = 0;
-    for (int lane = 0; lane < kLanes; ++lane) startLane(s, lane, queries, next, maxDistance, results);
+    Step step{};
+};
 
+struct Batch {
+    const Octree& o;
+    const TopNodes& top;
+    std::span<const ConeQuery> queries;
+    std::span<ConeResult> results;
+    float tanHalfAngle;
+    const ConeOptions& options;
+    float maxDistance;
+    size_t next = 0;  // the first query no lane has taken
+};
+
+// The first half of a step of every lane of the group with a cone; false: the group has none.
+VCT_AVX2 bool marchAndDescend(const Batch& b, LaneGroup& g) {
+    const Octree& o = b.o;
+    LaneState& s = g.s;
+    LaneSamples& ls = g.ls;
+    Step& st = g.step;
+    const __m256 active = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+            _mm256_load_si256(reinterpret_cast<const __m256i*>(s.query)), _mm256_set1_epi32(-1)));
+    if (_mm256_testz_ps(active, active)) return false;
     const __m256 zero = _mm256_setzero_ps(), one = splat(1.0f);
     const __m256 allOnes = _mm256_castsi256_ps(_mm256_set1_epi32(-1));
-    const __m256 region = splat(r), leaf = splat(float(o.leafLevel));
-    for (;;) {
-        const __m256 active = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
-                _mm256_load_si256(reinterpret_cast<const __m256i*>(s.query)), _mm256_set1_epi32(-1)));
-        if (_mm256_testz_ps(active, active)) break;
-        const __m256 t = _mm256_load_ps(s.t);
-        const __m256 dx = _mm256_load_ps(s.dx), dy = _mm256_load_ps(s.dy), dz = _mm256_load_ps(s.dz);
-        const __m256 diameter = _mm256_max_ps(one, _mm256_mul_ps(_mm256_add_ps(t, t), splat(tanHalfAngle)));
-        __m256 px = _mm256_fmadd_ps(t, dx, _mm256_load_ps(s.ox));
-        __m256 py = _mm256_fmadd_ps(t, dy, _mm256_load_ps(s.oy));
-        __m256 pz = _mm256_fmadd_ps(t, dz, _mm256_load_ps(s.oz));
-        const __m256 height = _mm256_fmadd_ps(
-                _mm256_sub_ps(pz, _mm256_load_ps(s.sz)), _mm256_load_ps(s.nz),
-                _mm256_fmadd_ps(
-                        _mm256_sub_ps(py, _mm256_load_ps(s.sy)), _mm256_load_ps(s.ny),
-                        _mm256_mul_ps(_mm256_sub_ps(px, _mm256_load_ps(s.sx)), _mm256_load_ps(s.nx))));
-        const __m256 spacing = _mm256_min_ps(
-                _mm256_max_ps(
-                        _mm256_div_ps(_mm256_sub_ps(height, splat(kConeSurfaceReach)), splat(kConeClearance)),
-                        one),
-                diameter);
-        // Inside the region (the ordered compares are false for NaN).
-        __m256 inside = _mm256_and_ps(
-                _mm256_and_ps(_mm256_cmp_ps(px, zero, _CMP_GE_OQ), _mm256_cmp_ps(py, zero, _CMP_GE_OQ)),
-                _mm256_cmp_ps(pz, zero, _CMP_GE_OQ));
-        inside = _mm256_and_ps(inside, _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(px, region, _CMP_LE_OQ),
-                                                                   _mm256_cmp_ps(py, region, _CMP_LE_OQ)),
-                                                     _mm256_cmp_ps(pz, region, _CMP_LE_OQ)));
-        const __m256 outside = _mm256_andnot_ps(inside, active);
-        // As traceCone: a first sample outside, or a non-finite one, ends the cone; a later one is
-        // clamped onto the border and is the cone's last.
-        const __m256 sum = _mm256_add_ps(_mm256_add_ps(px, py), pz);
-        const __m256 finite = _mm256_cmp_ps(_mm256_andnot_ps(splat(-0.0f), sum), splat(INFINITY), _CMP_LT_OQ);
-        const __m256 notFinite = _mm256_xor_ps(finite, allOnes);
-        const __m256 endsMask = _mm256_and_ps(
-                outside, _mm256_or_ps(_mm256_cmp_ps(t, _mm256_load_ps(s.t0), _CMP_EQ_OQ), notFinite));
-        const __m256 clamped = _mm256_andnot_ps(endsMask, outside);
-        px = _mm256_blendv_ps(px, _mm256_min_ps(_mm256_max_ps(px, zero), region), clamped);
-        py = _mm256_blendv_ps(py, _mm256_min_ps(_mm256_max_ps(py, zero), region), clamped);
-        pz = _mm256_blendv_ps(pz, _mm256_min_ps(_mm256_max_ps(pz, zero), region), clamped);
-        const __m256 last = _mm256_or_ps(_mm256_load_ps(reinterpret_cast<const float*>(s.last)), clamped);
-        const __m256 sampling = _mm256_andnot_ps(endsMask, active);
-        const __m256 level = _mm256_max_ps(zero, _mm256_sub_ps(leaf, log2Ps(spacing)));
-        const __m256 step = _mm256_mul_ps(splat(options.stepFactor), diameter);
-        // The lookups: levelPair (sample.cpp) and the descent for all lanes, then the brick sums
-        // of the lanes that found a brick.
-        const __m256 clampedLevel = _mm256_min_ps(_mm256_max_ps(level, zero), leaf);  // max: NaN → 0
-        const __m256 floorLevel = _mm256_floor_ps(clampedLevel);
-        const __m256 blendedMask = _mm256_and_ps(_mm256_cmp_ps(clampedLevel, floorLevel, _CMP_GT_OQ),
-                                                 _mm256_cmp_ps(floorLevel, leaf, _CMP_LT_OQ));
-        const __m256 share = _mm256_and_ps(_mm256_sub_ps(clampedLevel, floorLevel), blendedMask);
-        const __m256i l0 = _mm256_cvtps_epi32(floorLevel);
-        const __m256i blended = _mm256_castps_si256(blendedMask);
-        const __m256i l1 = _mm256_sub_epi32(l0, blended);  // blended = −1
-        const __m256i resolutionLess1 = _mm256_set1_epi32(o.grid.resolution - 1);
-        const __m256i cx = _mm256_min_epi32(_mm256_cvttps_epi32(px), resolutionLess1);
-        const __m256i cy = _mm256_min_epi32(_mm256_cvttps_epi32(py), resolutionLess1);
-        const __m256i cz = _mm256_min_epi32(_mm256_cvttps_epi32(pz), resolutionLess1);
-        alignas(32) int32_t levels0[kLanes], levels1[kLanes], bricks0[kLanes], bricks1[kLanes];
-        alignas(32) int32_t cellX[kLanes], cellY[kLanes], cellZ[kLanes];
-        alignas(32) float shares[kLanes];
-        _mm256_store_si256(reinterpret_cast<__m256i*>(levels1),
-                           _mm256_and_si256(l1, _mm256_castps_si256(sampling)));
-        const int samplingLanes = _mm256_movemask_ps(sampling);
-        int deepest = 0;
-        for (int mask = samplingLanes; mask; mask &= mask - 1)
-            deepest = std::max(deepest, levels1[__builtin_ctz(unsigned(mask))]);
-        __m256i brick0, brick1;
-        descendLanes(o, cx, cy, cz, l0, l1, blended, _mm256_castps_si256(sampling), deepest, brick0, brick1);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(levels0), l0);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(bricks0), brick0);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(bricks1), brick1);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(cellX), cx);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(cellY), cy);
-        _mm256_store_si256(reinterpret_cast<__m256i*>(cellZ), cz);
-        _mm256_store_ps(shares, share);
-        _mm256_store_ps(ls.px, px);
-        _mm256_store_ps(ls.py, py);
-        _mm256_store_ps(ls.pz, pz);
-        _mm256_store_ps(ls.opacity, zero);
-        const __m256i found =
-                _mm256_andnot_si256(_mm256_and_si256(_mm256_cmpeq_epi32(brick0, _mm256_set1_epi32(-1)),
-                                                     _mm256_cmpeq_epi32(brick1, _mm256_set1_epi32(-1))),
-                                    _mm256_castps_si256(sampling));
-        for (int mask = samplingLanes; mask; mask &= mask - 1) ++s.samples[__builtin_ctz(unsigned(mask))];
-        const int foundLanes = _mm256_movemask_ps(_mm256_castsi256_ps(found));
-        for (int mask = foundLanes; mask; mask &= mask - 1) {
-            const int lane = __builtin_ctz(unsigned(mask));
-            const vec3 dir(s.dx[lane], s.dy[lane], s.dz[lane]);
-            const ConeSample c = coneSampleFromBricks(
-                    o, vec3(ls.px[lane], ls.py[lane], ls.pz[lane]),
-                    ivec3(cellX[lane], cellY[lane], cellZ[lane]), levels0[lane], shares[lane],
-                    uint32_t(bricks0[lane]), uint32_t(bricks1[lane]), options.anisotropic ? &dir : nullptr);
-            ls.opacity[lane] = c.opacity, ls.isoOpacity[lane] = c.isoOpacity;
-            ls.normalX[lane] = c.normal.x, ls.normalY[lane] = c.normal.y, ls.normalZ[lane] = c.normal.z;
-            ls.lightX[lane] = c.lightDir.x, ls.lightY[lane] = c.lightDir.y, ls.lightZ[lane] = c.lightDir.z;
-            ls.radianceR[lane] = c.radiance.x, ls.radianceG[lane] = c.radiance.y,
-            ls.radianceB[lane] = c.radiance.z;
-            ls.emissionR[lane] = c.emission.x, ls.emissionG[lane] = c.emission.y,
-            ls.emissionB[lane] = c.emission.z;
-        }
+    const __m256 region = splat(float(o.grid.resolution)), leaf = splat(float(o.leafLevel));
+    const __m256 t = _mm256_load_ps(s.t);
+    const __m256 dx = _mm256_load_ps(s.dx), dy = _mm256_load_ps(s.dy), dz = _mm256_load_ps(s.dz);
+    const __m256 diameter = _mm256_max_ps(one, _mm256_mul_ps(_mm256_add_ps(t, t), splat(b.tanHalfAngle)));
+    __m256 px = _mm256_fmadd_ps(t, dx, _mm256_load_ps(s.ox));
+    __m256 py = _mm256_fmadd_ps(t, dy, _mm256_load_ps(s.oy));
+    __m256 pz = _mm256_fmadd_ps(t, dz, _mm256_load_ps(s.oz));
+    const __m256 height = _mm256_fmadd_ps(
+            _mm256_sub_ps(pz, _mm256_load_ps(s.sz)), _mm256_load_ps(s.nz),
+            _mm256_fmadd_ps(_mm256_sub_ps(py, _mm256_load_ps(s.sy)), _mm256_load_ps(s.ny),
+                            _mm256_mul_ps(_mm256_sub_ps(px, _mm256_load_ps(s.sx)), _mm256_load_ps(s.nx))));
+    const __m256 spacing = _mm256_min_ps(
+            _mm256_max_ps(
+                    _mm256_div_ps(_mm256_sub_ps(height, splat(kConeSurfaceReach)), splat(kConeClearance)),
+                    one),
+            diameter);
+    // Inside the region (the ordered compares are false for NaN).
+    __m256 inside = _mm256_and_ps(
+            _mm256_and_ps(_mm256_cmp_ps(px, zero, _CMP_GE_OQ), _mm256_cmp_ps(py, zero, _CMP_GE_OQ)),
+            _mm256_cmp_ps(pz, zero, _CMP_GE_OQ));
+    inside = _mm256_and_ps(inside, _mm256_and_ps(_mm256_and_ps(_mm256_cmp_ps(px, region, _CMP_LE_OQ),
+                                                               _mm256_cmp_ps(py, region, _CMP_LE_OQ)),
+                                                 _mm256_cmp_ps(pz, region, _CMP_LE_OQ)));
+    const __m256 outside = _mm256_andnot_ps(inside, active);
+    // As traceCone: a first sample outside, or a non-finite one, ends the cone; a later one is
+    // clamped onto the border and is the cone's last.
+    const __m256 sum = _mm256_add_ps(_mm256_add_ps(px, py), pz);
+    const __m256 finite = _mm256_cmp_ps(_mm256_andnot_ps(splat(-0.0f), sum), splat(INFINITY), _CMP_LT_OQ);
+    const __m256 notFinite = _mm256_xor_ps(finite, allOnes);
+    const __m256 endsMask = _mm256_and_ps(
+            outside, _mm256_or_ps(_mm256_cmp_ps(t, _mm256_load_ps(s.t0), _CMP_EQ_OQ), notFinite));
+    const __m256 clamped = _mm256_andnot_ps(endsMask, outside);
+    px = _mm256_blendv_ps(px, _mm256_min_ps(_mm256_max_ps(px, zero), region), clamped);
+    py = _mm256_blendv_ps(py, _mm256_min_ps(_mm256_max_ps(py, zero), region), clamped);
+    pz = _mm256_blendv_ps(pz, _mm256_min_ps(_mm256_max_ps(pz, zero), region), clamped);
+    const __m256 last = _mm256_or_ps(_mm256_load_ps(reinterpret_cast<const float*>(s.last)), clamped);
+    const __m256 sampling = _mm256_andnot_ps(endsMask, active);
+    const __m256 level = _mm256_max_ps(zero, _mm256_sub_ps(leaf, log2Ps(spacing)));
+    const __m256 step = _mm256_mul_ps(splat(b.options.stepFactor), diameter);
+    // The lookups: levelPair (sample.cpp) and the descent for all lanes, then the brick sums
+    // of the lanes that found a brick.
+    const __m256 clampedLevel = _mm256_min_ps(_mm256_max_ps(level, zero), leaf);  // max: NaN → 0
+    const __m256 floorLevel = _mm256_floor_ps(clampedLevel);
+    const __m256 blendedMask = _mm256_and_ps(_mm256_cmp_ps(clampedLevel, floorLevel, _CMP_GT_OQ),
+                                             _mm256_cmp_ps(floorLevel, leaf, _CMP_LT_OQ));
+    const __m256 share = _mm256_and_ps(_mm256_sub_ps(clampedLevel, floorLevel), blendedMask);
+    const __m256i l0 = _mm256_cvtps_epi32(floorLevel);
+    const __m256i blended = _mm256_castps_si256(blendedMask);
+    const __m256i l1 = _mm256_sub_epi32(l0, blended);  // blended = −1
+    const __m256i resolutionLess1 = _mm256_set1_epi32(o.grid.resolution - 1);
+    const __m256i cx = _mm256_min_epi32(_mm256_cvttps_epi32(px), resolutionLess1);
+    const __m256i cy = _mm256_min_epi32(_mm256_cvttps_epi32(py), resolutionLess1);
+    const __m256i cz = _mm256_min_epi32(_mm256_cvttps_epi32(pz), resolutionLess1);
+    __m256i brick0, brick1;
+    descendLanes(o, b.top, cx, cy, cz, l0, l1, blended, _mm256_castps_si256(sampling), brick0, brick1);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(st.level0), l0);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(st.brick0), brick0);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(st.brick1), brick1);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(st.cellX), cx);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(st.cellY), cy);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(st.cellZ), cz);
+    _mm256_store_ps(st.share, share);
+    _mm256_store_ps(ls.px, px);
+    _mm256_store_ps(ls.py, py);
+    _mm256_store_ps(ls.pz, pz);
+    _mm256_store_ps(ls.opacity, zero);
+    _mm256_store_ps(st.spacing, spacing);
+    _mm256_store_ps(st.step, step);
+    _mm256_store_ps(reinterpret_cast<float*>(st.sampling), sampling);
+    _mm256_store_ps(reinterpret_cast<float*>(st.last), last);
+    return true;
+}
 
-        // Composite (traceCone's): opacity per spacing of its level, corrected for the step.
-        const __m256 opacity = _mm256_load_ps(ls.opacity);
-        const __m256 seen = _mm256_and_ps(sampling, _mm256_cmp_ps(opacity, splat(1e-6f), _CMP_GT_OQ));
-        if (!_mm256_testz_ps(seen, seen)) {
-            const __m256 clear = _mm256_sub_ps(one, _mm256_min_ps(opacity, one));  // 1 − α
-            const __m256 ratio = _mm256_div_ps(step, spacing);
-            const __m256 power = _mm256_and_ps(exp2Ps(_mm256_mul_ps(ratio, log2Ps(clear))),
-                                               _mm256_cmp_ps(clear, zero, _CMP_GT_OQ));
-            const __m256 corrected =
-                    _mm256_sub_ps(one, _mm256_blendv_ps(power, _mm256_sqrt_ps(clear),
-                                                        _mm256_cmp_ps(ratio, splat(0.5f), _CMP_EQ_OQ)));
-            const __m256 transmittance = _mm256_load_ps(s.transmittance);
-            const __m256 attenuated = _mm256_mul_ps(transmittance, corrected);
-            const __m256 weight = _mm256_div_ps(attenuated, opacity);  // un-premultiplies
-            const __m256 lit = _mm256_mul_ps(weight, litSideVisibilityPs(ls, dx, dy, dz));
-            addMasked(s.radianceR, _mm256_mul_ps(lit, _mm256_load_ps(ls.radianceR)), seen);
-            addMasked(s.radianceG, _mm256_mul_ps(lit, _mm256_load_ps(ls.radianceG)), seen);
-            addMasked(s.radianceB, _mm256_mul_ps(lit, _mm256_load_ps(ls.radianceB)), seen);
-            addMasked(s.emissionR, _mm256_mul_ps(weight, _mm256_load_ps(ls.emissionR)), seen);
-            addMasked(s.emissionG, _mm256_mul_ps(weight, _mm256_load_ps(ls.emissionG)), seen);
-            addMasked(s.emissionB, _mm256_mul_ps(weight, _mm256_load_ps(ls.emissionB)), seen);
-            addMasked(s.occlusion,
-                      _mm256_div_ps(attenuated, _mm256_fmadd_ps(splat(options.aoFalloff), t, one)), seen);
-            _mm256_store_ps(
-                    s.transmittance,
-                    _mm256_blendv_ps(transmittance,
-                                     _mm256_mul_ps(transmittance, _mm256_sub_ps(one, corrected)), seen));
-        }
-        const __m256 advanced = _mm256_blendv_ps(t, _mm256_add_ps(t, step), sampling);
-        _mm256_store_ps(s.t, advanced);
-        _mm256_store_ps(reinterpret_cast<float*>(s.last), last);
-        // The loop condition of traceCone: t < maximum distance, transmittance > 0.01, not last.
-        const __m256 goesOn = _mm256_andnot_ps(
-                last,
-                _mm256_and_ps(_mm256_cmp_ps(advanced, splat(maxDistance), _CMP_LT_OQ),
-                              _mm256_cmp_ps(_mm256_load_ps(s.transmittance), splat(0.01f), _CMP_GT_OQ)));
-        const __m256 done = _mm256_andnot_ps(_mm256_and_ps(goesOn, sampling), active);
-        for (int mask = _mm256_movemask_ps(done); mask; mask &= mask - 1) {
-            const int lane = __builtin_ctz(unsigned(mask));
-            finishLane(s, lane, results);
-            startLane(s, lane, queries, next, maxDistance, results);
-        }
+// The second half: the brick sums of the lanes that found a brick, the compositing, and the next
+// cone for each lane whose cone ended.
+VCT_AVX2 void sumAndComposite(Batch& b, LaneGroup& g) {
+    const Octree& o = b.o;
+    LaneState& s = g.s;
+    LaneSamples& ls = g.ls;
+    const Step& st = g.step;
+    const __m256 zero = _mm256_setzero_ps(), one = splat(1.0f);
+    const __m256 active = _mm256_castsi256_ps(_mm256_cmpgt_epi32(
+            _mm256_load_si256(reinterpret_cast<const __m256i*>(s.query)), _mm256_set1_epi32(-1)));
+    const __m256 sampling = _mm256_load_ps(reinterpret_cast<const float*>(st.sampling));
+    const __m256i none = _mm256_set1_epi32(-1);
+    const __m256i found = _mm256_andnot_si256(
+            _mm256_and_si256(
+                    _mm256_cmpeq_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(st.brick0)), none),
+                    _mm256_cmpeq_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(st.brick1)), none)),
+            _mm256_castps_si256(sampling));
+    for (int mask = _mm256_movemask_ps(sampling); mask; mask &= mask - 1)
+        ++s.samples[__builtin_ctz(unsigned(mask))];
+    const int foundLanes = _mm256_movemask_ps(_mm256_castsi256_ps(found));
+    for (int mask = foundLanes; mask; mask &= mask - 1) {
+        const int lane = __builtin_ctz(unsigned(mask));
+        const vec3 dir(s.dx[lane], s.dy[lane], s.dz[lane]);
+        const ConeSample c = coneSampleFromBricks(
+                o, vec3(ls.px[lane], ls.py[lane], ls.pz[lane]),
+                ivec3(st.cellX[lane], st.cellY[lane], st.cellZ[lane]), st.level0[lane], st.share[lane],
+                uint32_t(st.brick0[lane]), uint32_t(st.brick1[lane]), b.options.anisotropic ? &dir : nullptr);
+        ls.opacity[lane] = c.opacity, ls.isoOpacity[lane] = c.isoOpacity;
+        ls.normalX[lane] = c.normal.x, ls.normalY[lane] = c.normal.y, ls.normalZ[lane] = c.normal.z;
+        ls.lightX[lane] = c.lightDir.x, ls.lightY[lane] = c.lightDir.y, ls.lightZ[lane] = c.lightDir.z;
+        ls.radianceR[lane] = c.radiance.x, ls.radianceG[lane] = c.radiance.y,
+        ls.radianceB[lane] = c.radiance.z;
+        ls.emissionR[lane] = c.emission.x, ls.emissionG[lane] = c.emission.y,
+        ls.emissionB[lane] = c.emission.z;
+    }
+
+    // Composite (traceCone's): opacity per spacing of its level, corrected for the step.
+    const __m256 t = _mm256_load_ps(s.t);
+    const __m256 dx = _mm256_load_ps(s.dx), dy = _mm256_load_ps(s.dy), dz = _mm256_load_ps(s.dz);
+    const __m256 spacing = _mm256_load_ps(st.spacing), step = _mm256_load_ps(st.step);
+    const __m256 last = _mm256_load_ps(reinterpret_cast<const float*>(st.last));
+    const __m256 opacity = _mm256_load_ps(ls.opacity);
+    const __m256 seen = _mm256_and_ps(sampling, _mm256_cmp_ps(opacity, splat(1e-6f), _CMP_GT_OQ));
+    if (!_mm256_testz_ps(seen, seen)) {
+        const __m256 clear = _mm256_sub_ps(one, _mm256_min_ps(opacity, one));  // 1 − α
+        const __m256 ratio = _mm256_div_ps(step, spacing);
+        const __m256 power = _mm256_and_ps(exp2Ps(_mm256_mul_ps(ratio, log2Ps(clear))),
+                                           _mm256_cmp_ps(clear, zero, _CMP_GT_OQ));
+        const __m256 corrected =
+                _mm256_sub_ps(one, _mm256_blendv_ps(power, _mm256_sqrt_ps(clear),
+                                                    _mm256_cmp_ps(ratio, splat(0.5f), _CMP_EQ_OQ)));
+        const __m256 transmittance = _mm256_load_ps(s.transmittance);
+        const __m256 attenuated = _mm256_mul_ps(transmittance, corrected);
+        const __m256 weight = _mm256_div_ps(attenuated, opacity);  // un-premultiplies
+        const __m256 lit = _mm256_mul_ps(weight, litSideVisibilityPs(ls, dx, dy, dz));
+        addMasked(s.radianceR, _mm256_mul_ps(lit, _mm256_load_ps(ls.radianceR)), seen);
+        addMasked(s.radianceG, _mm256_mul_ps(lit, _mm256_load_ps(ls.radianceG)), seen);
+        addMasked(s.radianceB, _mm256_mul_ps(lit, _mm256_load_ps(ls.radianceB)), seen);
+        addMasked(s.emissionR, _mm256_mul_ps(weight, _mm256_load_ps(ls.emissionR)), seen);
+        addMasked(s.emissionG, _mm256_mul_ps(weight, _mm256_load_ps(ls.emissionG)), seen);
+        addMasked(s.emissionB, _mm256_mul_ps(weight, _mm256_load_ps(ls.emissionB)), seen);
+        addMasked(s.occlusion, _mm256_div_ps(attenuated, _mm256_fmadd_ps(splat(b.options.aoFalloff), t, one)),
+                  seen);
+        _mm256_store_ps(s.transmittance,
+                        _mm256_blendv_ps(transmittance,
+                                         _mm256_mul_ps(transmittance, _mm256_sub_ps(one, corrected)), seen));
+    }
+    const __m256 advanced = _mm256_blendv_ps(t, _mm256_add_ps(t, step), sampling);
+    _mm256_store_ps(s.t, advanced);
+    _mm256_store_ps(reinterpret_cast<float*>(s.last), last);
+    // The loop condition of traceCone: t < maximum distance, transmittance > 0.01, not last.
+    const __m256 goesOn = _mm256_andnot_ps(
+            last, _mm256_and_ps(_mm256_cmp_ps(advanced, splat(b.maxDistance), _CMP_LT_OQ),
+                                _mm256_cmp_ps(_mm256_load_ps(s.transmittance), splat(0.01f), _CMP_GT_OQ)));
+    const __m256 done = _mm256_andnot_ps(_mm256_and_ps(goesOn, sampling), active);
+    for (int mask = _mm256_movemask_ps(done); mask; mask &= mask - 1) {
+        const int lane = __builtin_ctz(unsigned(mask));
+        finishLane(s, lane, b.results);
+        startLane(s, lane, b.queries, b.next, b.maxDistance, b.results);
+    }
+}
+
+VCT_AVX2 void traceConesAvx2(const Octree& o, const TopNodes& top, std::span<const ConeQuery> queries,
+                             float tanHalfAngle, const ConeOptions& options, std::span<ConeResult> results) {
+    const float r = float(o.grid.resolution);
+    Batch batch{o,
+                top,
+                queries,
+                results,
+                tanHalfAngle,
+                options,
+                options.maxDistance > 0.0f ? options.maxDistance : r * std::sqrt(3.0f)};
+    constexpr int kGroups = 2;
+    LaneGroup groups[kGroups];
+    for (LaneGroup& g : groups)
+        for (int lane = 0; lane < kLanes; ++lane)
+            startLane(g.s, lane, queries, batch.next, batch.maxDistance, results);
+    bool live[kGroups];
+    for (;;) {
+        bool any = false;
+        for (int k = 0; k < kGroups; ++k) any |= live[k] = marchAndDescend(batch, groups[k]);
+        if (!any) return;
+        for (int k = 0; k < kGroups; ++k)
+            if (live[k]) sumAndComposite(batch, groups[k]);
     }
 }
 #undef VCT_AVX2
@@ -381,13 +461,40 @@ VCT_AVX2 void traceConesAvx2(const Octree& o, std::span<const ConeQuery> queries
 
 }  // namespace
 
-void traceCones(const Octree& octree, std::span<const ConeQuery> queries, float tanHalfAngle,
-                const ConeOptions& options, std::span<ConeResult> results, SimdPath path) {
+TopNodes topNodes(const Octree& o) {
+    TopNodes top;
+    if (o.nodes.empty()) return top;
+    top.depth = std::min(TopNodes::kMaxDepth, o.leafLevel);
+    auto levelStart = [](int k) { return ((size_t(1) << (3 * k)) - 1) / 7; };
+    top.nodes.assign(levelStart(top.depth + 1), svo::kNull);
+    top.nodes[0] = 0;  // the root
+    for (int k = 0; k < top.depth; ++k) {
+        const uint32_t side = 1u << k;
+        for (uint32_t z = 0; z < side; ++z)
+            for (uint32_t y = 0; y < side; ++y)
+                for (uint32_t x = 0; x < side; ++x) {
+                    const uint32_t n = top.nodes[levelStart(k) + x + ((y + (z << k)) << k)];
+                    if (n == svo::kNull || o.nodes[n].children == svo::kNull) continue;
+                    for (uint32_t c = 0; c < uint32_t(svo::kTileNodes); ++c) {
+                        const uint32_t cx = 2 * x + (c & 1), cy = 2 * y + ((c >> 1) & 1),
+                                       cz = 2 * z + (c >> 2);
+                        top.nodes[levelStart(k + 1) + cx + ((cy + (cz << (k + 1))) << (k + 1))] =
+                                o.nodes[n].children + c;
+                    }
+                }
+    }
+    return top;
+}
+
+void traceCones(const Octree& octree, const TopNodes& top, std::span<const ConeQuery> queries,
+                float tanHalfAngle, const ConeOptions& options, std::span<ConeResult> results,
+                SimdPath path) {
     VCT_CHECK_EQ(queries.size(), results.size());
     VCT_CHECK(!options.lateralTaps);
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-    if (path == SimdPath::kAvx2) {
-        traceConesAvx2(octree, queries, tanHalfAngle, options, results);
+    if (path == SimdPath::kAvx2 && !queries.empty()) {
+        VCT_CHECK_EQ(top.depth, std::min(TopNodes::kMaxDepth, octree.leafLevel));
+        traceConesAvx2(octree, top, queries, tanHalfAngle, options, results);
         return;
     }
 #endif

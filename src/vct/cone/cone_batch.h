@@ -4,13 +4,15 @@
 // sample level's log2, the opacity correction's power, the lit-side test and the front-to-back
 // compositing) runs for eight cones in one instruction stream, and a lane whose cone ends takes
 // the next cone of the batch, so that the lanes stay full while cones of different lengths
-// finish. The octree lookups stay per lane (ConeSampler, each lane with its own cached path).
-// The scalar path is traceCone for each cone: the reference.
+// finish. The lookups' descents are vector too (a gather per level for the eight lanes); only the
+// brick sums of the lanes that found a brick run per lane, in ConeSampler's AVX2 kernel
+// (coneSampleFromBricks). The scalar path is traceCone for each cone: the reference.
 //
 // Space: voxel coordinates of the R³ grid (cells), as cone_trace.h.
 #pragma once
 
 #include <span>
+#include <vector>
 
 #include "vct/cone/cone_trace.h"
 #include "vct/core/simd.h"
@@ -24,11 +26,24 @@ struct ConeQuery {
     ConeSurface surface;
 };
 
+/// The nodes of the octree's top levels in dense grids, so that a descent starts at depth
+/// min(level, depth) with one lookup instead of walking down from the root: for each level
+/// k ≤ depth, the node containing each cell of its 2^k grid (x fastest; kNull in empty space),
+/// the grids one after the other from level 0. Derived from the octree's structure: make it anew
+/// after a build or a dynamic update. At depth 5: 37,449 entries, 146 KiB.
+struct TopNodes {
+    static constexpr int kMaxDepth = 5;
+    int depth = 0;  // min(kMaxDepth, leafLevel)
+    std::vector<uint32_t> nodes;
+};
+TopNodes topNodes(const Octree& octree);
+
 /// results[i] = traceCone(octree, q.origin, q.dir, tanHalfAngle, options, &q.surface) for
 /// q = queries[i], equal within float rounding on the AVX2 path (its log2 and power are
 /// polynomials of a few ulps; tests/vct/cone_batch_test.cpp). options.lateralTaps must be off
-/// (it is for a lone cone). results.size() == queries.size().
-void traceCones(const Octree& octree, std::span<const ConeQuery> queries, float tanHalfAngle,
-                const ConeOptions& options, std::span<ConeResult> results, SimdPath path = activeSimdPath());
+/// (it is for a lone cone). results.size() == queries.size(); `top` = topNodes(octree).
+void traceCones(const Octree& octree, const TopNodes& top, std::span<const ConeQuery> queries,
+                float tanHalfAngle, const ConeOptions& options, std::span<ConeResult> results,
+                SimdPath path = activeSimdPath());
 
 }  // namespace vct

@@ -51,7 +51,7 @@ struct GatherBuffers {
 // Cosine-weighted diffuse gathers at voxel-space points with unit normals: out[i] for
 // (points[i], normals[i]). The cones of all of them are traced together (cone_batch.h: a SIMD lane
 // per cone), so that a batch of a few hundred cones keeps the lanes full.
-void gatherDiffuse(const Octree& o, const ConeSet& cones, std::span<const vec3> points,
+void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, std::span<const vec3> points,
                    std::span<const vec3> normals, float tanHalf, const ConeOptions& co,
                    const LightSampler* sky, GatherBuffers& buffers, std::span<GatherResult> out) {
     VCT_CHECK_EQ(points.size(), normals.size());
@@ -70,7 +70,7 @@ void gatherDiffuse(const Octree& o, const ConeSet& cones, std::span<const vec3> 
             q.surface = ConeSurface{points[i], n};
         }
     }
-    traceCones(o, buffers.queries, tanHalf, co, buffers.results);
+    traceCones(o, top, buffers.queries, tanHalf, co, buffers.results);
     for (size_t i = 0; i < points.size(); ++i) {
         GatherResult g;
         for (size_t k = 0; k < perSample; ++k) {
@@ -128,6 +128,7 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
                                    float tanHalf, const ConeOptions& co, const LightSampler& lights,
                                    bool emitters) {
     std::vector<CellLight> added(voxels.cells.size());
+    const TopNodes top = topNodes(o);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, voxels.cells.size(), 64),
                       [&](const tbb::blocked_range<size_t>& r) {
                           // Both sides of every cell of the range in one batch of cones.
@@ -148,8 +149,8 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
                           }
                           std::vector<GatherResult> sides(points.size());
                           GatherBuffers buffers;
-                          gatherDiffuse(o, cones, points, normals, tanHalf, co, emitters ? &lights : nullptr,
-                                        buffers, sides);
+                          gatherDiffuse(o, top, cones, points, normals, tanHalf, co,
+                                        emitters ? &lights : nullptr, buffers, sides);
                           for (size_t i = 0; i < gathered.size(); ++i) {
                               vec3 best(0.0f), bestSide = normals[2 * i];
                               for (size_t side = 2 * i; side < 2 * i + 2; ++side) {
@@ -455,12 +456,13 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         LowResGather low;
         const int scale = haveOctree ? std::max(1, options.cones.gatherScale) : 1;
         std::atomic<uint64_t> lookups{0}, gathered{0};
+        const TopNodes top = topNodes(octree);
         // The diffuse gathers of a block's surface samples, one batch of cones; the sky a sample
         // sees through the cones is its light too.
         auto gatherBatch = [&](GatherBatch& batch) {
             batch.out.resize(batch.points.size());
-            gatherDiffuse(octree, cones, batch.points, batch.normals, tanHalf, co, coneSky, batch.buffers,
-                          batch.out);
+            gatherDiffuse(octree, top, cones, batch.points, batch.normals, tanHalf, co, coneSky,
+                          batch.buffers, batch.out);
             for (GatherResult& gr : batch.out) gr.radiance += gr.sky;
         };
         if (scale > 1) {
