@@ -64,7 +64,7 @@ void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, s
         vec3 t, b;
         makeBasis(n, t, b);
         for (size_t k = 0; k < perSample; ++k) {
-            ConeQuery& q = buffers.queries[i * perSample + k];
+            ConeQuery& q = buffers.queries[k * points.size() + i];
             q.origin = points[i] + n * kConeOriginOffset;
             q.dir = glm::normalize(cones.dirs[k].x * t + cones.dirs[k].y * b + cones.dirs[k].z * n);
             q.surface = ConeSurface{points[i], n};
@@ -74,12 +74,12 @@ void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, s
     for (size_t i = 0; i < points.size(); ++i) {
         GatherResult g;
         for (size_t k = 0; k < perSample; ++k) {
-            const ConeResult& r = buffers.results[i * perSample + k];
+            const ConeResult& r = buffers.results[k * points.size() + i];
             g.radiance += cones.weights[k] * r.radiance;
             g.occlusion += cones.weights[k] * r.occlusion;
             g.lookups += r.samples;
             if (sky) {
-                const vec3 d = buffers.queries[i * perSample + k].dir;
+                const vec3 d = buffers.queries[k * points.size() + i].dir;
                 const vec3 seen = cones.weights[k] * (1.0f - r.opacity) * sky->environment(d);
                 g.sky += seen;
                 g.emissionAndSky += cones.weights[k] * r.emission + seen;
