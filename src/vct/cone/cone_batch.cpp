@@ -1,11 +1,12 @@
 // Paper §5.2's cone march (cone_trace.cpp) for many cones at once: a SIMD lane per cone.
 //
-// Why lanes per cone: a lookup's time is a few hundred instructions in one chain from the sample's
-// position (docs/PERFORMANCE.md), and the march's own part of it — the position, the clearance
-// above the surface, log2 of the spacing, the opacity correction's power, the lit-side test and
-// the compositing — is the same arithmetic for every cone: eight cones take it in one instruction
-// stream. The lookups themselves (descent and brick sums) stay per lane, in ConeSampler's AVX2
-// kernel, which already packs a record's halves into a register.
+// Why lanes per cone: a lookup's time had been a few hundred instructions in one chain from the
+// sample's position (docs/PERFORMANCE.md), and most of them — the position, the clearance above
+// the surface, log2 of the spacing, the opacity correction's power, the lit-side test, the
+// compositing and the octree descent — are the same for every cone: eight cones take them in one
+// instruction stream. Only the brick sums stay per lane, in ConeSampler's AVX2 kernel
+// (coneSampleFromBricks), which already packs a record's halves into a register; most lookups
+// (60 % on Crytek Sponza) find no brick and skip them.
 #include "vct/cone/cone_batch.h"
 
 #include <algorithm>
@@ -194,47 +195,44 @@ VCT_AVX2 inline void descendLanes(const Octree& o, const TopNodes& top, __m256i 
     const int* nodes = reinterpret_cast<const int*>(o.nodes.data());  // svo::Node: children, brick
     const __m256i none = _mm256_set1_epi32(-1), one = _mm256_set1_epi32(1);
     const __m256i log2Resolution = _mm256_set1_epi32(o.leafLevel + 1);
+    static_assert(TopNodes::kMaxDepth <= 6, "levelStart below holds levels 0..7");
+    brick0 = brick1 = none;
     __m256i depth = _mm256_min_epi32(l0, _mm256_set1_epi32(top.depth));
-    {
-        const __m256i shift = _mm256_sub_epi32(log2Resolution, depth);
-        const __m256i x = _mm256_srlv_epi32(cx, shift), y = _mm256_srlv_epi32(cy, shift),
-                      z = _mm256_srlv_epi32(cz, shift);
-        const __m256i levelStart = _mm256_permutevar8x32_epi32(
-                _mm256_setr_epi32(0, 1, 9, 73, 585, 4681, 37449, 299593), depth);  // (8^k − 1) / 7
-        const __m256i index =
-                _mm256_add_epi32(_mm256_add_epi32(levelStart, x),
-                                 _mm256_add_epi32(_mm256_sllv_epi32(y, depth),
-                                                  _mm256_sllv_epi32(z, _mm256_add_epi32(depth, depth))));
-        brick0 = brick1 = none;
-        const __m256i n0 = _mm256_mask_i32gather_epi32(none, reinterpret_cast<const int*>(top.nodes.data()),
-                                                       index, sampling, 4);
-        // n is each lane's node at `depth`.
-        __m256i n = n0, alive = _mm256_andnot_si256(_mm256_cmpeq_epi32(n0, none), sampling);
-        for (;;) {
-            const __m256i at0 = _mm256_and_si256(alive, _mm256_cmpeq_epi32(l0, depth));
-            const __m256i at1 =
-                    _mm256_and_si256(_mm256_and_si256(alive, blended), _mm256_cmpeq_epi32(l1, depth));
-            const __m256i at = _mm256_or_si256(at0, at1);
-            if (!_mm256_testz_si256(at, at)) {
-                const __m256i brick =
-                        _mm256_mask_i32gather_epi32(none, nodes + 1, _mm256_slli_epi32(n, 1), at, 4);
-                brick0 = _mm256_blendv_epi8(brick0, brick, at0);
-                brick1 = _mm256_blendv_epi8(brick1, brick, at1);
-            }
-            alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(l1, depth));
-            if (_mm256_testz_si256(alive, alive)) return;
-            const __m256i children =
-                    _mm256_mask_i32gather_epi32(none, nodes, _mm256_slli_epi32(n, 1), alive, 4);
-            alive = _mm256_andnot_si256(_mm256_cmpeq_epi32(children, none), alive);
-            const __m256i bit = _mm256_sub_epi32(_mm256_sub_epi32(log2Resolution, one), depth);
-            const __m256i bx = _mm256_and_si256(_mm256_srlv_epi32(cx, bit), one);
-            const __m256i by = _mm256_and_si256(_mm256_srlv_epi32(cy, bit), one);
-            const __m256i bz = _mm256_and_si256(_mm256_srlv_epi32(cz, bit), one);
-            const __m256i child =
-                    _mm256_or_si256(bx, _mm256_or_si256(_mm256_slli_epi32(by, 1), _mm256_slli_epi32(bz, 2)));
-            n = _mm256_blendv_epi8(n, _mm256_add_epi32(children, child), alive);
-            depth = _mm256_add_epi32(depth, one);
+    const __m256i shift = _mm256_sub_epi32(log2Resolution, depth);
+    const __m256i x = _mm256_srlv_epi32(cx, shift), y = _mm256_srlv_epi32(cy, shift),
+                  z = _mm256_srlv_epi32(cz, shift);
+    const __m256i levelStart = _mm256_permutevar8x32_epi32(
+            _mm256_setr_epi32(0, 1, 9, 73, 585, 4681, 37449, 299593), depth);  // (8^k − 1) / 7
+    const __m256i index =
+            _mm256_add_epi32(_mm256_add_epi32(levelStart, x),
+                             _mm256_add_epi32(_mm256_sllv_epi32(y, depth),
+                                              _mm256_sllv_epi32(z, _mm256_add_epi32(depth, depth))));
+    const __m256i n0 = _mm256_mask_i32gather_epi32(none, reinterpret_cast<const int*>(top.nodes.data()),
+                                                   index, sampling, 4);
+    // n is each lane's node at `depth`.
+    __m256i n = n0, alive = _mm256_andnot_si256(_mm256_cmpeq_epi32(n0, none), sampling);
+    for (;;) {
+        const __m256i at0 = _mm256_and_si256(alive, _mm256_cmpeq_epi32(l0, depth));
+        const __m256i at1 = _mm256_and_si256(_mm256_and_si256(alive, blended), _mm256_cmpeq_epi32(l1, depth));
+        const __m256i at = _mm256_or_si256(at0, at1);
+        if (!_mm256_testz_si256(at, at)) {
+            const __m256i brick =
+                    _mm256_mask_i32gather_epi32(none, nodes + 1, _mm256_slli_epi32(n, 1), at, 4);
+            brick0 = _mm256_blendv_epi8(brick0, brick, at0);
+            brick1 = _mm256_blendv_epi8(brick1, brick, at1);
         }
+        alive = _mm256_and_si256(alive, _mm256_cmpgt_epi32(l1, depth));
+        if (_mm256_testz_si256(alive, alive)) return;
+        const __m256i children = _mm256_mask_i32gather_epi32(none, nodes, _mm256_slli_epi32(n, 1), alive, 4);
+        alive = _mm256_andnot_si256(_mm256_cmpeq_epi32(children, none), alive);
+        const __m256i bit = _mm256_sub_epi32(_mm256_sub_epi32(log2Resolution, one), depth);
+        const __m256i bx = _mm256_and_si256(_mm256_srlv_epi32(cx, bit), one);
+        const __m256i by = _mm256_and_si256(_mm256_srlv_epi32(cy, bit), one);
+        const __m256i bz = _mm256_and_si256(_mm256_srlv_epi32(cz, bit), one);
+        const __m256i child =
+                _mm256_or_si256(bx, _mm256_or_si256(_mm256_slli_epi32(by, 1), _mm256_slli_epi32(bz, 2)));
+        n = _mm256_blendv_epi8(n, _mm256_add_epi32(children, child), alive);
+        depth = _mm256_add_epi32(depth, one);
     }
 }
 
