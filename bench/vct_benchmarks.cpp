@@ -7,6 +7,7 @@
 //   FilterLight     filterOctree(Light): what a frame re-filters      nodes/s
 //   Inject          injectDeltaLights(): the point light's 6 faces    photons/s
 //   GatherDiffuse   6 cones of 60° per pixel of a 128×128 G-buffer    pixels/s, cone_samples/s
+//                   (traceCones: the cones in SIMD lanes, as the renderer)
 //   GatherGlossy    one Phong-100 cone per pixel (mirror direction)   pixels/s, cone_samples/s
 //   AO              renderVctFrame with aoOnly (the AO gather alone)  pixels/s
 //   SecondBounce    renderVctFrame with 2 bounces: its "bounce" stage cells/s (manual time)
@@ -19,12 +20,14 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include "vct/cone/cone_batch.h"
 #include "vct/cone/cone_trace.h"
 #include "vct/core/check.h"
 #include "vct/filter/mipmap.h"
@@ -151,15 +154,23 @@ uint64_t gather(const Fixture& f, bool glossy, uint64_t& pixels) {
     const float glossyTan = glossyConeTanHalf(100.0f);
     ConeOptions co = f.cones;
     co.lateralTaps = glossy;
+    // The diffuse cones go through traceCones as the renderer's do (a row's cones in one batch,
+    // cone-major); the glossy one is a single traceCone per pixel, as there.
+    const TopNodes top = topNodes(f.state.octree);
     std::atomic<uint64_t> samples{0}, hits{0};
     tbb::parallel_for(tbb::blocked_range<int>(0, f.g.height), [&](const tbb::blocked_range<int>& rows) {
         uint64_t localSamples = 0, localHits = 0;
         vec3 sum(0.0f);
-        for (int y = rows.begin(); y < rows.end(); ++y)
-            for (int x = 0; x < f.g.width; ++x) {
-                const GSample& gs = f.g.at(x, y, 0);
-                if (!gs.hit) continue;
-                ++localHits;
+        std::vector<ConeQuery> queries;
+        std::vector<ConeResult> results;
+        for (int y = rows.begin(); y < rows.end(); ++y) {
+            std::vector<int> row;
+            for (int x = 0; x < f.g.width; ++x)
+                if (f.g.at(x, y, 0).hit) row.push_back(x);
+            localHits += row.size();
+            if (!glossy) queries.resize(row.size() * set.dirs.size());
+            for (size_t i = 0; i < row.size(); ++i) {
+                const GSample& gs = f.g.at(row[i], y, 0);
                 const vec3 n = gs.surface.n;
                 const vec3 p = f.state.grid.voxelFromWorld(gs.surface.position);
                 const vec3 origin = p + n * kConeOriginOffset;
@@ -176,11 +187,17 @@ uint64_t gather(const Fixture& f, bool glossy, uint64_t& pixels) {
                 makeBasis(n, t, b);
                 for (size_t k = 0; k < set.dirs.size(); ++k) {
                     const vec3 d = glm::normalize(set.dirs[k].x * t + set.dirs[k].y * b + set.dirs[k].z * n);
-                    const ConeResult r = traceCone(f.state.octree, origin, d, diffuseTan, co, &surface);
-                    sum += set.weights[k] * r.radiance;
-                    localSamples += r.samples;
+                    queries[k * row.size() + i] = ConeQuery{origin, d, surface};
                 }
             }
+            if (glossy) continue;
+            results.resize(queries.size());
+            traceCones(f.state.octree, top, queries, diffuseTan, co, results);
+            for (size_t q = 0; q < results.size(); ++q) {
+                sum += set.weights[q / row.size()] * results[q].radiance;
+                localSamples += results[q].samples;
+            }
+        }
         benchmark::DoNotOptimize(sum);
         samples += localSamples;
         hits += localHits;

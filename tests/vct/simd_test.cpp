@@ -1,6 +1,6 @@
 // The scalar and vectorized kernels (core/simd.h) give the same image: a whole cone-traced
-// Cornell frame (diffuse and glossy cones, both bounces of the gather, anisotropic and
-// isotropic) rendered with each path.
+// Cornell frame (diffuse cones in lanes and glossy cones, both bounces of the gather, anisotropic
+// and isotropic) rendered with each path.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -30,9 +30,10 @@ Image render(const Scene& s, SimdPath path, bool anisotropic, int bounces) {
 }
 
 // Tolerance: 1e-4 of the image's mean, per pixel. The kernels differ by float rounding (a few
-// ulps per lookup, tests/octree/sample_test.cpp); a march adds ~50 lookups and a pixel 6 cones,
-// and a rounding difference can move the opacity cut-off of a march by one sample. Measured:
-// largest difference 2.3e-6 of the mean.
+// ulps per lookup, tests/octree/sample_test.cpp; the diffuse cones' lanes, cone/cone_batch.h, use
+// log2 and power polynomials a few ulps from libm's); a march adds ~50 lookups and a pixel 6
+// cones, and a rounding difference can move the opacity cut-off of a march by one sample.
+// Measured: largest difference 2.7e-6 of the mean.
 TEST(SimdPaths, ScalarAndAvx2FramesAreEqualWithinRounding) {
     if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
     Scene s = makeCornellBox();

@@ -50,7 +50,9 @@ struct GatherBuffers {
 
 // Cosine-weighted diffuse gathers at voxel-space points with unit normals: out[i] for
 // (points[i], normals[i]). The cones of all of them are traced together (cone_batch.h: a SIMD lane
-// per cone), so that a batch of a few hundred cones keeps the lanes full.
+// per cone), so that a batch of a few hundred cones keeps the lanes full; cone-major, so that
+// neighbouring lanes hold one cone direction of neighbouring samples, which read the same bricks
+// (2 % faster than sample-major, docs/PERFORMANCE.md).
 void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, std::span<const vec3> points,
                    std::span<const vec3> normals, float tanHalf, const ConeOptions& co,
                    const LightSampler* sky, GatherBuffers& buffers, std::span<GatherResult> out) {
