@@ -492,6 +492,7 @@ void traceCones(const Octree& octree, const TopNodes& top, std::span<const ConeQ
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
     if (path == SimdPath::kAvx2 && !queries.empty()) {
         VCT_CHECK_EQ(top.depth, std::min(TopNodes::kMaxDepth, octree.leafLevel));
+        VCT_CHECK(!top.nodes.empty());  // an octree without nodes has no cones to trace
         traceConesAvx2(octree, top, queries, tanHalfAngle, options, results);
         return;
     }

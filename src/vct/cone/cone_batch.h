@@ -40,7 +40,7 @@ TopNodes topNodes(const Octree& octree);
 
 /// results[i] = traceCone(octree, q.origin, q.dir, tanHalfAngle, options, &q.surface) for
 /// q = queries[i], equal within float rounding on the AVX2 path (its log2 and power are
-/// polynomials of a few ulps; tests/vct/cone_batch_test.cpp). options.lateralTaps must be off
+/// polynomials of a few ulps; tests/octree/cone_batch_test.cpp). options.lateralTaps must be off
 /// (it is for a lone cone). results.size() == queries.size(); `top` = topNodes(octree).
 void traceCones(const Octree& octree, const TopNodes& top, std::span<const ConeQuery> queries,
                 float tanHalfAngle, const ConeOptions& options, std::span<ConeResult> results,
