@@ -163,8 +163,9 @@ uint64_t gather(const Fixture& f, bool glossy, uint64_t& pixels) {
         vec3 sum(0.0f);
         std::vector<ConeQuery> queries;
         std::vector<ConeResult> results;
+        std::vector<int> row;  // the row's pixels that hit
         for (int y = rows.begin(); y < rows.end(); ++y) {
-            std::vector<int> row;
+            row.clear();
             for (int x = 0; x < f.g.width; ++x)
                 if (f.g.at(x, y, 0).hit) row.push_back(x);
             localHits += row.size();

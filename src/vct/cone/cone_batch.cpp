@@ -24,6 +24,11 @@
 namespace vct {
 namespace {
 
+// Where level k's grid starts in TopNodes::nodes: the 8^j cells of the levels j < k, (8^k − 1) / 7.
+constexpr uint32_t topLevelStart(int k) {
+    return ((uint32_t(1) << (3 * k)) - 1) / 7;
+}
+
 void traceConesScalar(const Octree& o, std::span<const ConeQuery> queries, float tanHalfAngle,
                       const ConeOptions& options, std::span<ConeResult> results) {
     for (size_t i = 0; i < queries.size(); ++i)
@@ -195,14 +200,16 @@ VCT_AVX2 inline void descendLanes(const Octree& o, const TopNodes& top, __m256i 
     const int* nodes = reinterpret_cast<const int*>(o.nodes.data());  // svo::Node: children, brick
     const __m256i none = _mm256_set1_epi32(-1), one = _mm256_set1_epi32(1);
     const __m256i log2Resolution = _mm256_set1_epi32(o.leafLevel + 1);
-    static_assert(TopNodes::kMaxDepth <= 6, "levelStart below holds levels 0..7");
+    static_assert(TopNodes::kMaxDepth <= 6, "levelStarts holds levels 0..7");
     brick0 = brick1 = none;
     __m256i depth = _mm256_min_epi32(l0, _mm256_set1_epi32(top.depth));
     const __m256i shift = _mm256_sub_epi32(log2Resolution, depth);
     const __m256i x = _mm256_srlv_epi32(cx, shift), y = _mm256_srlv_epi32(cy, shift),
                   z = _mm256_srlv_epi32(cz, shift);
-    const __m256i levelStart = _mm256_permutevar8x32_epi32(
-            _mm256_setr_epi32(0, 1, 9, 73, 585, 4681, 37449, 299593), depth);  // (8^k − 1) / 7
+    const __m256i levelStarts = _mm256_setr_epi32(
+            int(topLevelStart(0)), int(topLevelStart(1)), int(topLevelStart(2)), int(topLevelStart(3)),
+            int(topLevelStart(4)), int(topLevelStart(5)), int(topLevelStart(6)), int(topLevelStart(7)));
+    const __m256i levelStart = _mm256_permutevar8x32_epi32(levelStarts, depth);
     const __m256i index =
             _mm256_add_epi32(_mm256_add_epi32(levelStart, x),
                              _mm256_add_epi32(_mm256_sllv_epi32(y, depth),
@@ -365,8 +372,8 @@ VCT_AVX2 void sumAndComposite(Batch& b, LaneGroup& g) {
                     _mm256_cmpeq_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(st.brick0)), none),
                     _mm256_cmpeq_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(st.brick1)), none)),
             _mm256_castps_si256(sampling));
-    for (int mask = _mm256_movemask_ps(sampling); mask; mask &= mask - 1)
-        ++s.samples[__builtin_ctz(unsigned(mask))];
+    __m256i* samples = reinterpret_cast<__m256i*>(s.samples);
+    _mm256_store_si256(samples, _mm256_sub_epi32(_mm256_load_si256(samples), _mm256_castps_si256(sampling)));
     const int foundLanes = _mm256_movemask_ps(_mm256_castsi256_ps(found));
     for (int mask = foundLanes; mask; mask &= mask - 1) {
         const int lane = __builtin_ctz(unsigned(mask));
@@ -432,14 +439,7 @@ VCT_AVX2 void sumAndComposite(Batch& b, LaneGroup& g) {
 
 VCT_AVX2 void traceConesAvx2(const Octree& o, const TopNodes& top, std::span<const ConeQuery> queries,
                              float tanHalfAngle, const ConeOptions& options, std::span<ConeResult> results) {
-    const float r = float(o.grid.resolution);
-    Batch batch{o,
-                top,
-                queries,
-                results,
-                tanHalfAngle,
-                options,
-                options.maxDistance > 0.0f ? options.maxDistance : r * std::sqrt(3.0f)};
+    Batch batch{o, top, queries, results, tanHalfAngle, options, coneMaxDistance(o, options)};
     constexpr int kGroups = 2;
     LaneGroup groups[kGroups];
     for (LaneGroup& g : groups)
@@ -463,20 +463,19 @@ TopNodes topNodes(const Octree& o) {
     TopNodes top;
     if (o.nodes.empty()) return top;
     top.depth = std::min(TopNodes::kMaxDepth, o.leafLevel);
-    auto levelStart = [](int k) { return ((size_t(1) << (3 * k)) - 1) / 7; };
-    top.nodes.assign(levelStart(top.depth + 1), svo::kNull);
+    top.nodes.assign(topLevelStart(top.depth + 1), svo::kNull);
     top.nodes[0] = 0;  // the root
     for (int k = 0; k < top.depth; ++k) {
         const uint32_t side = 1u << k;
         for (uint32_t z = 0; z < side; ++z)
             for (uint32_t y = 0; y < side; ++y)
                 for (uint32_t x = 0; x < side; ++x) {
-                    const uint32_t n = top.nodes[levelStart(k) + x + ((y + (z << k)) << k)];
+                    const uint32_t n = top.nodes[topLevelStart(k) + x + ((y + (z << k)) << k)];
                     if (n == svo::kNull || o.nodes[n].children == svo::kNull) continue;
                     for (uint32_t c = 0; c < uint32_t(svo::kTileNodes); ++c) {
                         const uint32_t cx = 2 * x + (c & 1), cy = 2 * y + ((c >> 1) & 1),
                                        cz = 2 * z + (c >> 2);
-                        top.nodes[levelStart(k + 1) + cx + ((cy + (cz << (k + 1))) << (k + 1))] =
+                        top.nodes[topLevelStart(k + 1) + cx + ((cy + (cz << (k + 1))) << (k + 1))] =
                                 o.nodes[n].children + c;
                     }
                 }

@@ -39,7 +39,7 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
                      const ConeSurface* surface) {
     ConeResult res;
     const float r = float(o.grid.resolution);
-    const float maxDistance = options.maxDistance > 0.0f ? options.maxDistance : r * std::sqrt(3.0f);
+    const float maxDistance = coneMaxDistance(o, options);
     const float leaf = float(o.leafLevel);
     float transmittance = 1.0f;
     bool last = false;

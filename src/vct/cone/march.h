@@ -1,10 +1,13 @@
 // What the cone marches of cone_trace.cpp and cone_batch.cpp share: the surface clearance of the
-// samples near the surface a cone leaves, and the start jitter. Internal to vct/cone.
+// samples near the surface a cone leaves, the start jitter and the march's length. Internal to
+// vct/cone.
 #pragma once
 
 #include <bit>
+#include <cmath>
 #include <cstdint>
 
+#include "vct/cone/cone_trace.h"
 #include "vct/core/math.h"
 
 namespace vct {
@@ -37,6 +40,11 @@ inline float coneStartJitter(vec3 origin) {
     h *= 0x7FEB352Du;
     h ^= h >> 15;
     return float(h >> 8) * (1.0f / 16777216.0f);
+}
+
+// Where a march ends, in cells: ConeOptions::maxDistance, or the region's diagonal.
+inline float coneMaxDistance(const Octree& octree, const ConeOptions& options) {
+    return options.maxDistance > 0.0f ? options.maxDistance : float(octree.grid.resolution) * std::sqrt(3.0f);
 }
 
 }  // namespace vct
