@@ -208,7 +208,7 @@ TEST(Cli, BenchPrintsMedianStageTimesAsJson) {
     EXPECT_EQ(j["gather_scale"].get<int>(), 1);
     EXPECT_EQ(j["sky_light"].get<std::string>(), "rays");
     const std::string simd = j["simd"].get<std::string>();  // the kernels used (core/simd.h)
-    EXPECT_TRUE(simd == "avx2" || simd == "scalar") << simd;
+    EXPECT_TRUE(simd == "avx512" || simd == "avx2" || simd == "scalar") << simd;
     // The gather's octree lookups: every gathered surface sample (at most the 32×32 pixels) costs
     // at least one lookup per cone.
     const auto samples = j["gathered_samples"].get<uint64_t>();

@@ -1,5 +1,5 @@
-// traceCones (cone/cone_batch.h): eight cones per SIMD lane set give what traceCone gives for each,
-// in the queries' order, for batches of any size.
+// traceCones (cone/cone_batch.h): eight or sixteen cones per SIMD lane set give what traceCone gives for
+// each, in the queries' order, for batches of any size.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -47,16 +47,16 @@ float largestDifference(const ConeResult& a, const ConeResult& b) {
     return d;
 }
 
-// The AVX2 lanes against traceCone, cone by cone, for the diffuse aperture (60°) and a narrow one,
-// the square-root and the power opacity corrections (step factors ½ and 0.7), a maximum distance
-// that ends cones early, both filterings, and batches of 1, 7 and 1003 cones (lanes left empty,
-// lanes refilled). Tolerance 1e-5 relative to max(1, |value|) for all but 1 % of the cones: the
-// lanes' log2 and power are polynomials a few ulps from log2f and powf, and a march adds ~10–40
-// lookups (measured: at most 3.6e-7); the 1 % are cones where a rounding difference could move
-// the transmittance across the march's 0.01 cut-off, one sample more or less, whose difference is
-// then at most that sample's share (< 0.01 of the cone's value, the second bound; none measured).
-TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
-    if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+// The lanes (AVX2's eight and AVX-512's sixteen) against traceCone, cone by cone, for the diffuse
+// aperture (60°) and a narrow one, the square-root and the power opacity corrections (step
+// factors ½ and 0.7), a maximum distance that ends cones early, both filterings, and batches of
+// 1, 7, 17 and 1003 cones (lanes left empty, a group partly filled, lanes refilled). Tolerance 1e-5 relative
+// to max(1, |value|) for all but 1 % of the cones: the lanes' log2 and power are polynomials a few ulps from
+// log2f and powf, and a march adds ~10–40 lookups (measured: at most 3.6e-7); the 1 % are cones where a
+// rounding difference could move the transmittance across the march's 0.01 cut-off, one sample more or less,
+// whose difference is then at most that sample's share (< 0.01 of the cone's value, the second bound; none
+// measured).
+void expectLanesEqualTraceCone(SimdPath path) {
     // R = 32: the top levels' table holds every level; R = 128: the descent goes on below it.
     for (const auto& [resolution, anisotropic] :
          {std::pair{32, true}, std::pair{32, false}, std::pair{128, true}}) {
@@ -65,18 +65,18 @@ TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
         for (const float tanHalf : {std::tan(0.5236f), 0.1f}) {
             for (const float stepFactor : {0.5f, 0.7f}) {
                 for (const float maxDistance : {0.0f, 12.0f}) {
-                    SCOPED_TRACE(testing::Message()
-                                 << "R " << resolution << (anisotropic ? " aniso" : " iso") << " tan "
-                                 << tanHalf << " step " << stepFactor << " max " << maxDistance);
+                    SCOPED_TRACE(testing::Message() << simdPathName(path) << " R " << resolution
+                                                    << (anisotropic ? " aniso" : " iso") << " tan " << tanHalf
+                                                    << " step " << stepFactor << " max " << maxDistance);
                     ConeOptions co;
                     co.anisotropic = anisotropic;
                     co.stepFactor = stepFactor;
                     co.maxDistance = maxDistance;
                     co.aoFalloff = 0.05f;
-                    for (const size_t count : {size_t(1), size_t(7), size_t(1003)}) {
+                    for (const size_t count : {size_t(1), size_t(7), size_t(17), size_t(1003)}) {
                         const std::vector<ConeQuery> q = randomQueries(o, count, count + 5);
                         std::vector<ConeResult> lanes(count);
-                        traceCones(o, top, q, tanHalf, co, lanes, SimdPath::kAvx2);
+                        traceCones(o, top, q, tanHalf, co, lanes, path);
                         size_t off = 0, lit = 0;
                         float largest = 0.0f;
                         for (size_t i = 0; i < count; ++i) {
@@ -92,11 +92,11 @@ TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
                         if (count > 100) {
                             EXPECT_GT(lit, count / 4) << "too few cones see light to compare";
                             std::printf(
-                                    "[measured] R %d %s tan %.3f step %.1f max %.0f: largest difference "
+                                    "[measured] %s R %d %s tan %.3f step %.1f max %.0f: largest difference "
                                     "%.3g, "
                                     "%zu of %zu cones beyond 1e-5\n",
-                                    resolution, anisotropic ? "aniso" : "iso", tanHalf, stepFactor,
-                                    maxDistance, largest, off, count);
+                                    simdPathName(path), resolution, anisotropic ? "aniso" : "iso", tanHalf,
+                                    stepFactor, maxDistance, largest, off, count);
                         }
                         EXPECT_LE(off, count / 100);
                     }
@@ -104,6 +104,16 @@ TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
             }
         }
     }
+}
+
+TEST(ConeBatch, Avx2LanesEqualTraceConeWithinRounding) {
+    if (detectedSimdPath() < SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+    expectLanesEqualTraceCone(SimdPath::kAvx2);
+}
+
+TEST(ConeBatch, Avx512LanesEqualTraceConeWithinRounding) {
+    if (detectedSimdPath() < SimdPath::kAvx512) GTEST_SKIP() << "this CPU has no AVX-512";
+    expectLanesEqualTraceCone(SimdPath::kAvx512);
 }
 
 // topNodes: each entry is the node a descent from the root finds for that cell of its level's grid

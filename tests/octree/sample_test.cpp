@@ -269,7 +269,7 @@ TEST(ConeSampler, ScalarPathEqualsSampleOctree) {
 // same products per attribute in another order (pairs of corners per load). Tolerance as above:
 // a few ulps of sums of at most 24 terms of magnitude ≤ 1.
 TEST(ConeSampler, Avx2PathEqualsTheScalarPathWithinRounding) {
-    if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+    if (detectedSimdPath() < SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
     for (const bool anisotropic : {true, false}) {
         SCOPED_TRACE(anisotropic ? "anisotropic" : "isotropic");
         const Octree o = test::litShellOctree(32, anisotropic);

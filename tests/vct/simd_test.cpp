@@ -34,14 +34,13 @@ Image render(const Scene& s, SimdPath path, bool anisotropic, int bounces) {
 // log2 and power polynomials a few ulps from libm's); a march adds ~50 lookups and a pixel 6
 // cones, and a rounding difference can move the opacity cut-off of a march by one sample.
 // Measured: largest difference 2.7e-6 of the mean.
-TEST(SimdPaths, ScalarAndAvx2FramesAreEqualWithinRounding) {
-    if (detectedSimdPath() != SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+void expectFramesEqualToScalar(SimdPath path) {
     Scene s = makeCornellBox();
     for (Material& m : s.materials) m.specular = vec3(0.3f), m.exponent = 40.0f;  // glossy cones too
     for (const bool anisotropic : {true, false}) {
         for (const int bounces : {1, 2}) {
             const Image a = render(s, SimdPath::kScalar, anisotropic, bounces);
-            const Image b = render(s, SimdPath::kAvx2, anisotropic, bounces);
+            const Image b = render(s, path, anisotropic, bounces);
             double mean = 0.0, largest = 0.0;
             for (size_t i = 0; i < a.pixels.size(); ++i)
                 mean += double(a.pixels[i].x + a.pixels[i].y + a.pixels[i].z);
@@ -50,11 +49,35 @@ TEST(SimdPaths, ScalarAndAvx2FramesAreEqualWithinRounding) {
             for (size_t i = 0; i < a.pixels.size(); ++i)
                 for (int c = 0; c < 3; ++c)
                     largest = std::max(largest, double(std::abs(a.pixels[i][c] - b.pixels[i][c])));
-            std::printf("[measured] %s, B=%d: largest pixel difference scalar vs avx2 %.3g of the mean\n",
-                        anisotropic ? "aniso" : "iso", bounces, largest / mean);
+            std::printf("[measured] %s, B=%d: largest pixel difference scalar vs %s %.3g of the mean\n",
+                        anisotropic ? "aniso" : "iso", bounces, simdPathName(path), largest / mean);
             EXPECT_LE(largest, 1e-4 * mean);
         }
     }
+}
+
+TEST(SimdPaths, ScalarAndAvx2FramesAreEqualWithinRounding) {
+    if (detectedSimdPath() < SimdPath::kAvx2) GTEST_SKIP() << "this CPU has no AVX2";
+    expectFramesEqualToScalar(SimdPath::kAvx2);
+}
+
+TEST(SimdPaths, ScalarAndAvx512FramesAreEqualWithinRounding) {
+    if (detectedSimdPath() < SimdPath::kAvx512) GTEST_SKIP() << "this CPU has no AVX-512";
+    expectFramesEqualToScalar(SimdPath::kAvx512);
+}
+
+// VCT_SIMD and setSimdPath never choose a path the CPU lacks, and the names are the ones the
+// README and `vct bench --json` give.
+TEST(SimdPaths, ChosenPathsAreOnesTheCpuHas) {
+    const SimdPath before = activeSimdPath();
+    for (const SimdPath p : {SimdPath::kScalar, SimdPath::kAvx2, SimdPath::kAvx512}) {
+        setSimdPath(p);
+        EXPECT_EQ(activeSimdPath(), std::min(p, detectedSimdPath())) << simdPathName(p);
+    }
+    setSimdPath(before);
+    EXPECT_STREQ(simdPathName(SimdPath::kScalar), "scalar");
+    EXPECT_STREQ(simdPathName(SimdPath::kAvx2), "avx2");
+    EXPECT_STREQ(simdPathName(SimdPath::kAvx512), "avx512");
 }
 
 }  // namespace

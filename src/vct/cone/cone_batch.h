@@ -1,12 +1,12 @@
 // Many cones at once (paper §5.2's march, as cone_trace.h): the diffuse gather's cones, which all
-// leave surfaces, with one aperture and one set of options. On the AVX2 path eight cones march in
-// lock-step, a SIMD lane each: the march's arithmetic (positions, the surface clearance, the
-// sample level's log2, the opacity correction's power, the lit-side test and the front-to-back
-// compositing) runs for eight cones in one instruction stream, and a lane whose cone ends takes
-// the next cone of the batch, so that the lanes stay full while cones of different lengths
-// finish. The lookups' descents are vector too (a gather per level for the eight lanes); only the
-// brick sums of the lanes that found a brick run per lane, in ConeSampler's AVX2 kernel
-// (coneSampleFromBricks). The scalar path is traceCone for each cone: the reference.
+// leave surfaces, with one aperture and one set of options. On the AVX-512 path sixteen cones
+// march in lock-step, a SIMD lane each, on the AVX2 path eight: the march's arithmetic (positions,
+// the surface clearance, the sample level's log2, the opacity correction's power, the lit-side
+// test and the front-to-back compositing) runs for the lanes' cones in one instruction stream, and
+// a lane whose cone ends takes the next cone of the batch, so that the lanes stay full while cones
+// of different lengths finish. The lookups' descents are vector too (a gather per level for all
+// lanes); only the brick sums of the lanes that found a brick run per lane, in ConeSampler's AVX2
+// kernel (coneSampleFromBricks). The scalar path is traceCone for each cone: the reference.
 //
 // Space: voxel coordinates of the R³ grid (cells), as cone_trace.h.
 #pragma once
@@ -39,7 +39,7 @@ struct TopNodes {
 TopNodes topNodes(const Octree& octree);
 
 /// results[i] = traceCone(octree, q.origin, q.dir, tanHalfAngle, options, &q.surface) for
-/// q = queries[i], equal within float rounding on the AVX2 path (its log2 and power are
+/// q = queries[i], equal within float rounding on the AVX2 and AVX-512 paths (their log2 and power are
 /// polynomials of a few ulps; tests/octree/cone_batch_test.cpp). options.lateralTaps must be off
 /// (it is for a lone cone). results.size() == queries.size(); `top` = topNodes(octree).
 void traceCones(const Octree& octree, const TopNodes& top, std::span<const ConeQuery> queries,

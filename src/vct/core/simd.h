@@ -6,13 +6,16 @@
 
 namespace vct {
 
-enum class SimdPath { kScalar, kAvx2 };
+// Ordered: a path includes the ones before it (the AVX-512 path's kernels other than the cone
+// march are AVX2's).
+enum class SimdPath { kScalar, kAvx2, kAvx512 };
 
 /// The widest path this CPU supports.
 SimdPath detectedSimdPath();
 
 /// The path the kernels use: detectedSimdPath(), unless the environment variable VCT_SIMD is
-/// "scalar" (read once) or setSimdPath was called. Process-wide.
+/// "scalar" or "avx2" (read once; a path the CPU lacks falls back to the widest it has) or
+/// setSimdPath was called (likewise). Process-wide.
 SimdPath activeSimdPath();
 void setSimdPath(SimdPath path);
 

@@ -451,7 +451,7 @@ ConeSample ConeSampler::sampleAvx2(vec3 p, int l0, float t, const vec3* dir) {
 ConeSample ConeSampler::sample(vec3 voxelPos, float level, const vec3* dir) {
     const auto [l0, t] = levelPair(octree_, level);
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-    if (simd_ == SimdPath::kAvx2) return sampleAvx2(voxelPos, l0, t, dir);
+    if (simd_ >= SimdPath::kAvx2) return sampleAvx2(voxelPos, l0, t, dir);
 #endif
     const ConeSample a = sampleLevel(voxelPos, l0, dir);
     if (t == 0.0f) return a;

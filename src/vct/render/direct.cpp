@@ -123,18 +123,19 @@ namespace {
 
 // directFromDeltaLights of the G-buffer samples [first, first + count) of a row, into `out`: the
 // same sums in the same order (per sample, light by light), with the shadow rays of a light
-// traced 8 samples at a time as one packet (the sun's shadow rays are parallel: Sponza's direct
-// stage 17.2 → 12.2 ms at 640×360 and 64.9 → 41.5 ms at 1280×720 against one ray at a time, with
-// byte-identical images, 2026-12-13).
+// traced 16 samples at a time as one packet (the sun's shadow rays are parallel: Sponza's direct
+// stage 17.2 → 12.2 ms at 640×360 and 64.9 → 41.5 ms at 1280×720 with packets of 8 against one
+// ray at a time, with byte-identical images, 2026-12-13).
 void deltaLightsOfRow(const RayScene& rays, const LightSampler& lights, const GSample* first, int count,
                       vec3* out) {
     std::fill_n(out, count, vec3(0.0f));
-    Ray batch[8];
-    vec3 contribution[8];
-    int slot[8], pending = 0;
+    constexpr int kPacket = 16;
+    Ray batch[kPacket];
+    vec3 contribution[kPacket];
+    int slot[kPacket], pending = 0;
     auto flush = [&] {
-        bool occluded[8];
-        rays.occluded8(batch, pending, occluded);
+        bool occluded[kPacket];
+        rays.occluded16(batch, pending, occluded);
         for (int k = 0; k < pending; ++k)
             if (!occluded[k]) out[slot[k]] += contribution[k];
         pending = 0;
@@ -146,7 +147,7 @@ void deltaLightsOfRow(const RayScene& rays, const LightSampler& lights, const GS
                 !deltaContribution(lights, i, gs.surface, -gs.viewDir, contribution[pending], batch[pending]))
                 continue;
             slot[pending++] = k;
-            if (pending == 8) flush();
+            if (pending == kPacket) flush();
         }
         flush();  // this light's rays before the next light's: each sample sums in light order
     }

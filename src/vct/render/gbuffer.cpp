@@ -1,5 +1,7 @@
 #include "vct/render/gbuffer.h"
 
+#include <algorithm>
+
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
 
@@ -65,13 +67,15 @@ void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesP
     }
     g.samples.resize(sampleCount);
     tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 16, 0, g.width, 16), [&](const auto& r) {
-        // Neighbouring samples of a row as 8-ray packets (primary rays are coherent).
-        Ray batch[8];
-        GSample* out[8];
+        // 4×4-pixel blocks as 16-ray packets (primary rays are coherent; on a CPU without
+        // native 16-ray packets, two of 8).
+        constexpr int kPacket = 16, kBlock = 4;
+        Ray batch[kPacket];
+        GSample* out[kPacket];
         int count = 0;
         auto flush = [&] {
-            Hit hits[8];
-            rays.intersect8(batch, count, hits);
+            Hit hits[kPacket];
+            rays.intersect16(batch, count, hits);
             for (int k = 0; k < count; ++k) {
                 GSample& gs = *out[k];  // every field a pass reads is written (a re-used buffer)
                 gs.viewDir = batch[k].dir;
@@ -85,16 +89,20 @@ void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesP
             }
             count = 0;
         };
-        for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
-            for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
-                for (int s = 0; s < g.samplesPerPixel; ++s) {
-                    const vec2 p = pixelSamplePosition(x, y, s, g.samplesPerPixel, seed);
-                    batch[count] = camera.ray(p.x, p.y);
-                    out[count++] = &g.at(x, y, s);
-                    if (count == 8) flush();
+        for (int by = r.rows().begin(); by < r.rows().end(); by += kBlock) {
+            for (int bx = r.cols().begin(); bx < r.cols().end(); bx += kBlock) {
+                for (int y = by; y < std::min(by + kBlock, r.rows().end()); ++y) {
+                    for (int x = bx; x < std::min(bx + kBlock, r.cols().end()); ++x) {
+                        for (int s = 0; s < g.samplesPerPixel; ++s) {
+                            const vec2 p = pixelSamplePosition(x, y, s, g.samplesPerPixel, seed);
+                            batch[count] = camera.ray(p.x, p.y);
+                            out[count++] = &g.at(x, y, s);
+                            if (count == kPacket) flush();
+                        }
+                    }
                 }
+                flush();
             }
-            flush();
         }
     });
 }

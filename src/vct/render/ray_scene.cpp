@@ -232,14 +232,32 @@ bool RayScene::occluded(const Ray& ray) const {
     return r.tfar < 0.0f;
 }
 
-void RayScene::occluded8(const Ray* rays, int count, bool* occluded) const {
+namespace {
+
+template <int N, typename RayN, typename OccludedN>
+void occludedN(RTCScene scene, OccludedN occludedFn, const Ray* rays, int count, bool* occluded) {
     if (count == 0) return;
     RTCIntersectContext context = coherentContext();
-    alignas(32) int valid[8];
-    alignas(32) RTCRay8 r;
-    packRays<8>(rays, count, valid, r);
-    rtcOccluded8(valid, impl_->scene, &context, &r);
+    alignas(64) int valid[N];
+    alignas(64) RayN r;
+    packRays<N>(rays, count, valid, r);
+    occludedFn(valid, scene, &context, &r);
     for (int i = 0; i < count; ++i) occluded[i] = r.tfar[i] < 0.0f;
+}
+
+}  // namespace
+
+void RayScene::occluded8(const Ray* rays, int count, bool* occluded) const {
+    occludedN<8, RTCRay8>(impl_->scene, rtcOccluded8, rays, count, occluded);
+}
+
+void RayScene::occluded16(const Ray* rays, int count, bool* occluded) const {
+    if (!impl_->native16) {
+        occluded8(rays, std::min(count, 8), occluded);
+        occluded8(rays + 8, std::max(count - 8, 0), occluded + 8);
+        return;
+    }
+    occludedN<16, RTCRay16>(impl_->scene, rtcOccluded16, rays, count, occluded);
 }
 
 }  // namespace vct

@@ -53,6 +53,9 @@ class RayScene {
     /// The same for up to 8 rays at once (count ≤ 8), as one Embree packet: shadow rays of
     /// neighbouring pixels towards one light share most of their traversal.
     void occluded8(const Ray* rays, int count, bool* occluded) const;
+    /// The same for up to 16 (count ≤ 16): one packet where the CPU traces 16-ray packets natively
+    /// (AVX-512), else two of 8.
+    void occluded16(const Ray* rays, int count, bool* occluded) const;
 
     const Scene& scene() const { return scene_; }
     const WorldMesh& worldMesh(uint32_t mesh) const { return world_[mesh]; }

@@ -85,10 +85,7 @@ SurfacePoint makeSurfacePoint(const RayScene& rays, const Hit& hit, vec3 dir, fl
         else
             lodBias = -100.0f;
     }
-    auto texLod = [&](int tex) {
-        const Texture& t = scene.textures[size_t(tex)];
-        return lodBias + 0.5f * std::log2(float(std::max(1, t.width() * t.height())));
-    };
+    auto texLod = [&](int tex) { return lodBias + scene.textures[size_t(tex)].halfLog2Texels; };
     auto sampleTex = [&](int tex) { return scene.textures[size_t(tex)].sample(sp.uv, texLod(tex)); };
 
     if (mat.albedoTexture >= 0 && !mesh.uvs.empty()) base *= sampleTex(mat.albedoTexture);

@@ -21,12 +21,7 @@ void LowResGather::resize(int fullWidth, int fullHeight, int s) {
     scale = s;
     width = (fullWidth + s - 1) / s;
     height = (fullHeight + s - 1) / s;
-    const size_t n = size_t(width) * size_t(height);
-    value.assign(n, vec3(0.0f));
-    extra.assign(n, 0.0f);
-    position.assign(n, vec3(0.0f));
-    normal.assign(n, vec3(0.0f));
-    valid.assign(n, 0);
+    samples.assign(size_t(width) * size_t(height), LowResSample{});
 }
 
 ivec2 LowResGather::fullPixel(int X, int Y, int fullWidth, int fullHeight) const {
@@ -45,17 +40,17 @@ Upsampled upsampleGather(const LowResGather& low, int x, int y, vec3 p, vec3 n) 
     for (int dy = 0; dy <= 1; ++dy)
         for (int dx = 0; dx <= 1; ++dx) {
             const int X = std::clamp(x0 + dx, 0, low.width - 1), Y = std::clamp(y0 + dy, 0, low.height - 1);
-            const size_t i = size_t(Y) * size_t(low.width) + size_t(X);
-            if (!low.valid[i]) continue;
-            const float c = glm::dot(n, low.normal[i]);
+            const LowResSample& ls = low.samples[size_t(Y) * size_t(low.width) + size_t(X)];
+            if (!ls.valid) continue;
+            const float c = glm::dot(n, ls.normal);
             if (c < kMinCos) continue;
-            const float plane = glm::dot(low.normal[i], p - low.position[i]) / kPlaneCells;
+            const float plane = glm::dot(ls.normal, p - ls.position) / kPlaneCells;
             const float c2 = c * c, c4 = c2 * c2;
             const float w =
                     (dx ? tx : 1.0f - tx) * (dy ? ty : 1.0f - ty) * c4 * c4 * std::exp(-plane * plane) +
                     1e-6f;
-            out.value += w * low.value[i];
-            out.extra += w * low.extra[i];
+            out.value += w * ls.value;
+            out.extra += w * ls.extra;
             total += w;
         }
     if (total < kMinWeight) return out;

@@ -9,7 +9,6 @@
 // Space: positions in voxel units (cells), so that the plane tolerance is in cells.
 #pragma once
 
-#include <cstdint>
 #include <vector>
 
 #include "vct/core/math.h"
@@ -18,13 +17,18 @@ namespace vct {
 
 /// A gather at 1/scale of the image resolution: low-resolution pixel (X, Y) was gathered at the
 /// full-resolution pixel (X·scale + scale/2, Y·scale + scale/2) (clamped to the image).
+struct LowResSample {
+    vec3 position{0.0f};  // voxel units
+    vec3 normal{0.0f};    // unit
+    vec3 value{0.0f};     // what is upsampled (the gathered radiance)
+    float extra = 0.0f;   // a second channel (the occlusion)
+    bool valid = false;   // the sample hit a surface and was gathered
+};
+
 struct LowResGather {
     int width = 0, height = 0, scale = 1;
-    std::vector<vec3> value;     // what is upsampled (the gathered radiance)
-    std::vector<float> extra;    // a second channel (the occlusion)
-    std::vector<vec3> position;  // voxel units
-    std::vector<vec3> normal;    // unit
-    std::vector<uint8_t> valid;  // the sample hit a surface and was gathered
+    // Row-major; one record per sample, as the upsampling reads all of a sample's fields.
+    std::vector<LowResSample> samples;
 
     void resize(int fullWidth, int fullHeight, int s);
     /// The full-resolution pixel that low-resolution pixel (X, Y) stands for.

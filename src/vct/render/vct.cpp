@@ -484,14 +484,15 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                     const uint32_t i = uint32_t(Y) * uint32_t(low.width) + uint32_t(X);
                                     const vec3 p = state.grid.voxelFromWorld(gs.surface.position);
                                     batch.add(i, p, gs.surface.n);
-                                    low.position[i] = p;
-                                    low.normal[i] = gs.surface.n;
-                                    low.valid[i] = 1;
+                                    LowResSample& ls = low.samples[i];
+                                    ls.position = p;
+                                    ls.normal = gs.surface.n;
+                                    ls.valid = true;
                                 }
                             gatherBatch(batch);
                             for (size_t k = 0; k < batch.out.size(); ++k) {
-                                low.value[batch.slot[k]] = batch.out[k].radiance;
-                                low.extra[batch.slot[k]] = batch.out[k].occlusion;
+                                low.samples[batch.slot[k]].value = batch.out[k].radiance;
+                                low.samples[batch.slot[k]].extra = batch.out[k].occlusion;
                                 localLookups += batch.out[k].lookups;
                             }
                             localGathered += batch.out.size();

@@ -8,6 +8,10 @@
 #include <array>
 #include <cmath>
 
+#if defined(__SSE2__)
+#include <immintrin.h>
+#endif
+
 #include <fmt/format.h>
 
 #include "vct/core/log.h"
@@ -15,13 +19,21 @@
 namespace vct {
 namespace {
 
-const std::array<float, 256>& srgbTable() {
-    static const std::array<float, 256> table = [] {
-        std::array<float, 256> t{};
-        for (int i = 0; i < 256; ++i) t[size_t(i)] = srgbToLinear(float(i) / 255.0f);
+// A byte's value as a linear float: decoded from sRGB, or v / 255.
+struct DecodeTables {
+    std::array<float, 256> srgb, linear;
+};
+
+const DecodeTables& decodeTables() {
+    static const DecodeTables tables = [] {
+        DecodeTables t{};
+        for (int i = 0; i < 256; ++i) {
+            t.srgb[size_t(i)] = srgbToLinear(float(i) / 255.0f);
+            t.linear[size_t(i)] = float(i) / 255.0f;
+        }
         return t;
     }();
-    return table;
+    return tables;
 }
 
 uint8_t encode(float linear, bool srgb) {
@@ -34,7 +46,7 @@ Texture::Level downsample(const Texture::Level& src, bool srgb) {
     dst.width = std::max(1, src.width / 2);
     dst.height = std::max(1, src.height / 2);
     dst.rgba.resize(size_t(dst.width) * size_t(dst.height) * 4);
-    const auto& table = srgbTable();
+    const DecodeTables& tables = decodeTables();
     for (int y = 0; y < dst.height; ++y) {
         for (int x = 0; x < dst.width; ++x) {
             for (int c = 0; c < 4; ++c) {
@@ -47,7 +59,7 @@ Texture::Level downsample(const Texture::Level& src, bool srgb) {
                         const int sy = std::min(2 * y + dy, src.height - 1);
                         const uint8_t v =
                                 src.rgba[(size_t(sy) * size_t(src.width) + size_t(sx)) * 4 + size_t(c)];
-                        sum += decode ? table[v] : float(v) / 255.0f;
+                        sum += decode ? tables.srgb[v] : tables.linear[v];
                         ++n;
                     }
                 }
@@ -57,16 +69,6 @@ Texture::Level downsample(const Texture::Level& src, bool srgb) {
         }
     }
     return dst;
-}
-
-// x, y in [0, width) × [0, height).
-[[gnu::always_inline]] inline vec4 fetch(const Texture::Level& level, int x, int y, bool srgb) {
-    const uint8_t* p = &level.rgba[(size_t(y) * size_t(level.width) + size_t(x)) * 4];
-    if (srgb) {
-        const auto& t = srgbTable();
-        return vec4(t[p[0]], t[p[1]], t[p[2]], float(p[3]) / 255.0f);
-    }
-    return vec4(p[0], p[1], p[2], p[3]) / 255.0f;
 }
 
 // A texel index (an integer-valued float) wrapped into [0, size), in floating point so that huge
@@ -81,20 +83,74 @@ int wrapTexel(float x, int size) {
     return w >= 0.0f && w < s ? int(w) : 0;
 }
 
+// Four channels of a texel as linear floats, in an SSE register where there is one (glm's vec4
+// lerp is four scalar ones).
+#if defined(__SSE2__)
+using Texel = __m128;
+[[gnu::always_inline]] inline Texel splat(float v) {
+    return _mm_set1_ps(v);
+}
+// glm::mix's a·(1 − t) + b·t.
+[[gnu::always_inline]] inline Texel lerp(Texel a, Texel b, Texel t) {
+    return _mm_add_ps(_mm_mul_ps(a, _mm_sub_ps(_mm_set1_ps(1.0f), t)), _mm_mul_ps(b, t));
+}
+[[gnu::always_inline]] inline vec4 toVec4(Texel t) {
+    alignas(16) float f[4];
+    _mm_store_ps(f, t);
+    return vec4(f[0], f[1], f[2], f[3]);
+}
+#else
+using Texel = vec4;
+inline Texel splat(float v) {
+    return vec4(v);
+}
+inline Texel lerp(Texel a, Texel b, Texel t) {
+    return glm::mix(a, b, t);
+}
+inline vec4 toVec4(Texel t) {
+    return t;
+}
+#endif
+
+// The texel's RGBA: rgb through `rgb` (the sRGB table, or the linear one), alpha always linear.
+[[gnu::always_inline]] inline Texel decode(const uint8_t* p, const float* rgb, const float* linear) {
+#if defined(__SSE2__)
+    return _mm_setr_ps(rgb[p[0]], rgb[p[1]], rgb[p[2]], linear[p[3]]);
+#else
+    return vec4(rgb[p[0]], rgb[p[1]], rgb[p[2]], linear[p[3]]);
+#endif
+}
+
 vec4 bilinear(const Texture::Level& level, vec2 uv, bool srgb) {
     const float fx = uv.x * float(level.width) - 0.5f;
     const float fy = uv.y * float(level.height) - 0.5f;
     const float x0 = std::floor(fx);
     const float y0 = std::floor(fy);
-    const float tx = fx - x0;
-    const float ty = fy - y0;
-    const int ix = wrapTexel(x0, level.width), iy = wrapTexel(y0, level.height);
-    const int ix1 = ix + 1 == level.width ? 0 : ix + 1, iy1 = iy + 1 == level.height ? 0 : iy + 1;
-    const vec4 a = fetch(level, ix, iy, srgb);
-    const vec4 b = fetch(level, ix1, iy, srgb);
-    const vec4 c = fetch(level, ix, iy1, srgb);
-    const vec4 d = fetch(level, ix1, iy1, srgb);
-    return glm::mix(glm::mix(a, b, tx), glm::mix(c, d, tx), ty);
+    const Texel tx = splat(fx - x0);
+    const Texel ty = splat(fy - y0);
+    const int width = level.width, height = level.height;
+    // Inside the level (most lookups) the four texels are two pairs of neighbours, else they wrap.
+    int ix, iy, ix1, iy1;
+    if (x0 >= 0.0f && x0 < float(width - 1)) {
+        ix = int(x0), ix1 = ix + 1;
+    } else {
+        ix = wrapTexel(x0, width), ix1 = ix + 1 == width ? 0 : ix + 1;
+    }
+    if (y0 >= 0.0f && y0 < float(height - 1)) {
+        iy = int(y0), iy1 = iy + 1;
+    } else {
+        iy = wrapTexel(y0, height), iy1 = iy + 1 == height ? 0 : iy + 1;
+    }
+    const uint8_t* row0 = level.rgba.data() + size_t(iy) * size_t(width) * 4;
+    const uint8_t* row1 = level.rgba.data() + size_t(iy1) * size_t(width) * 4;
+    const DecodeTables& tables = decodeTables();
+    const float* rgb = srgb ? tables.srgb.data() : tables.linear.data();
+    const float* linear = tables.linear.data();
+    const Texel a = decode(row0 + size_t(ix) * 4, rgb, linear);
+    const Texel b = decode(row0 + size_t(ix1) * 4, rgb, linear);
+    const Texel c = decode(row1 + size_t(ix) * 4, rgb, linear);
+    const Texel d = decode(row1 + size_t(ix1) * 4, rgb, linear);
+    return toVec4(lerp(lerp(a, b, tx), lerp(c, d, tx), ty));
 }
 
 }  // namespace
@@ -143,6 +199,7 @@ Texture makeTexture(std::string path, int width, int height, int channels, const
         }
     }
     tex.levels.push_back(std::move(base));
+    tex.halfLog2Texels = 0.5f * std::log2(float(std::max(1, width * height)));
     while (tex.levels.back().width > 1 || tex.levels.back().height > 1)
         tex.levels.push_back(downsample(tex.levels.back(), srgb));
     return tex;

@@ -23,6 +23,9 @@ struct Texture {
     bool srgb = true;      // rgb is sRGB-encoded (alpha never is)
     int fileChannels = 4;  // channels in the file (1 grey, 2 grey+alpha, 3 rgb, 4 rgba)
     std::vector<Level> levels;
+    // ½·log2(width·height): the lod offset of a footprint measured in UV units (set by makeTexture,
+    // as it is read for every textured hit).
+    float halfLog2Texels = 0.0f;
 
     int width() const { return levels.empty() ? 0 : levels[0].width; }
     int height() const { return levels.empty() ? 0 : levels[0].height; }

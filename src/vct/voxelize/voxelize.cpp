@@ -400,7 +400,7 @@ class TriangleShader {
 
     vec4 sample(int texture, vec2 at, float lodOffset) const {
         const Texture& t = scene_.textures[size_t(texture)];
-        const float lod = lodBias_ + 0.5f * std::log2(float(std::max(1, t.width() * t.height())));
+        const float lod = lodBias_ + t.halfLog2Texels;
         return t.sample(at, std::round(lod) + lodOffset);
     }
 
