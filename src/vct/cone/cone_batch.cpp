@@ -1,6 +1,6 @@
 // Paper §5.2's cone march (cone_trace.cpp) for many cones at once: a SIMD lane per cone, eight
 // with AVX2 and sixteen with AVX-512 (the march itself is cone_lanes.inl). The scalar path, and
-// compilers other than GCC, trace one cone at a time.
+// compilers other than GCC and Clang, trace one cone at a time.
 #include "vct/cone/cone_batch.h"
 
 #include <algorithm>
@@ -33,12 +33,17 @@ void traceConesScalar(const Octree& o, std::span<const ConeQuery> queries, float
 }  // namespace
 
 // The march in lanes, once per instruction set: cone_lanes.inl over each set's operations `V`,
-// each in a target region (so that the AVX-512 code is only ever run where the CPU has it).
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+// each in a target region (GCC's target pragma, Clang's attribute pragma), so that the AVX-512
+// code is only ever run where the CPU has it.
+#if defined(__x86_64__) && defined(__GNUC__)
 #define VCT_CONE_LANES 1
 
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,fma,f16c"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2,fma,f16c")
+#endif
 namespace lanes8 {
 namespace {
 
@@ -109,14 +114,19 @@ struct V {
 
 }  // namespace
 }  // namespace lanes8
+#if defined(__clang__)
+#pragma clang attribute pop
+#pragma clang attribute push(__attribute__((target("avx512f,avx512vl,avx512dq,avx512bw,avx2,fma,f16c"))), \
+                             apply_to = function)
+#else
 #pragma GCC pop_options
-
 #pragma GCC push_options
 #pragma GCC target("avx512f,avx512vl,avx512dq,avx512bw,avx2,fma,f16c")
 // GCC 12's AVX-512 intrinsics start many results from _mm512_undefined_*() (a self-initialised
 // variable), which its uninitialised-use analysis reports once they are inlined.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 namespace lanes16 {
 namespace {
 
@@ -189,8 +199,12 @@ struct V {
 
 }  // namespace
 }  // namespace lanes16
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC diagnostic pop
 #pragma GCC pop_options
+#endif
 #endif
 
 namespace {}  // namespace

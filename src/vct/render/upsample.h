@@ -15,8 +15,7 @@
 
 namespace vct {
 
-/// A gather at 1/scale of the image resolution: low-resolution pixel (X, Y) was gathered at the
-/// full-resolution pixel (X·scale + scale/2, Y·scale + scale/2) (clamped to the image).
+/// One low-resolution pixel's gather and where it was taken.
 struct LowResSample {
     vec3 position{0.0f};  // voxel units
     vec3 normal{0.0f};    // unit
@@ -25,6 +24,8 @@ struct LowResSample {
     bool valid = false;   // the sample hit a surface and was gathered
 };
 
+/// A gather at 1/scale of the image resolution: low-resolution pixel (X, Y) was gathered at the
+/// full-resolution pixel (X·scale + scale/2, Y·scale + scale/2) (clamped to the image).
 struct LowResGather {
     int width = 0, height = 0, scale = 1;
     // Row-major; one record per sample, as the upsampling reads all of a sample's fields.
