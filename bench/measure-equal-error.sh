@@ -6,6 +6,8 @@
 # the path tracer's is its render as it reports it (BVH and paths; no per-sequence setup to
 # amortize). Neither includes loading the scene.
 # Needs ../shared/scenes (skips without). Usage: bench/measure-equal-error.sh [path/to/vct] [R]
+#   VARIANTS: vct's option sets, separated by ';' (default: the sky by rays, by the cones, and by
+#   the cones with the diffuse gather at half resolution); AA (default 4): its samples per pixel.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 vct=${1:-build/dev/src/apps/vct}
@@ -28,16 +30,19 @@ row() {  # name seconds image
 import json, sys
 d = json.load(sys.stdin)
 cells = [sys.argv[1], "%.3f" % float(sys.argv[2])] + ["%.4f" % d[k] for k in ("mae_rel", "relmse", "ssim")]
-print("| " + " | ".join(cells) + " |")' "$1" "$2"
+print("| " + " | ".join(cells) + " |")' "$1" "$2" | tee -a "$out/rows.md"
 }
 echo "| renderer | seconds | mae_rel | relmse | SSIM |"
 echo "| --- | --- | --- | --- | --- |"
-for sky in rays cones; do
-  args=("$scene" "${small[@]}" --aa 4 --voxel-res "$res" --sky-light "$sky")
+aa=${AA:-4}
+IFS=';' read -r -a variants <<<"${VARIANTS:---sky-light rays;--sky-light cones;--sky-light cones --gather-scale 2}"
+for variant in "${variants[@]}"; do
+  read -r -a options <<<"$variant"
+  args=("$scene" "${small[@]}" --aa "$aa" --voxel-res "$res" "${options[@]}")
   "$vct" render "${args[@]}" -o "$out/vct.exr" 2>/dev/null
   frame=$("$vct" bench "${args[@]}" --frames 3 --json 2>/dev/null |
     python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["frame_ms"] / 1e3, "%.2f" % (sum(j["setup"].values()) / 1e3))')
-  row "vct R=$res --sky-light $sky, frame (setup ${frame#* } s)" "${frame%% *}" "$out/vct.exr"
+  row "vct R=$res --aa $aa $variant, frame (setup ${frame#* } s)" "${frame%% *}" "$out/vct.exr"
 done
 for spp in 1 2 4 8 16 32 64; do
   # The render's own seconds, as vct prints them (BVH and tracing; the scene's loading is left out,
@@ -46,3 +51,30 @@ for spp in 1 2 4 8 16 32 64; do
     sed -n 's/.*spp, \([0-9.]*\) s.*/\1/p' | tail -1)
   row "reference $spp spp" "$t" "$out/r.exr"
 done
+
+# Where the path tracer reaches each vct row's error: its error interpolated log-log between the
+# bracketing sample counts, its time linearly; the ratio is that time over vct's frame.
+echo
+echo "| vct | path tracer at vct's mae_rel: spp, s, × vct | at vct's SSIM: spp, s, × vct |"
+echo "| --- | --- | --- |"
+python3 - "$out/rows.md" <<'PY'
+import math, sys
+rows = [[c.strip() for c in l.strip().strip("|").split("|")] for l in open(sys.argv[1])]
+ref = [(int(r[0].split()[1]), float(r[1]), float(r[2]), float(r[4])) for r in rows if r[0].startswith("reference")]
+def reach(column, target, falling):
+    for a, b in zip(ref, ref[1:]):
+        x, y = a[column], b[column]
+        if (falling and x >= target >= y) or (not falling and x <= target <= y):
+            f = math.log(x / target) / math.log(x / y) if falling else (target - x) / (y - x)
+            spp = a[0] * (b[0] / a[0]) ** f
+            return spp, a[1] + (spp - a[0]) / (b[0] - a[0]) * (b[1] - a[1])
+    return None
+for r in rows:
+    if not r[0].startswith("vct"):
+        continue
+    t, cells = float(r[1]), [r[0]]
+    for column, falling, value in ((2, True, float(r[2])), (3, False, float(r[4]))):
+        hit = reach(column, value, falling)
+        cells.append("%.1f spp, %.2f s, **%.1f×**" % (hit[0], hit[1], hit[1] / t) if hit else "beyond 64 spp")
+    print("| " + " | ".join(cells) + " |")
+PY
