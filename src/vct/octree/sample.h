@@ -78,7 +78,7 @@ class ConeSampler {
 /// cone batch's vector descent, cone/cone_batch.cpp): the lookup at p (inside the region, `cell`
 /// its leaf-grid cell) on level l0 and, where t > 0, with shares 1 − t and t, on l0 + 1, where
 /// brick0 and brick1 are the bricks of the nodes containing p on those levels (svo::kNull: no
-/// brick, or no node). x86-64 only, and only where the CPU has AVX2 (detectedSimdPath).
+/// brick, or no node). x86-64 only, and only where detectedSimdPath() is kAvx2 or wider.
 ConeSample coneSampleFromBricks(const Octree& octree, vec3 p, ivec3 cell, int l0, float t, uint32_t brick0,
                                 uint32_t brick1, const vec3* dir);
 

@@ -550,7 +550,6 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 continue;
                             }
                             const SurfacePoint& sp = gs.surface;
-                            const vec3 p = state.grid.voxelFromWorld(sp.position);
                             const GatherResult& gr = diffuseLight[slot(x, y, s)];
                             localLookups += gr.lookups;
                             const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
@@ -562,6 +561,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                     sp.albedo * gr.radiance * (1.0f + options.cones.aoStrength * (ao - 1.0f));
                             if (haveOctree && maxComponent(sp.specular) > 0.0f) {
                                 const auto gt = Clock::now();
+                                const vec3 p = state.grid.voxelFromWorld(sp.position);
                                 const vec3 wo = -gs.viewDir;
                                 const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
                                 const ConeSurface surface{p, sp.n};
