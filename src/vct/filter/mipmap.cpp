@@ -7,6 +7,10 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
+
 #include "vct/core/check.h"
 #include "vct/core/half.h"
 
@@ -168,53 +172,84 @@ void childBricksOf(const Octree& o, const std::array<uint32_t, 27>& hood, uint32
             }
 }
 
-void gatherBlock(const Octree& o, const uint32_t childBricks[64], bool childDirectional, Groups groups,
-                 Block& block) {
+// Lattice sample i of the block from sample `offset` of child brick `brick`, or zeros.
+// Templated like filterNode: the attribute tests are constant, and the loads are only those the
+// pass filters.
+template <Groups kGroups, bool kDirectional>
+inline void loadSample(const Octree& o, uint32_t brick, uint32_t offset, int i, Block& block) {
+    constexpr bool kLightOnly = !kGroups.geometry, kEmission = kGroups.emission,
+                   kColor = kGroups.filtersDir(kDirColor);
     const BrickPool& b = o.bricks;
-    const DirectionalPool& d = o.directional;
-    const auto& sources = latticeSources();
-    const bool directional = o.anisotropic && childDirectional;  // leaf children: iso is read
-    const bool lightOnly = !groups.geometry, emission = groups.emission, color = groups.filtersDir(kDirColor);
-    const int isoGroups = groups.isoCount();
-    const Groups::List dirGroups = groups.dirList();
-    for (int i = 0; i < kBlockSamples; ++i) {
-        const LatticeSource& src = sources[size_t(i)];
-        uint32_t brick = kNull, offset = 0;
-        for (int c = 0; c < src.count; ++c)
-            if (childBricks[src.node[c]] != kNull) {
-                brick = childBricks[src.node[c]];
-                offset = src.offset[c];
-                break;
-            }
-        if (brick == kNull) {
-            for (int g = 0; g < isoGroups; ++g) block.iso[g][i] = Float4{};
-            if (directional)
-                for (auto& f : block.dir)
-                    for (int k = 0; k < dirGroups.count; ++k) f[dirGroups.group[k]][i] = Float4{};
-            continue;
-        }
-        const size_t s = svo::brickSampleIndex(brick, offset);
-        // The records' halves 0–3 and 4–7: (α, n), (l, 0); (L, e.x), (e.y, e.z, 0, 0).
-        const Float4 surfaceLo = widen4(halves(b.surface[s])), surfaceHi = widen4(halves(b.surface[s]) + 4);
-        // The geometry alone reads no light record (a new octree's are untouched pages).
-        const Float4 lightLo = groups.light || emission ? widen4(halves(b.light[s])) : Float4{};
-        block.iso[kIsoOpacityRadiance][i] = __builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6});
-        if (groups.filters(kIsoLightDir)) block.iso[kIsoLightDir][i] = surfaceHi;
-        if (!lightOnly) {
-            if (color) block.iso[kIsoColor][i] = load3(b.color[s]);
-            block.iso[kIsoNormal][i] = __builtin_shuffle(surfaceLo, Float4{}, Int4{1, 2, 3, 4});
-        }
-        if (emission) {
-            const Float4 lightHi = widen4(halves(b.light[s]) + 4);
-            block.iso[kIsoEmission][i] = __builtin_shuffle(lightLo, lightHi, Int4{3, 4, 5, 6});
-        }
-        if (!directional) continue;
+    const size_t s = svo::brickSampleIndex(brick, offset);
+    // The records' halves 0–3 and 4–7: (α, n), (l, 0); (L, e.x), (e.y, e.z, 0, 0).
+    const Float4 surfaceLo = widen4(halves(b.surface[s]));
+    // The geometry alone reads no light record (a new octree's are untouched pages).
+    const Float4 lightLo = kGroups.light || kEmission ? widen4(halves(b.light[s])) : Float4{};
+    block.iso[kIsoOpacityRadiance][i] = __builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6});
+    if constexpr (kGroups.filters(kIsoLightDir))
+        block.iso[kIsoLightDir][i] = widen4(halves(b.surface[s]) + 4);
+    if constexpr (!kLightOnly) {
+        if constexpr (kColor) block.iso[kIsoColor][i] = load3(b.color[s]);
+        block.iso[kIsoNormal][i] = __builtin_shuffle(surfaceLo, Float4{}, Int4{1, 2, 3, 4});
+    }
+    if constexpr (kEmission) {
+        const Float4 lightHi = widen4(halves(b.light[s]) + 4);
+        block.iso[kIsoEmission][i] = __builtin_shuffle(lightLo, lightHi, Int4{3, 4, 5, 6});
+    }
+    if constexpr (kDirectional) {
+        const DirectionalPool& d = o.directional;
         for (uint32_t f = 0; f < svo::kFaces; ++f) {
             const size_t ds = svo::directionalIndex(brick, f, offset);
             block.dir[f][kDirOpacityRadiance][i] = widen4(halves(d.opacityRadiance[ds]));
-            if (color) block.dir[f][kDirColor][i] = load3(d.color[ds]);
-            if (emission) block.dir[f][kDirEmission][i] = load3(d.emission[ds]);
+            if constexpr (kColor) block.dir[f][kDirColor][i] = load3(d.color[ds]);
+            if constexpr (kEmission) block.dir[f][kDirEmission][i] = load3(d.emission[ds]);
         }
+    }
+}
+
+template <Groups kGroups, bool kDirectional>
+inline void zeroSample(int i, Block& block) {
+    for (int g = 0; g < kGroups.isoCount(); ++g) block.iso[g][i] = Float4{};
+    if constexpr (kDirectional) {
+        constexpr Groups::List dirGroups = kGroups.dirList();
+        for (auto& f : block.dir)
+            for (int k = 0; k < dirGroups.count; ++k) f[dirGroups.group[k]][i] = Float4{};
+    }
+}
+
+// The block from the children's bricks (kDirectional: the children's directional values too).
+// Each lattice sample is read from the first child in its LatticeSource that has a brick. The
+// first choice (node r/2 at local r % 2 per axis, lattice index r = b + 1) is taken brick by
+// brick: node t ≥ 1 gives its locals 0 and 1 on each axis, node 0 its local 1, in row pairs of
+// neighbouring records; only the samples whose first choice has no brick search the others.
+// The per-sample search had been most of a light pass's instructions (perf, 2026-12-13).
+template <Groups kGroups, bool kDirectional>
+void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) {
+    for (uint32_t tz = 0; tz < 4; ++tz)
+        for (uint32_t ty = 0; ty < 4; ++ty)
+            for (uint32_t tx = 0; tx < 4; ++tx) {
+                const uint32_t brick = childBricks[tx + 4 * ty + 16 * tz];
+                if (brick == kNull) continue;
+                const uint32_t x0 = tx == 0, y0 = ty == 0, z0 = tz == 0;  // the first local taken
+                for (uint32_t lz = z0; lz < 2; ++lz)
+                    for (uint32_t ly = y0; ly < 2; ++ly)
+                        for (uint32_t lx = x0; lx < 2; ++lx) {
+                            const int i = int(2 * tx + lx - 1) + 7 * int(2 * ty + ly - 1) +
+                                          49 * int(2 * tz + lz - 1);
+                            loadSample<kGroups, kDirectional>(o, brick, svo::brickSampleOffset(lx, ly, lz), i,
+                                                              block);
+                        }
+            }
+    const auto& sources = latticeSources();
+    for (int i = 0; i < kBlockSamples; ++i) {
+        const LatticeSource& src = sources[size_t(i)];
+        if (childBricks[src.node[0]] != kNull) continue;  // taken above
+        int c = 1;
+        while (c < src.count && childBricks[src.node[c]] == kNull) ++c;
+        if (c < src.count)
+            loadSample<kGroups, kDirectional>(o, childBricks[src.node[c]], src.offset[c], i, block);
+        else
+            zeroSample<kGroups, kDirectional>(i, block);
     }
 }
 
@@ -288,51 +323,81 @@ struct LayerOpacity {
 
 void layerOpacity(const Layers& opacityRadiance, LayerOpacity& out) {
     static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[1] == 1.0f && kLayerThickness[2] == 0.5f);
-    for (int p = 0; p < 7; ++p)
-        for (int v = 0; v < 3; ++v)
-            for (int u = 0; u < 3; ++u) {
-                const float a = std::min(opacityRadiance[p][v][u][0], 1.0f);
-                if (p & 1) {
-                    out.corrected[p][v][u] = a;
-                    out.colorScale[p][v][u] = 1.0f;
-                } else {
-                    // α' = 1 − (1 − α)^½, a square root (powf was a tenth of a full filter's time);
-                    // colour scales by α'/α = 1 / (1 + √(1 − α)), which is the thickness ½ in the
-                    // limit α → 0 (no division by a vanishing opacity).
-                    const float root = std::sqrt(1.0f - a);
-                    out.corrected[p][v][u] = 1.0f - root;
-                    out.colorScale[p][v][u] = 1.0f / (1.0f + root);
-                }
-            }
+    // The 63 entries [p][v][u] in order, their square roots and scales eight at a time (the
+    // scalar square roots and divisions were a third of a light pass's arithmetic, perf).
+    constexpr int kEntries = 7 * 3 * 3, kPadded = 64;
+    static_assert(sizeof(out.corrected) == kEntries * sizeof(float));
+    const Float4* layer = &opacityRadiance[0][0][0];
+    alignas(32) float a[kPadded], root[kPadded], scale[kPadded];
+    for (int i = 0; i < kEntries; ++i) a[i] = std::min(layer[i][0], 1.0f);
+    a[kEntries] = 0.0f;
+#if defined(__AVX__)
+    for (int i = 0; i < kPadded; i += 8) {
+        const __m256 r = _mm256_sqrt_ps(_mm256_sub_ps(_mm256_set1_ps(1.0f), _mm256_load_ps(a + i)));
+        _mm256_store_ps(root + i, r);
+        _mm256_store_ps(scale + i,
+                        _mm256_div_ps(_mm256_set1_ps(1.0f), _mm256_add_ps(_mm256_set1_ps(1.0f), r)));
+    }
+#else
+    for (int i = 0; i < kPadded; ++i) {
+        root[i] = std::sqrt(1.0f - a[i]);
+        scale[i] = 1.0f / (1.0f + root[i]);
+    }
+#endif
+    float* corrected = &out.corrected[0][0][0];
+    float* colorScale = &out.colorScale[0][0][0];
+    for (int i = 0; i < kEntries; ++i) {
+        if ((i / 9) & 1) {
+            corrected[i] = a[i];
+            colorScale[i] = 1.0f;
+        } else {
+            // α' = 1 − (1 − α)^½, a square root (powf was a tenth of a full filter's time);
+            // colour scales by α'/α = 1 / (1 + √(1 − α)), which is the thickness ½ in the
+            // limit α → 0 (no division by a vanishing opacity).
+            corrected[i] = 1.0f - root[i];
+            colorScale[i] = scale[i];
+        }
+    }
 }
 
 // Composites one face's layers front to back into its 27 directional samples (mipmap.h).
-template <int kGroups>
-void compositeFace(const Layers* const layers[], const LayerOpacity& lo, uint32_t face, Float4 out[][27],
+// Templated on the face, so that the axis's index arithmetic is constant: with a run-time face,
+// its sample index went through the stack, most of the composite's time (perf, 2026-12-13).
+template <int kGroups, uint32_t kFace>
+void compositeFace(const Layers* const layers[], const LayerOpacity& lo, Float4 out[][27],
                    float opacity[27]) {
-    const int axis = int(face / 2);
-    const bool positive = face & 1;
+    constexpr int kAxis = int(kFace / 2);
+    constexpr bool kPositive = kFace & 1;
+    // Sample (ka, kv, ku) of the face's axis and the two across is brick sample ka·sa + kv·sv + ku·su.
+    constexpr int kStride[3] = {1, 3, 9};
+    constexpr int sa = kStride[kAxis], su = kStride[kAxis == 0 ? 1 : 0], sv = kStride[kAxis == 2 ? 1 : 2];
     for (int ka = 0; ka < 3; ++ka)
         for (int kv = 0; kv < 3; ++kv)
             for (int ku = 0; ku < 3; ++ku) {
                 Float4 sum[kGroups] = {};
                 float alpha = 0.0f, transmittance = 1.0f;
                 for (int layer = 0; layer < 3; ++layer) {
-                    const int p = 2 * ka + (positive ? layer : 2 - layer);  // front to back
+                    const int p = 2 * ka + (kPositive ? layer : 2 - layer);  // front to back
                     const float corrected = lo.corrected[p][kv][ku];
                     const float scale = transmittance * lo.colorScale[p][kv][ku];
                     for (int g = 0; g < kGroups; ++g) sum[g] += scale * (*layers[g])[p][kv][ku];
                     alpha += transmittance * corrected;
                     transmittance *= 1.0f - corrected;
                 }
-                int k[3];
-                k[axis] = ka;
-                k[axis == 0 ? 1 : 0] = ku;
-                k[axis == 2 ? 1 : 2] = kv;
-                const int i = k[0] + 3 * k[1] + 9 * k[2];
+                const int i = ka * sa + ku * su + kv * sv;
                 for (int g = 0; g < kGroups; ++g) out[g][i] = sum[g];
                 opacity[i] = alpha;
             }
+}
+
+template <int kGroups>
+void compositeFace(const Layers* const layers[], const LayerOpacity& lo, uint32_t face, Float4 out[][27],
+                   float opacity[27]) {
+    using Composite = void (*)(const Layers* const[], const LayerOpacity&, Float4[][27], float[27]);
+    static constexpr Composite kFaces[svo::kFaces] = {compositeFace<kGroups, 0>, compositeFace<kGroups, 1>,
+                                                      compositeFace<kGroups, 2>, compositeFace<kGroups, 3>,
+                                                      compositeFace<kGroups, 4>, compositeFace<kGroups, 5>};
+    kFaces[face](layers, lo, out, opacity);
 }
 
 // One parent node's brick from its children's block, by separable tents (three 1D passes for
@@ -429,18 +494,25 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
     }
 }
 
-using Filter = void (*)(Octree&, uint32_t, const Block&);
+// One node: its block gathered from its children's bricks, then filtered into its brick.
+template <Groups kGroups, bool kChildDirectional>
+void gatherAndFilter(Octree& o, uint32_t brick, const uint32_t childBricks[64], Block& block) {
+    gatherBlock<kGroups, kChildDirectional>(o, childBricks, block);
+    filterNode<kGroups, kChildDirectional>(o, brick, block);
+}
 
-// The filterNode of a pass: every combination of the geometry's flags (the light alone has none).
+using Filter = void (*)(Octree&, uint32_t, const uint32_t[64], Block&);
+
+// The pass's gatherAndFilter: every combination of the geometry's flags (the light alone has none).
 template <bool kLight, bool kEmission, bool kColor>
 Filter geometryFilter(bool childDirectional) {
     constexpr Groups kGroups{true, kLight, kEmission, kColor};
-    return childDirectional ? filterNode<kGroups, true> : filterNode<kGroups, false>;
+    return childDirectional ? gatherAndFilter<kGroups, true> : gatherAndFilter<kGroups, false>;
 }
 
 Filter pickFilter(Groups g, bool childDirectional) {
     if (!g.geometry)
-        return childDirectional ? filterNode<kLightGroups, true> : filterNode<kLightGroups, false>;
+        return childDirectional ? gatherAndFilter<kLightGroups, true> : gatherAndFilter<kLightGroups, false>;
     using Pick = Filter (*)(bool);
     static constexpr Pick kPicks[2][2][2] = {
             {{geometryFilter<false, false, false>, geometryFilter<false, false, true>},
@@ -513,8 +585,7 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
                 if (dark && !groups.geometry && !o.bricks.lit[brick]) continue;
                 o.bricks.lit[brick] = !dark;
             }
-            gatherBlock(o, bricks, childDirectional, groups, *block);
-            filter(o, brick, *block);
+            filter(o, brick, bricks, *block);
         }
     });
 }
