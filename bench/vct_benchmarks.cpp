@@ -247,7 +247,7 @@ void SecondBounce(benchmark::State& st) {
     for (auto _ : st) {
         // A frame whose light holds still injects nothing and so gathers no bounce: forget it.
         f.state.lastLight.clear();
-        f.state.injectionCache.clear();
+        f.state.injectionCache.forgetLights();
         StageTimes times;
         Result<Image> image = renderVctFrame(f.state, *f.rays, *f.lights, f.g, &times);
         VCT_CHECK(image.ok());
@@ -267,7 +267,7 @@ void VctFrame(benchmark::State& st) {
     double pixels = 0.0;
     for (auto _ : st) {
         f.state.lastLight.clear();  // as vct bench: as if the light had moved
-        f.state.injectionCache.clear();
+        f.state.injectionCache.forgetLights();
         const GBuffer g = renderGBuffer(*f.rays, *camera, 1, 1);
         Result<Image> image = renderVctFrame(f.state, *f.rays, *f.lights, g);
         VCT_CHECK(image.ok());

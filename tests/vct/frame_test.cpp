@@ -115,7 +115,8 @@ TEST(VctFrames, AFrameEqualsTheSameInstantFromScratchAndRefiltersOnlyWhatChanged
 // Two lights, one moves: only that one is traced again (the other's photons are re-used: the very
 // same buffer; the moved one's are new photons, in its old memory), and the frame still equals the instant
 // from scratch bit for bit (the photons of all lights are reduced in light order either way). Then nothing
-// moves: no injection at all.
+// moves: no injection at all. The cells are the same throughout, so the second injection's cell
+// search re-uses the first's tables (InjectionCache::finder).
 TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     Scene a = makeCornellBox();
     ASSERT_EQ(a.lights.size(), 1u);
@@ -126,6 +127,7 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     Result<VctState> state = buildVctState(a, options());
     ASSERT_TRUE(state.ok());
     frame(*state, a);
+    EXPECT_TRUE(state->injectionCache.finder.valid);
     ASSERT_EQ(state->injectionCache.splats.size(), 2u);
     ASSERT_FALSE(state->injectionCache.splats[0].empty());
     const PhotonSplat* kept = state->injectionCache.splats[0].data();
@@ -215,6 +217,7 @@ TEST(VctFrames, AMovingObjectsFramesEqualThoseInstantsAlone) {
     const Image first = frame(*state, at0);
     ASSERT_TRUE(updateVctState(*state, at1).ok());
     EXPECT_GT(state->lastUpdate.leavesRewritten, 0u);
+    EXPECT_FALSE(state->injectionCache.finder.valid);  // new cells: the cell search is built again
     const Image away = frame(*state, at1);
     ASSERT_TRUE(updateVctState(*state, at0).ok());
     expectSameImage(frame(*state, at0), first);

@@ -89,7 +89,7 @@ int runBench(const BenchArgs& args) {
         for (int k = 0; k <= args.frames; ++k) {  // frame 0: the warm-up
             if (!args.staticLight) {              // as if every light had moved
                 state->lastLight.clear();
-                state->injectionCache.clear();
+                state->injectionCache.forgetLights();
             }
             FrameTimes f;
             t0 = Clock::now();

@@ -48,9 +48,12 @@ struct PhotonSplat {
     vec3 toLight;
 };
 
-/// The cell search's tables (inject.cpp), kept between injections for their memory.
+/// The cell search's tables (inject.cpp), kept between injections: while the cells are the same
+/// (`valid`), as they are; else for their memory.
 struct CellFinderBuffers {
     std::vector<uint32_t> buckets, keys;
+    int shift = 0;
+    bool valid = false;
 };
 
 /// What a frame sequence keeps of the last injection: each light's photons, with the light they
@@ -65,8 +68,14 @@ struct InjectionCache {
     // it): at R = 512 hundreds of MB that would otherwise be fresh memory, page faults, each frame.
     std::vector<CellLight> spare;
     CellFinderBuffers finder;  // the same for the cell search's tables (4 bytes per cell)
-    /// Forgets the photons (for cells that changed) and keeps their memory for the next injection.
+    /// Forgets the photons and the cell search (for cells that changed), keeping their memory for
+    /// the next injection.
     void clear() {
+        forgetLights();
+        finder.valid = false;
+    }
+    /// Forgets the photons only, as if every light had moved (the cells are the same).
+    void forgetLights() {
         lights.clear();
         for (auto& s : splats) s.clear();
     }
