@@ -252,6 +252,8 @@ TEST(Malformed, BadCommandLineValuesAreExitTwoNamingTheOptionAndLeaveNoFile) {
             {"--diffuse-cones 0", "--diffuse-cones"},
             {"--ao-strength 2", "--ao-strength"},
             {"--gather-scale 3", "--gather-scale"},
+            {"--photon-spacing 0.1", "--photon-spacing"},
+            {"--photon-spacing nan", "--photon-spacing"},
             {"--mode voxels --level 40", "--level"},
             {"--level -1", "--level -1"},
             {"--width -1", "--width"},

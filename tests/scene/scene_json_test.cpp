@@ -472,7 +472,7 @@ TEST(SceneJson, ConeOptions) {
     TempDir dir;
     const Result<Scene> result = dir.parse(withMesh(
             R"("render": {"diffuse_cones": 9, "cone_aperture_deg": 45, "step_factor": 0.25, "max_distance": 12.5,
-                          "anisotropic": false, "ao_strength": 0.75})"));
+                          "anisotropic": false, "ao_strength": 0.75, "photon_spacing": 1.5})"));
     ASSERT_TRUE(result.ok()) << result.error().message;
     const ConeSettings& c = result->render.cones;
     // Exact: the values are binary fractions, copied from the document.
@@ -482,6 +482,7 @@ TEST(SceneJson, ConeOptions) {
     EXPECT_EQ(c.maxDistance, 12.5f);
     EXPECT_FALSE(c.anisotropic);
     EXPECT_EQ(c.aoStrength, 0.75f);
+    EXPECT_EQ(c.photonSpacing, 1.5f);
     // Absent: the documented defaults.
     const Result<Scene> defaults = dir.parse(withMesh(""));
     ASSERT_TRUE(defaults.ok()) << defaults.error().message;
@@ -489,6 +490,7 @@ TEST(SceneJson, ConeOptions) {
     EXPECT_EQ(defaults->render.cones.apertureDeg, 60.0f);
     EXPECT_TRUE(defaults->render.cones.anisotropic);
     EXPECT_EQ(defaults->render.cones.aoStrength, 0.0f);
+    EXPECT_EQ(defaults->render.cones.photonSpacing, 0.5f);
 
     const std::vector<std::pair<std::string, std::string>> cases = {
             {withMesh(R"("render": {"diffuse_cones": 0})"), "/render/diffuse_cones"},
@@ -497,6 +499,7 @@ TEST(SceneJson, ConeOptions) {
             {withMesh(R"("render": {"max_distance": -1})"), "/render/max_distance"},
             {withMesh(R"("render": {"anisotropic": 1})"), "/render/anisotropic"},
             {withMesh(R"("render": {"ao_strength": 2})"), "/render/ao_strength"},
+            {withMesh(R"("render": {"photon_spacing": 3})"), "/render/photon_spacing"},
     };
     for (const auto& [text, pointer] : cases)
         EXPECT_NE(errorOf(text).find(pointer), std::string::npos) << text << ": " << errorOf(text);

@@ -163,6 +163,35 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     expectSameImage(*again, *img);
 }
 
+// ConeSettings::photonSpacing reaches the injection: twice the spacing lands about a quarter of the
+// photons (the light views' texels per side halve), and the indirect light stays about the same
+// (the photons' flux grows as their count falls).
+TEST(VctFrames, ThePhotonSpacingSetsTheLightViewsDensity) {
+    const Scene s = makeCornellBox();
+    size_t splats[2] = {};
+    Image images[2];
+    for (int k = 0; k < 2; ++k) {
+        VctOptions o = options();
+        o.cones.photonSpacing = k == 0 ? 0.5f : 1.0f;
+        Result<VctState> state = buildVctState(s, o);
+        ASSERT_TRUE(state.ok());
+        images[k] = frame(*state, s);
+        ASSERT_EQ(state->injectionCache.splats.size(), 1u);
+        splats[k] = state->injectionCache.splats[0].size();
+    }
+    const double ratio = double(splats[1]) / double(splats[0]);
+    std::printf("[measured] photons landed: %zu at spacing 0.5, %zu at 1 (ratio %.3f)\n", splats[0],
+                splats[1], ratio);
+    // The point light's views are cut into texels of 8 × 8 photons at most, each traced at a density
+    // rounded up to whole photons: the ratio is a quarter within that rounding.
+    EXPECT_NEAR(ratio, 0.25, 0.05);
+    double sum[2] = {};
+    for (int k = 0; k < 2; ++k)
+        for (const vec3& p : images[k].pixels) sum[k] += double(p.x + p.y + p.z);
+    // The image (direct light included) within 2 %: the photons' count varies per cell, their mean not.
+    EXPECT_NEAR(sum[1] / sum[0], 1.0, 0.02);
+}
+
 // renderFrames: a sequence's frame K equals frame K rendered alone from scratch (renderImage of
 // the scene at K / fps), with a light and the camera animated, in vct mode (one shared octree)
 // and in direct mode (each instant on its own).

@@ -154,6 +154,7 @@ int runBench(const BenchArgs& args) {
         if (coneMode) {
             j["static_light"] = args.staticLight;
             j["gather_scale"] = options.cones.gatherScale;
+            j["photon_spacing"] = options.cones.photonSpacing;
             j["sky_light"] = options.cones.skyFromCones ? "cones" : "rays";
             j["cone_lookups"] = coneLookups;
             j["gathered_samples"] = gatheredSamples;

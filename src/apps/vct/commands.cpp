@@ -191,6 +191,10 @@ int prepareRender(const RenderArgs& args, Scene& scene, RenderOptions& options) 
         return fail(fmt::format("--ao-strength {} is outside 0..1", *args.aoStrength));
     if (args.gatherScale && *args.gatherScale != 1 && *args.gatherScale != 2 && *args.gatherScale != 4)
         return fail(fmt::format("--gather-scale {} is not 1, 2 or 4", *args.gatherScale));
+    if (args.photonSpacing &&
+        !(*args.photonSpacing >= kMinPhotonSpacing && *args.photonSpacing <= kMaxPhotonSpacing))
+        return fail(fmt::format("--photon-spacing {} is outside {}..{}", *args.photonSpacing,
+                                kMinPhotonSpacing, kMaxPhotonSpacing));
     if (args.level && *args.level < 0) return fail(fmt::format("--level {} is negative", *args.level));
     if (Status s = checkMaxMemory(args.maxMemoryMiB); !s) return fail(s.error().message);
     options.cones = rs.cones;
@@ -200,6 +204,7 @@ int prepareRender(const RenderArgs& args, Scene& scene, RenderOptions& options) 
     options.cones.maxDistance = args.maxDistance.value_or(options.cones.maxDistance);
     options.cones.aoStrength = args.aoStrength.value_or(options.cones.aoStrength);
     options.cones.gatherScale = args.gatherScale.value_or(options.cones.gatherScale);
+    options.cones.photonSpacing = args.photonSpacing.value_or(options.cones.photonSpacing);
     if (args.skyLight) options.cones.skyFromCones = *args.skyLight == "cones";
     if (args.anisotropic) options.cones.anisotropic = *args.anisotropic == 1;
     options.voxelResolution = rs.voxelResolution;

@@ -27,6 +27,7 @@ struct RenderArgs {
     std::optional<double> maxMemoryMiB;  // default: 3/4 of the machine's RAM
     std::optional<int> diffuseCones;     // default: the scene's, else RenderOptions'
     std::optional<int> gatherScale;      // 1, 2, 4 (ConeSettings::gatherScale)
+    std::optional<float> photonSpacing;  // cells (ConeSettings::photonSpacing)
     std::optional<std::string> skyLight;  // rays | cones (ConeSettings::skyFromCones)
     std::optional<float> coneApertureDeg, stepFactor, maxDistance, aoStrength;
     bool stats = false;

@@ -31,6 +31,9 @@ void addSceneOptions(CLI::App* cmd, vct::cli::RenderArgs& r) {
     cmd->add_option("--gather-scale", r.gatherScale,
                     "vct: 1, 2 or 4: the diffuse cones at 1/N of the resolution, upsampled by depth and "
                     "normals (default 1)");
+    cmd->add_option("--photon-spacing", r.photonSpacing,
+                    "vct: cells between a light view's photons, 0.25..2 (default 0.5; 1 traces a quarter "
+                    "of them)");
     cmd->add_option("--sky-light", r.skyLight,
                     "vct: rays (default): the sky's light on surfaces by shadow rays; cones: from the cones' "
                     "unoccluded part")

@@ -399,6 +399,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         t0 = Clock::now();
         InjectionOptions io;
         io.seed = options.seed;
+        io.photonSpacing = options.cones.photonSpacing;
         // Lights that hold still keep their photons (InjectionCache) while the cells do.
         std::vector<CellLight> light = injectDeltaLights(rays, voxels, io, nullptr, &state.injectionCache);
         times["inject"] = msSince(t0);

@@ -116,6 +116,9 @@ struct Bounds {
     vec3 extent() const { return max - min; }
 };
 
+/// Bounds of ConeSettings::photonSpacing, cells.
+inline constexpr float kMinPhotonSpacing = 0.25f, kMaxPhotonSpacing = 2.0f;
+
 /// Cone-tracing settings (docs/vct.md), from the scene's render block; command-line flags
 /// override them.
 struct ConeSettings {
@@ -126,6 +129,11 @@ struct ConeSettings {
     bool anisotropic = true;    // 6 directional values on the inner octree levels
     float aoStrength = 0.0f;    // 0..1: darken the indirect diffuse light by the cones' AO
     int gatherScale = 1;        // 1, 2, 4: the diffuse cones at 1/scale of the resolution, upsampled
+    // Light injection: cells between neighbouring photons of a light view (inject.h). ½ puts
+    // about four photons on a cell facing the light; 1, a quarter of the photons, costs no
+    // accuracy against the path tracer but makes a moving light's indirect light flicker more
+    // (docs/PERFORMANCE.md, "Photon spacing").
+    float photonSpacing = 0.5f;
     // The sky's light on surfaces from the cones' unoccluded part (1 − opacity) × sky, as the
     // diffuse and glossy cones already see it, instead of sampled with shadow rays by the direct
     // pass (16 rays per pixel: most of a sky-lit frame's time).

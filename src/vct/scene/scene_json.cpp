@@ -729,7 +729,8 @@ Bounds parseVoxelRegion(const Json& j, const std::string& pointer) {
 RenderSettings parseRender(const Json& j, const std::string& pointer) {
     checkKeys(j, pointer,
               {"width", "height", "voxel_resolution", "voxel_region", "bounces", "diffuse_cones",
-               "cone_aperture_deg", "step_factor", "max_distance", "anisotropic", "ao_strength"});
+               "cone_aperture_deg", "step_factor", "max_distance", "anisotropic", "ao_strength",
+               "photon_spacing"});
     RenderSettings render;
     if (const Json* v = find(j, "width"))
         render.width = integerIn(*v, child(pointer, "width"), 1, kMaxImageSide);
@@ -772,6 +773,9 @@ RenderSettings parseRender(const Json& j, const std::string& pointer) {
         render.cones.anisotropic = boolean(*v, child(pointer, "anisotropic"));
     if (const Json* v = find(j, "ao_strength"))
         render.cones.aoStrength = floatIn(*v, child(pointer, "ao_strength"), 0.0, 1.0);
+    if (const Json* v = find(j, "photon_spacing"))
+        render.cones.photonSpacing =
+                floatIn(*v, child(pointer, "photon_spacing"), kMinPhotonSpacing, kMaxPhotonSpacing);
     return render;
 }
 
