@@ -57,14 +57,9 @@ class CellFinder {
     CellFinderBuffers release() {
         return CellFinderBuffers{std::move(start_), std::move(keys_), shift_, true};
     }
-    /// The last cell found, which the next photon of a row often lands in again (neighbouring
-    /// photons are half a cell apart): its search is skipped.
-    struct Hint {
-        uint32_t key = UINT32_MAX, index = UINT32_MAX;
-    };
-    uint32_t find(vec3 p, Hint& hint, float slack = 1e-3f) const {
+    uint32_t find(vec3 p, float slack = 1e-3f) const {
         const ivec3 c(glm::floor(p));
-        uint32_t found = lookup(c, hint);
+        uint32_t found = lookup(c);
         const vec3 f = p - vec3(c);
         for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
             ivec3 d(0);
@@ -72,22 +67,20 @@ class CellFinder {
                 d[a] = -1;
             else if (f[a] > 1.0f - slack)
                 d[a] = 1;
-            if (d[a] != 0) found = lookup(c + d, hint);
+            if (d[a] != 0) found = lookup(c + d);
         }
         return found;
     }
 
   private:
-    uint32_t lookup(ivec3 c, Hint& hint) const {
+    uint32_t lookup(ivec3 c) const {
         const int r = grid_.resolution;
         if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= r || c.y >= r || c.z >= r) return UINT32_MAX;
         const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
-        if (key == hint.key) return hint.index;
         const size_t b = key >> shift_;
         const auto first = keys_.begin() + start_[b], last = keys_.begin() + start_[b + 1];
         const auto it = std::lower_bound(first, last, key);
-        hint = {key, (it != last && *it == key) ? uint32_t(it - keys_.begin()) : UINT32_MAX};
-        return hint.index;
+        return (it != last && *it == key) ? uint32_t(it - keys_.begin()) : UINT32_MAX;
     }
     std::vector<uint32_t> start_, keys_;
     const VoxelGrid& grid_;
@@ -97,10 +90,10 @@ class CellFinder {
 // Where a photon along `ray` carrying `flux` lands, given what the ray hit: its splat into the
 // voxel cell it hits, if any. The hit point is taken along the ray: the triangle's vertices and
 // its texture are not read (the cell's albedo reflects the light, at the reduce).
-void landHit(const CellFinder& cells, CellFinder::Hint& hint, const VoxelGrid& grid, const Ray& ray,
-             const Hit& hit, vec3 flux, vec3 toLight, std::vector<Splat>& out) {
+void landHit(const CellFinder& cells, const VoxelGrid& grid, const Ray& ray, const Hit& hit, vec3 flux,
+             vec3 toLight, std::vector<Splat>& out) {
     if (!hit.valid()) return;
-    const uint32_t cell = cells.find(grid.voxelFromWorld(ray.origin + hit.t * ray.dir), hint);
+    const uint32_t cell = cells.find(grid.voxelFromWorld(ray.origin + hit.t * ray.dir));
     if (cell != UINT32_MAX) out.push_back(Splat{cell, flux, toLight});
 }
 
@@ -136,9 +129,8 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
         for (int jr = r.begin(); jr < r.end(); ++jr) {
             const int j = range.j0 + jr;
             auto& row = rows[size_t(jr)];
-            row.reserve(
-                    size_t(std::max(0, range.i1 - range.i0)));  // at most one photon per texel: no regrowth
-            CellFinder::Hint hint;
+            // At most one photon per texel: the row never grows again.
+            row.reserve(size_t(std::max(0, range.i1 - range.i0)));
             // 16 neighbouring photons of a row as one ray packet (parallel rays side by side; 7 % less
             // of a moving sun's injection than packets of 8).
             for (int i0 = range.i0; i0 < range.i1; i0 += 16) {
@@ -153,8 +145,7 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
                 Hit hits[16];
                 rays.intersect16(batch, count, hits);
                 for (int k = 0; k < count; ++k)
-                    landHit(cells, hint, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir),
-                            row);
+                    landHit(cells, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir), row);
             }
         }
     });
@@ -226,7 +217,6 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
     tbb::parallel_for(tbb::blocked_range<int>(0, nc, 1), [&](const tbb::blocked_range<int>& r) {
         for (int cj = r.begin(); cj < r.end(); ++cj) {
             auto& row = rows[size_t(cj)];
-            CellFinder::Hint hint;
             for (int ci = 0; ci < nc; ++ci) {
                 float d = centre[size_t(cj) * size_t(nc) + size_t(ci)];
                 for (int c = 0; c < 4; ++c)
@@ -242,7 +232,7 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                     Hit hits[16];
                     rays.intersect16(batch, count, hits);
                     for (int k = 0; k < count; ++k)
-                        landHit(cells, hint, grid, batch[k], hits[k], flux[k], -batch[k].dir, row);
+                        landHit(cells, grid, batch[k], hits[k], flux[k], -batch[k].dir, row);
                     count = 0;
                 };
                 for (int b = 0; b < m; ++b)
