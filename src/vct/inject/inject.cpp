@@ -102,21 +102,6 @@ struct PhotonRange {
     int i0, i1, j0, j1;
 };
 
-// Appends the rows' photons to `out` in row order, copied in parallel (serially, the copy of a
-// moving sun's 670,000 photons was 3 ms), and counts the traced ones.
-void appendRows(const std::vector<std::vector<Splat>>& rows, const std::vector<uint64_t>& traced,
-                std::vector<Splat>& out, InjectionStats& stats) {
-    std::vector<size_t> offset(rows.size() + 1, out.size());
-    for (size_t j = 0; j < rows.size(); ++j) {
-        stats.photons += traced[j];
-        offset[j + 1] = offset[j] + rows[j].size();
-    }
-    out.resize(offset.back());
-    tbb::parallel_for(size_t(0), rows.size(), [&](size_t j) {
-        std::copy(rows[j].begin(), rows[j].end(), out.begin() + ptrdiff_t(offset[j]));
-    });
-}
-
 // One light view: photons (i, j) of a grid, each traced by `photon(i, j, rng, ray, flux)`
 // returning false for texels outside the light's support.
 template <typename PhotonFn>
@@ -129,8 +114,6 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
         for (int jr = r.begin(); jr < r.end(); ++jr) {
             const int j = range.j0 + jr;
             auto& row = rows[size_t(jr)];
-            // At most one photon per texel: the row never grows again.
-            row.reserve(size_t(std::max(0, range.i1 - range.i0)));
             // 16 neighbouring photons of a row as one ray packet (parallel rays side by side; 7 % less
             // of a moving sun's injection than packets of 8).
             for (int i0 = range.i0; i0 < range.i1; i0 += 16) {
@@ -149,7 +132,10 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
             }
         }
     });
-    appendRows(rows, traced, out, stats);
+    for (int j = 0; j < rowCount; ++j) {
+        stats.photons += traced[size_t(j)];
+        out.insert(out.end(), rows[size_t(j)].begin(), rows[size_t(j)].end());
+    }
 }
 
 // The photons of a directional view's grid that can hit anything. The grid (n × n photons of
@@ -260,7 +246,10 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
             }
         }
     });
-    appendRows(rows, traced, out, stats);
+    for (int j = 0; j < nc; ++j) {
+        stats.photons += traced[size_t(j)];
+        out.insert(out.end(), rows[size_t(j)].begin(), rows[size_t(j)].end());
+    }
 }
 
 }  // namespace
