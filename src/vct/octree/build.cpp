@@ -662,16 +662,9 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                         lo += w * first;
                         hi += w * second;
                     });
-                    // Narrowed four at a time (six scalar conversions were a fifth of the write).
-                    alignas(16) float f[8];
-                    std::memcpy(f, &lo, sizeof(lo));
-                    std::memcpy(f + 4, &hi, sizeof(hi));
-                    Half h[8];
-                    narrow4(f, h);
-                    narrow4(f + 4, h + 4);
                     const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
-                    std::memcpy(b.light[s].radiance.c, h, sizeof(Half3));
-                    std::memcpy(b.surface[s].lightDir.c, h + 5, sizeof(Half3));
+                    b.light[s].radiance = vec3(lo[0], lo[1], lo[2]);
+                    b.surface[s].lightDir = vec3(hi[1], hi[2], hi[3]);
                 }
     };
     forEachLeafBlock(o, voxels, writeLeaf, skipParent);
