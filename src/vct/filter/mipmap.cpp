@@ -222,7 +222,8 @@ inline void zeroSample(int i, Block& block) {
 // first choice (node r/2 at local r % 2 per axis, lattice index r = b + 1) is taken brick by
 // brick: node t ≥ 1 gives its locals 0 and 1 on each axis, node 0 its local 1, in row pairs of
 // neighbouring records; only the samples whose first choice has no brick search the others.
-// The per-sample search had been most of a light pass's instructions (perf, 2026-12-13).
+// The per-sample search and its attribute tests had been two fifths of a light pass's own perf
+// samples (2026-12-13).
 template <Groups kGroups, bool kDirectional>
 void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) {
     for (uint32_t tz = 0; tz < 4; ++tz)
@@ -323,8 +324,8 @@ struct LayerOpacity {
 
 void layerOpacity(const Layers& opacityRadiance, LayerOpacity& out) {
     static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[1] == 1.0f && kLayerThickness[2] == 0.5f);
-    // The 63 entries [p][v][u] in order, their square roots and scales eight at a time (the
-    // scalar square roots and divisions were a third of a light pass's arithmetic, perf).
+    // The 63 entries [p][v][u] in order, their square roots and scales eight at a time (scalar,
+    // this function was a quarter of a light pass's filtering samples in perf).
     constexpr int kEntries = 7 * 3 * 3, kPadded = 64;
     static_assert(sizeof(out.corrected) == kEntries * sizeof(float));
     const Float4* layer = &opacityRadiance[0][0][0];
@@ -362,7 +363,7 @@ void layerOpacity(const Layers& opacityRadiance, LayerOpacity& out) {
 
 // Composites one face's layers front to back into its 27 directional samples (mipmap.h).
 // Templated on the face, so that the axis's index arithmetic is constant: with a run-time face,
-// its sample index went through the stack, most of the composite's time (perf, 2026-12-13).
+// its sample index went through the stack, the composite's hottest instructions (perf, 2026-12-13).
 template <int kGroups, uint32_t kFace>
 void compositeFace(const Layers* const layers[], const LayerOpacity& lo, Float4 out[][27],
                    float opacity[27]) {
