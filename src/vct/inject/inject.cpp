@@ -29,14 +29,13 @@ class CellFinder {
     CellFinder(const Voxelization& voxels, CellFinderBuffers&& buffers)
         : start_(std::move(buffers.buckets)), keys_(std::move(buffers.keys)), grid_(voxels.grid) {
         const size_t n = voxels.cells.size();
-        if (buffers.valid) {  // the same cells as the last injection: 3 ms of a moving sun's frame
-            VCT_CHECK_EQ(keys_.size(), n);
-            shift_ = buffers.shift;
-            return;
-        }
         const int bits = 3 * std::bit_width(uint32_t(std::max(voxels.grid.resolution, 1) - 1));
         const int bucketBits = std::clamp(int(std::bit_width(n / 4 + 1)), 1, std::max(bits, 1));
         shift_ = std::max(0, bits - bucketBits);
+        if (buffers.valid) {  // the same cells as the last injection: 3 ms of a moving sun's frame
+            VCT_CHECK_EQ(keys_.size(), n);
+            return;
+        }
         // start_[b]: the first cell whose bucket is b or later (the cells are sorted). Each entry
         // is written once, by that cell, in parallel (a serial count over the 60-byte cells was
         // 7 ms of a moving sun's injection at R = 512).
@@ -53,10 +52,8 @@ class CellFinder {
         });
         for (size_t b = n == 0 ? 0 : bucket(n - 1) + 1; b <= buckets; ++b) start_[b] = uint32_t(n);
     }
-    /// Gives back the memory.
-    CellFinderBuffers release() {
-        return CellFinderBuffers{std::move(start_), std::move(keys_), shift_, true};
-    }
+    /// Gives back the tables, valid for these cells.
+    CellFinderBuffers release() { return CellFinderBuffers{std::move(start_), std::move(keys_), true}; }
     uint32_t find(vec3 p, float slack = 1e-3f) const {
         const ivec3 c(glm::floor(p));
         uint32_t found = lookup(c);

@@ -52,7 +52,6 @@ struct PhotonSplat {
 /// (`valid`), as they are; else for their memory.
 struct CellFinderBuffers {
     std::vector<uint32_t> buckets, keys;
-    int shift = 0;
     bool valid = false;
 };
 
