@@ -152,6 +152,27 @@ const std::array<LatticeSource, kBlockSamples>& latticeSources() {
     return table;
 }
 
+// Per child node t of the 4×4×4, the lattice samples whose first choice it is (node[0] of their
+// LatticeSource): 8, or fewer for t = 0 on an axis, which gives its local 1 only.
+struct FirstChoices {
+    uint8_t count = 0;
+    uint16_t sample[8];
+};
+
+const std::array<FirstChoices, 64>& firstChoiceSamples() {
+    static const std::array<FirstChoices, 64> table = [] {
+        std::array<FirstChoices, 64> t{};
+        const auto& sources = latticeSources();
+        for (int i = 0; i < kBlockSamples; ++i) {
+            FirstChoices& f = t[sources[size_t(i)].node[0]];
+            VCT_CHECK_LT(int(f.count), 8);
+            f.sample[f.count++] = uint16_t(i);
+        }
+        return t;
+    }();
+    return table;
+}
+
 // The bricks of child nodes 2c−1 … 2c+2 per axis (t = 0..3) of a parent c: the children of its
 // neighbourhood, kNull where there is none.
 void childBricksOf(const Octree& o, const std::array<uint32_t, 27>& hood, uint32_t childBricks[64]) {
@@ -241,16 +262,24 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) 
                                                               block);
                         }
             }
+    // The samples of the children without a brick: found through those children, not by a test
+    // of all 343 samples' first choices (perf put a sixth of the light gather's samples on that
+    // test; its time moved little: FilterLight/128 9.3 → 9.2 ms, six alternating runs, 2026-12-13).
     const auto& sources = latticeSources();
-    for (int i = 0; i < kBlockSamples; ++i) {
-        const LatticeSource& src = sources[size_t(i)];
-        if (childBricks[src.node[0]] != kNull) continue;  // taken above
-        int c = 1;
-        while (c < src.count && childBricks[src.node[c]] == kNull) ++c;
-        if (c < src.count)
-            loadSample<kGroups, kDirectional>(o, childBricks[src.node[c]], src.offset[c], i, block);
-        else
-            zeroSample<kGroups, kDirectional>(i, block);
+    const auto& firstChoices = firstChoiceSamples();
+    for (int t = 0; t < 64; ++t) {
+        if (childBricks[t] != kNull) continue;
+        const FirstChoices& mine = firstChoices[size_t(t)];
+        for (int k = 0; k < mine.count; ++k) {
+            const int i = mine.sample[k];
+            const LatticeSource& src = sources[size_t(i)];
+            int c = 1;
+            while (c < src.count && childBricks[src.node[c]] == kNull) ++c;
+            if (c < src.count)
+                loadSample<kGroups, kDirectional>(o, childBricks[src.node[c]], src.offset[c], i, block);
+            else
+                zeroSample<kGroups, kDirectional>(i, block);
+        }
     }
 }
 
