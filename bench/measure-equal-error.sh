@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Equal error on Crytek Sponza (docs/PERFORMANCE.md): how long the reference path tracer needs to
 # reach the cone tracer's image error, both against the path tracer at 1024 spp, in one run.
-# The cone tracer's time is its frame in a sequence whose sun moves (vct bench: injection, filter,
-# gather; the octree build and the sky's voxel gather are per-sequence setup, reported beside it);
+# The cone tracer's time is its frame in a sequence whose sun moves: vct bench of
+# bench/sponza-sun-moving.json, the same scene with the sun's direction animated (24 frames/s), whose
+# frame injects the moved sun and re-filters what its light changed (the sky's light, static, is
+# not filtered again); the octree build and the sky's voxel gather are per-sequence setup, reported
+# beside it, and so is the frame that re-filters all the light (vct bench of the still scene);
 # the path tracer's is its render as it reports it (BVH and paths; no per-sequence setup to
 # amortize). Neither includes loading the scene.
 # Needs ../shared/scenes (skips without). Usage: bench/measure-equal-error.sh [path/to/vct] [R]
@@ -13,6 +16,7 @@ cd "$(dirname "$0")/.."
 vct=${1:-build/dev/src/apps/vct}
 res=${2:-256}
 scene=bench/sponza-sun.json
+moving=bench/sponza-sun-moving.json  # the same at t = 0, its sun animated
 if [[ ! -f ../shared/scenes/crytek-sponza/sponza.obj ]]; then
   echo "measure-equal-error.sh: ../shared/scenes/crytek-sponza/sponza.obj is absent; skipping"
   exit 0
@@ -40,9 +44,11 @@ for variant in "${variants[@]}"; do
   read -r -a options <<<"$variant"
   args=("$scene" "${small[@]}" --aa "$aa" --voxel-res "$res" "${options[@]}")
   "$vct" render "${args[@]}" -o "$out/vct.exr" 2>/dev/null
-  frame=$("$vct" bench "${args[@]}" --frames 3 --json 2>/dev/null |
-    python3 -c 'import json,sys; j=json.load(sys.stdin); print(j["frame_ms"] / 1e3, "%.2f" % (sum(j["setup"].values()) / 1e3))')
-  row "vct R=$res --aa $aa $variant, frame (setup ${frame#* } s)" "${frame%% *}" "$out/vct.exr"
+  frame=$("$vct" bench "$moving" "${args[@]:1}" --frames 5 --json 2>/dev/null |
+    python3 -c 'import json,sys; j=json.load(sys.stdin); assert j["light_animation"]; print(j["frame_ms"] / 1e3, "%.2f" % (sum(j["setup"].values()) / 1e3))')
+  all=$("$vct" bench "${args[@]}" --frames 3 --json 2>/dev/null |
+    python3 -c 'import json,sys; print("%.3f" % (json.load(sys.stdin)["frame_ms"] / 1e3))')
+  row "vct R=$res --aa $aa $variant, frame (setup ${frame#* } s; all light re-filtered: $all s)" "${frame%% *}" "$out/vct.exr"
 done
 for spp in 1 2 4 8 16 32 64; do
   # The render's own seconds, as vct prints them (BVH and tracing; the scene's loading is left out,

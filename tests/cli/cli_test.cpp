@@ -258,6 +258,7 @@ TEST(Cli, BenchRejectsBadInput) {
             {"bench --width 0 --frames 1", "width"},
             {"bench --voxel-res 48 --frames 1", "voxel-res"},
             {"bench --spp -1 --frames 1", "spp"},
+            {"bench --fps 0 --frames 1", "--fps"},
     };
     for (const BadRun& c : bad) {
         const auto r = runVct(c.args);
@@ -317,6 +318,45 @@ TEST(Cli, FramesRenderASequenceAndFrameKAloneMatchesIt) {
     const Result<Image> first = readImage(dir.file("f_000.exr"));
     ASSERT_TRUE(first.ok());
     EXPECT_NE(first->pixels, b->pixels);
+}
+
+// `vct bench` on a scene with animated lights moves them (frame K at t = K / fps) and keeps the
+// last frame's light: each frame costs what the motion changed.
+TEST(Cli, BenchMovesAnimatedLightsAndRefiltersWhatTheyChanged) {
+    TempDir dir;
+    const std::string scene = animatedScene(dir);
+    const std::string size = " --width 16 --height 16 --voxel-res 16 --json";
+    // --static-light: the lights hold their t = 0 values, nothing to inject after the warm-up.
+    const auto still = runVct("bench " + scene + size + " --frames 1 --static-light");
+    ASSERT_EQ(still.exitCode, 0) << still.err;
+    const auto js = nlohmann::json::parse(still.out);
+    EXPECT_FALSE(js["light_animation"].get<bool>());
+    EXPECT_FALSE(js["stages"].contains("inject"));  // the light held at t = 0
+    // Moving: 24 frames/s, the point light crossing the floor in 1 s; frames 1 and 2 inject.
+    const auto moving = runVct("bench " + scene + size + " --frames 2");
+    ASSERT_EQ(moving.exitCode, 0) << moving.err;
+    const auto jm = nlohmann::json::parse(moving.out);
+    expectBenchJson(jm, "vct", 2);
+    EXPECT_TRUE(jm["light_animation"].get<bool>());
+    EXPECT_EQ(jm["fps"].get<double>(), 24.0);
+    EXPECT_GT(jm["stages"]["inject"].get<double>(), 0.0);
+    const auto nodes = jm["octree_nodes"].get<uint64_t>();
+    const auto refiltered = jm["refiltered_nodes"].get<uint64_t>();
+    EXPECT_GT(refiltered, 0u);  // the light moved: what it lights changed
+    EXPECT_LE(refiltered, nodes);
+    // At 0.5 frames/s the animation (keys at 0 and 1 s) has ended by frame 1 (t = 2 s): frame 1
+    // injects the light at its end, frames 2 and 3 find it still, inject nothing, re-filter no node.
+    const auto ended = runVct("bench " + scene + size + " --frames 3 --fps 0.5");
+    ASSERT_EQ(ended.exitCode, 0) << ended.err;
+    const auto je = nlohmann::json::parse(ended.out);
+    EXPECT_EQ(je["stages"].value("inject", 0.0), 0.0);      // the median of 3 frames, 2 without injection
+    EXPECT_EQ(je["refiltered_nodes"].get<uint64_t>(), 0u);  // the last frame's
+    // Without an animation, the default: as if every light had moved, a full filter per frame.
+    const auto forget = runVct("bench" + size + " --frames 1");
+    ASSERT_EQ(forget.exitCode, 0) << forget.err;
+    const auto jf = nlohmann::json::parse(forget.out);
+    EXPECT_FALSE(jf["light_animation"].get<bool>());
+    EXPECT_EQ(jf["refiltered_nodes"].get<uint64_t>(), jf["octree_nodes"].get<uint64_t>());
 }
 
 TEST(Cli, FramesNeedAFrameNumberPatternInTheOutputName) {

@@ -13,6 +13,12 @@
 //                     photons (VctState::injectionCache) are forgotten before each frame, and the
 //                     frame injects and re-filters all the light.
 //                     --static-light keeps it: the frame of a moving camera.
+//                     A scene whose lights are animated moves them instead: frame K's lights
+//                     are the animation's at t = K / fps, and the light of the last frame is
+//                     kept, so that a frame costs what that motion costs (the injection of the
+//                     moved lights, and the re-filter of what their light changed, while a
+//                     static sky's or emitter's light is not filtered again). The camera and
+//                     the meshes hold their t = 0 placement.
 //   direct, reference: renderImage per frame (BVH included); stage "total" is its own time, plus
 //                     whatever RenderStats::stageMs holds.
 #include <algorithm>
@@ -33,6 +39,7 @@
 #include "vct/render/lights.h"
 #include "vct/render/ray_scene.h"
 #include "vct/render/vct.h"
+#include "vct/scene/animation.h"
 
 namespace vct::cli {
 namespace {
@@ -64,6 +71,8 @@ int runBench(const BenchArgs& args) {
     if (args.staticLight && !coneMode) return usage("--static-light applies to --mode vct and ao only");
     if (args.frames < 1 || args.frames > 10000)
         return fail(fmt::format("--frames {} is outside 1..10000", args.frames));
+    if (!(ra.fps > 0.0) || !std::isfinite(ra.fps))
+        return fail(fmt::format("--fps {} is not positive", ra.fps));
     Scene scene;
     RenderOptions options;
     if (const int code = prepareRender(ra, scene, options); code != 0) return code;
@@ -76,18 +85,28 @@ int runBench(const BenchArgs& args) {
     StageTimes setup;
     std::vector<FrameTimes> frames;
     uint64_t coneLookups = 0, gatheredSamples = 0;  // the last frame's (the same every frame)
+    uint64_t refilteredNodes = 0, octreeNodes = 0;  // the last frame's (VctState::refilteredNodes)
+    bool animatedLights = false;
     if (coneMode) {
         Result<CameraFrame> camera = makeCameraFrame(scene.camera, options.width, options.height);
         if (!camera) return fail(sceneName + ": " + camera.error().message);
+        // Frame K's lights at t = K / fps where they are animated (and --static-light is not set).
+        animatedLights =
+                !args.staticLight && std::any_of(scene.lights.begin(), scene.lights.end(),
+                                                 [](const Light& l) { return l.animation != nullptr; });
+        const std::vector<Light> baseLights = scene.lights;
         auto t0 = Clock::now();
-        const RayScene rays(scene);
+        const RayScene rays(scene);  // reads scene.lights as they are when it injects
         const LightSampler lights(rays);
         setup["bvh"] = msSince(t0);
         Result<VctState> state = buildVctState(scene, vctOptions(options), &setup);
         if (!state) return fail(sceneName + ": " + state.error().message);
+        octreeNodes = state->octree.nodes.size();
         GBuffer g;                                // re-used, as an interactive renderer would
         for (int k = 0; k <= args.frames; ++k) {  // frame 0: the warm-up
-            if (!args.staticLight) {              // as if every light had moved
+            if (animatedLights) {
+                applyLightAnimation(baseLights, float(double(k) / ra.fps), scene.lights);
+            } else if (!args.staticLight) {  // as if every light had moved
                 state->lastLight.clear();
                 state->injectionCache.forgetLights();
             }
@@ -103,6 +122,7 @@ int runBench(const BenchArgs& args) {
             if (k == 0 && f.stages.count("inject_emitters_sky"))
                 setup["inject_emitters_sky"] = f.stages["inject_emitters_sky"];
             if (k > 0) frames.push_back(std::move(f));
+            refilteredNodes = state->refilteredNodes;
             coneLookups = state->coneLookups;
             gatheredSamples = state->gatheredSamples;
         }
@@ -153,6 +173,10 @@ int runBench(const BenchArgs& args) {
                   {"setup", setup}};
         if (coneMode) {
             j["static_light"] = args.staticLight;
+            j["light_animation"] = animatedLights;
+            if (animatedLights) j["fps"] = ra.fps;
+            j["refiltered_nodes"] = refilteredNodes;
+            j["octree_nodes"] = octreeNodes;
             j["gather_scale"] = options.cones.gatherScale;
             j["photon_spacing"] = options.cones.photonSpacing;
             j["sky_light"] = options.cones.skyFromCones ? "cones" : "rays";
@@ -169,6 +193,7 @@ int runBench(const BenchArgs& args) {
             "%d threads, %s kernels\n",
             sceneName.c_str(), ra.mode.c_str(), options.width, options.height, res.c_str(), options.bounces,
             args.frames, threads, simdPathName(activeSimdPath()));
+    if (animatedLights) std::printf("vct bench: the lights move as animated, at %g frames/s\n", ra.fps);
     for (const auto& [stage, ms] : setup) std::printf("vct: setup  %-20s %10.1f ms\n", stage.c_str(), ms);
     for (const auto& [stage, ms] : stages.items())
         std::printf("vct: median %-20s %10.1f ms\n", stage.c_str(), ms.get<double>());

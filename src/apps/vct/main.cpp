@@ -81,6 +81,10 @@ int main(int argc, char** argv) {
     bench->add_flag("--static-light", ba.staticLight,
                     "vct, ao: keep the light between frames (re-filter only what it changed); by default "
                     "every frame re-filters the light as after a moving light");
+    bench->add_option(
+            "--fps", ba.render.fps,
+            "vct, ao: a scene with animated lights moves them, frame K at t = K / fps (default 24), "
+            "and each frame re-filters what their motion changed");
 
     vct::cli::InfoArgs ia;
     CLI::App* info = app.add_subcommand("info", "Print facts about a scene as JSON");

@@ -188,6 +188,19 @@ bool hasAnimation(const Scene& scene) {
     return false;
 }
 
+void applyLightAnimation(const std::vector<Light>& base, float t, std::vector<Light>& out) {
+    VCT_CHECK_EQ(base.size(), out.size());
+    for (size_t i = 0; i < base.size(); ++i) {
+        const Light& l = base[i];
+        if (!l.animation) continue;
+        Light& o = out[i];
+        o.position = animatedValue(*l.animation, &AnimationKey::position, l.position, t);
+        o.direction = animatedValue(*l.animation, &AnimationKey::direction, l.direction, t, true);
+        o.intensity = animatedValue(*l.animation, &AnimationKey::intensity, l.intensity, t);
+        o.irradiance = animatedValue(*l.animation, &AnimationKey::irradiance, l.irradiance, t);
+    }
+}
+
 void applyAnimation(const Scene& base, float t, Scene& out) {
     VCT_CHECK_EQ(base.meshes.size(), out.meshes.size());
     VCT_CHECK_EQ(base.lights.size(), out.lights.size());
@@ -196,15 +209,7 @@ void applyAnimation(const Scene& base, float t, Scene& out) {
         if (m.animation)
             out.meshes[i].worldFromObject = animatedWorldFromObject(m.placement, *m.animation, t);
     }
-    for (size_t i = 0; i < base.lights.size(); ++i) {
-        const Light& l = base.lights[i];
-        if (!l.animation) continue;
-        Light& o = out.lights[i];
-        o.position = animatedValue(*l.animation, &AnimationKey::position, l.position, t);
-        o.direction = animatedValue(*l.animation, &AnimationKey::direction, l.direction, t, true);
-        o.intensity = animatedValue(*l.animation, &AnimationKey::intensity, l.intensity, t);
-        o.irradiance = animatedValue(*l.animation, &AnimationKey::irradiance, l.irradiance, t);
-    }
+    applyLightAnimation(base.lights, t, out.lights);
     if (const auto& a = base.camera.animation) {
         out.camera.position = animatedValue(*a, &AnimationKey::position, base.camera.position, t);
         out.camera.target = animatedValue(*a, &AnimationKey::target, base.camera.target, t);

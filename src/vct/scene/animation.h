@@ -72,6 +72,7 @@ vec3 animatedValue(const Animation& animation, std::optional<vec3> AnimationKey:
                    bool isDirection = false);
 
 struct Scene;
+struct Light;
 
 /// True when some mesh, light or the camera has an animation.
 bool hasAnimation(const Scene& scene);
@@ -79,6 +80,10 @@ bool hasAnimation(const Scene& scene);
 /// The scene at time t: the animated meshes' worldFromObject, the lights and the camera. Meshes
 /// are not copied; only the animated fields change. `base` is the scene as loaded (t-independent).
 void applyAnimation(const Scene& base, float t, struct Scene& out);
+
+/// The same for lights alone (`vct bench` moves the lights and holds the rest still): `out` is
+/// `base` at time t.
+void applyLightAnimation(const std::vector<Light>& base, float t, std::vector<Light>& out);
 
 /// World bounds of the meshes over their whole animation (sampled at every key and 16 times
 /// between consecutive keys, each mesh's object-space box transformed), so that every frame of a
