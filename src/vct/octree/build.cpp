@@ -580,69 +580,71 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     const DerivedStructure& derived = o.leafCells(voxels);
     const vec3* centroids = derived.cellCentroid.data();
     const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
-    // Which cells have light, as bytes: the leaves' test of their 64 cells read the light itself,
-    // 24 times the bytes, and its cache misses were a third of the write (perf, Sponza R = 512).
-    PoolArray<uint8_t> cellLit(light.size());
+    // Per cell, whether it has light (kLit) and whether that differs from `previous` (kDiffers),
+    // as bytes: the leaves' tests of their 64 cells read the light itself, 24 (and 48) times the
+    // bytes, and its cache misses were a third of the write (perf, Sponza R = 512).
+    constexpr uint8_t kLit = 1, kDiffers = 2;
+    PoolArray<uint8_t> cellState(light.size());
     tbb::parallel_for(tbb::blocked_range<size_t>(0, light.size(), 4096),
                       [&](const tbb::blocked_range<size_t>& r) {
-                          for (size_t c = r.begin(); c < r.end(); ++c)
-                              cellLit[c] = light[c].radiance != vec3(0.0f) || light[c].lightDir != vec3(0.0f);
+                          for (size_t c = r.begin(); c < r.end(); ++c) {
+                              const CellLight& l = light[c];
+                              const bool lit = l.radiance != vec3(0.0f) || l.lightDir != vec3(0.0f);
+                              const bool differs = previous && (l.radiance != (*previous)[c].radiance ||
+                                                                l.lightDir != (*previous)[c].lightDir);
+                              cellState[c] = uint8_t((lit ? kLit : 0) | (differs ? kDiffers : 0));
+                          }
                       });
     // A tile of leaves whose cells and shell are dark and whose bricks hold zeros keeps them, and
     // is left out before its cells are gathered (that gather, for every parent, was a third of
-    // the write's perf samples; the sun lights 30 % of the tiles of Sponza at R = 512). Whether a
-    // parent's own 4×4×4 cells have light: its 8 leaves' cells are 64 consecutive entries of
-    // leafCellAt. A tile's cells are within its parent's 27-neighbourhood's.
+    // the write's perf samples; the sun lights 30 % of the tiles of Sponza at R = 512); so is one
+    // whose cells and shell hold the last light, no leaf flagged (a sun moving over a static sky:
+    // every cell is lit, and the tiles whose light holds are the most). Per parent, its own 4×4×4
+    // cells' states ORed: its 8 leaves' cells are 64 consecutive entries of leafCellAt. A tile's
+    // cells are within its parent's 27-neighbourhood's.
     const int leaf = o.leafLevel;
     const uint32_t leafStart = o.levelStart[size_t(leaf)];
     const uint32_t parentStart = leaf > 0 ? o.levelStart[size_t(leaf - 1)] : 0;
     const uint32_t parents = leaf > 0 ? o.levelNodeCount(leaf - 1) : 0;
-    PoolArray<uint8_t> ownLit(parents);
+    PoolArray<uint8_t> ownState(parents);
     tbb::parallel_for(
             tbb::blocked_range<uint32_t>(0, parents, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
                 for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
                     const uint32_t children = o.nodes[parentStart + pi].children;
-                    bool any = false;
+                    uint8_t any = 0;
                     if (children != kNull) {
                         const uint32_t* cells = &derived.leafCellAt[size_t(children - leafStart) * 8];
-                        for (int k = 0; k < 64 && !any; ++k) any = cells[k] != kNull && cellLit[cells[k]];
+                        for (int k = 0; k < 64 && any != (kLit | kDiffers); ++k)
+                            if (cells[k] != kNull) any |= cellState[cells[k]];
                     }
-                    ownLit[pi] = any;
+                    ownState[pi] = any;
                 }
             });
     const LevelNeighborhood* hood = leaf > 0 ? &o.neighborhoods()[size_t(leaf - 1)] : nullptr;
     const auto skipParent = [&](uint32_t pi) {
         const uint32_t children = o.nodes[parentStart + pi].children;
+        bool litBrick = false, flagged = false;
         for (uint32_t c = 0; c < 8; ++c) {
             const uint32_t brick = o.nodes[children + c].brick;
-            if ((brick != kNull && b.lit[brick]) || (changed && (*changed)[children + c])) return false;
+            litBrick = litBrick || (brick != kNull && b.lit[brick]);
+            flagged = flagged || (changed && (*changed)[children + c]);
         }
+        uint8_t around = 0;
         for (const uint32_t p : (*hood)[pi])
-            if (p != kNull && ownLit[p - parentStart]) return false;
-        return true;
+            if (p != kNull) around |= ownState[p - parentStart];
+        if (!litBrick && !flagged && !(around & kLit)) return true;  // dark, holding zeros
+        return previous && !flagged && !(around & kDiffers);         // holding the last light
     };
     const auto writeLeaf = [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
         // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
         // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
-        // Tested first: most leaves are dark, and their test of the bytes is cheaper than
-        // comparing their cells' light with the last.
-        bool dark = true;
+        // Tested first: most leaves are dark.
+        uint8_t state = 0;
         for (const uint32_t c : block)
-            if (c != kNull && cellLit[c]) {
-                dark = false;
-                break;
-            }
+            if (c != kNull) state |= cellState[c];
+        const bool dark = !(state & kLit);
         if (dark && !b.lit[brick]) return;
-        if (previous && !(changed && (*changed)[node])) {
-            bool differs = false;
-            for (const uint32_t c : block)
-                if (c != kNull && (light[c].radiance != (*previous)[c].radiance ||
-                                   light[c].lightDir != (*previous)[c].lightDir)) {
-                    differs = true;
-                    break;
-                }
-            if (!differs) return;
-        }
+        if (previous && !(changed && (*changed)[node]) && !(state & kDiffers)) return;
         if (changed) (*changed)[node] = 1;
         b.lit[brick] = !dark;
         const char* lightBytes = reinterpret_cast<const char*>(light.data());
