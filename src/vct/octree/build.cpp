@@ -623,25 +623,34 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     const LevelNeighborhood* hood = leaf > 0 ? &o.neighborhoods()[size_t(leaf - 1)] : nullptr;
     const auto skipParent = [&](uint32_t pi) {
         const uint32_t children = o.nodes[parentStart + pi].children;
-        bool litBrick = false, flagged = false;
+        bool litBrick = false;
         for (uint32_t c = 0; c < 8; ++c) {
+            if (changed && (*changed)[children + c]) return false;
             const uint32_t brick = o.nodes[children + c].brick;
             litBrick = litBrick || (brick != kNull && b.lit[brick]);
-            flagged = flagged || (changed && (*changed)[children + c]);
         }
+        if (litBrick && !previous) return false;
+        // Written unless dark and holding zeros, or holding the last light: the neighbourhood's
+        // states until that is decided (most of a lit tile's are lit).
         uint8_t around = 0;
-        for (const uint32_t p : (*hood)[pi])
+        const auto written = [&] {
+            return (litBrick || (around & kLit)) && (!previous || (around & kDiffers));
+        };
+        for (const uint32_t p : (*hood)[pi]) {
             if (p != kNull) around |= ownState[p - parentStart];
-        if (!litBrick && !flagged && !(around & kLit)) return true;  // dark, holding zeros
-        return previous && !flagged && !(around & kDiffers);         // holding the last light
+            if (written()) return false;
+        }
+        return true;
     };
     const auto writeLeaf = [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
         // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
         // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
-        // Tested first: most leaves are dark.
+        // Tested first: most leaves are dark. The cells' states are read until what decides is
+        // known (a lit leaf's first cells are mostly lit).
+        const uint8_t decisive = previous && !(changed && (*changed)[node]) ? kLit | kDiffers : kLit;
         uint8_t state = 0;
         for (const uint32_t c : block)
-            if (c != kNull) state |= cellState[c];
+            if (c != kNull && ((state |= cellState[c]) & decisive) == decisive) break;
         const bool dark = !(state & kLit);
         if (dark && !b.lit[brick]) return;
         if (previous && !(changed && (*changed)[node]) && !(state & kDiffers)) return;
