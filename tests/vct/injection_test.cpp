@@ -310,13 +310,13 @@ TEST(Injection, ReflectedPowerIsRhoTimesIncidentPower) {
     }
 }
 
-// A directional light's photon grid covers the region's bounding sphere, but only its rows and
-// columns over the geometry's shadow are traced (inject.cpp): at least every photon of a texel over
-// the plane's shadow (its area is the plane's 1.96 m² × |d.y|), and far fewer than the whole grid.
-// The upper bound, half the grid, is loose: the bounding rectangle of the shadow in the light's
-// basis, with a photon row of margin, measured 3,355 of the grid's 12,321 photons (all of them
-// before the restriction). What these photons deposit is checked
-// against the closed forms above (a cut-off part of the plane would fail them).
+// A directional light's photon grid covers the region's bounding sphere, but only its photons
+// over the geometry's shadow are traced (inject.cpp): at least every photon of a texel over the
+// plane's shadow (its area is the plane's 1.96 m² × |d.y|), and not many more: the margins of a
+// photon or two around the shadow's outline that the bounds' rounding needs are a fifth of it at
+// this size (measured 2,062 photons for 1,738 over the plane; the shadow's bounding rectangle in
+// the light's basis took 3,355, and the whole grid is 12,321). What these photons deposit is
+// checked against the closed forms above (a cut-off part of the plane would fail them).
 TEST(Injection, TheSunTracesOnlyThePhotonsOverTheGeometry) {
     constexpr int kR = 32;
     const Injected in = inject(planeScene({kSun}), kR);
@@ -328,6 +328,7 @@ TEST(Injection, TheSunTracesOnlyThePhotonsOverTheGeometry) {
     std::printf("[measured] photons traced %llu, over the plane %.0f, grid %.0f\n",
                 static_cast<unsigned long long>(in.stats.photons), overPlane, grid);
     EXPECT_GE(double(in.stats.photons), overPlane);
+    EXPECT_LT(double(in.stats.photons), 1.35 * overPlane);
     EXPECT_LT(double(in.stats.photons), 0.5 * grid);
 }
 

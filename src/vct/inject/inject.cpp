@@ -94,15 +94,17 @@ void landHit(const CellFinder& cells, const VoxelGrid& grid, const Ray& ray, con
     if (cell != UINT32_MAX) out.push_back(Splat{cell, flux, toLight});
 }
 
-// Photons [i0, i1) × [j0, j1) of a light view's grid.
+// Photons [i0, i1) × [j0, j1) of a light view's grid; where `rows` is not empty, row j's photons
+// are only [rows[j − j0].first, rows[j − j0].second).
 struct PhotonRange {
     int i0, i1, j0, j1;
+    std::vector<std::pair<int, int>> rows;
 };
 
 // One light view: photons (i, j) of a grid, each traced by `photon(i, j, rng, ray, flux)`
 // returning false for texels outside the light's support.
 template <typename PhotonFn>
-void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, PhotonRange range,
+void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const PhotonRange& range,
                uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
     const int rowCount = std::max(0, range.j1 - range.j0);
     std::vector<std::vector<Splat>> rows(static_cast<size_t>(rowCount));
@@ -111,13 +113,15 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
         for (int jr = r.begin(); jr < r.end(); ++jr) {
             const int j = range.j0 + jr;
             auto& row = rows[size_t(jr)];
+            const auto [first, past] =
+                    range.rows.empty() ? std::pair(range.i0, range.i1) : range.rows[size_t(jr)];
             // 16 neighbouring photons of a row as one ray packet (parallel rays side by side; 7 % less
             // of a moving sun's injection than packets of 8).
-            for (int i0 = range.i0; i0 < range.i1; i0 += 16) {
+            for (int i0 = first; i0 < past; i0 += 16) {
                 Ray batch[16];
                 vec3 flux[16];
                 int count = 0;
-                for (int i = i0; i < std::min(range.i1, i0 + 16); ++i) {
+                for (int i = i0; i < std::min(past, i0 + 16); ++i) {
                     Rng rng(hashSeed(seed, uint64_t(j), uint64_t(i)), 0x1a7);
                     if (photon(i, j, rng, batch[count], flux[count])) ++count;
                 }
@@ -137,27 +141,60 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
 
 // The photons of a directional view's grid that can hit anything. The grid (n × n photons of
 // `step`, in basis (t, b) around `centre`, over [−radius, radius]²) covers the region's bounding
-// sphere seen along the light; only the rows and columns over the shadow of the geometry's bounds
-// are traced (Sponza at R = 512: a third of the grid). They are the same photons, with the same
-// seeds, in the same order, so the result keeps its bits.
+// sphere seen along the light; only the photons over the shadow of the geometry's bounds are
+// traced: the rows over it, and in each row the photons over the shadow's part in that row's band
+// (the shadow of a box is the convex hull of its 8 corners' shadows, so the band's part of it is
+// spanned by the parts of the segments between corners that cross the band). Sponza at R = 512: a
+// third of the grid over the shadow's bounding rectangle, and about 70 % of that over the shadow;
+// the rays of the 30 % missed the geometry's bounds, cheaply (the moving sun's injection
+// 54.7 → 53.1 ms, alternate frames of one run, 2026-12-13). They are the same photons, with the
+// same seeds, in the same order, so the result keeps its bits.
 PhotonRange photonsOverBounds(const Bounds& bounds, vec3 centre, vec3 t, vec3 b, float radius, float step,
                               int n) {
-    if (!(bounds.min.x <= bounds.max.x)) return PhotonRange{0, 0, 0, 0};  // no geometry
+    if (!(bounds.min.x <= bounds.max.x)) return PhotonRange{0, 0, 0, 0, {}};  // no geometry
+    vec2 corner[8];
     float u0 = std::numeric_limits<float>::max(), u1 = -u0, v0 = u0, v1 = -u0;
     for (int k = 0; k < 8; ++k) {
-        const vec3 corner(k & 1 ? bounds.max.x : bounds.min.x, k & 2 ? bounds.max.y : bounds.min.y,
-                          k & 4 ? bounds.max.z : bounds.min.z);
-        const float u = glm::dot(corner - centre, t), v = glm::dot(corner - centre, b);
-        u0 = std::min(u0, u);
-        u1 = std::max(u1, u);
-        v0 = std::min(v0, v);
-        v1 = std::max(v1, v);
+        const vec3 p(k & 1 ? bounds.max.x : bounds.min.x, k & 2 ? bounds.max.y : bounds.min.y,
+                     k & 4 ? bounds.max.z : bounds.min.z);
+        corner[k] = vec2(glm::dot(p - centre, t), glm::dot(p - centre, b));
+        u0 = std::min(u0, corner[k].x);
+        u1 = std::max(u1, corner[k].x);
+        v0 = std::min(v0, corner[k].y);
+        v1 = std::max(v1, corner[k].y);
     }
     // Photon i lies in [−radius + i·step, −radius + (i + 1)·step); one photon of margin on each
     // side for the rounding of these bounds.
     const auto first = [&](float x) { return std::clamp(int(std::floor((x + radius) / step)) - 1, 0, n); };
     const auto past = [&](float x) { return std::clamp(int(std::ceil((x + radius) / step)) + 1, 0, n); };
-    return PhotonRange{first(u0), past(u1), first(v0), past(v1)};
+    PhotonRange range{first(u0), past(u1), first(v0), past(v1), {}};
+    range.rows.resize(size_t(std::max(0, range.j1 - range.j0)));
+    for (int j = range.j0; j < range.j1; ++j) {
+        // The band of row j's photons, widened by a photon's margin on either side as above.
+        const float lo = -radius + float(j - 1) * step, hi = -radius + float(j + 2) * step;
+        float a = std::numeric_limits<float>::max(), z = -a;
+        for (int p = 0; p < 8; ++p)
+            for (int q = p; q < 8; ++q) {
+                const vec2 e = corner[p], f = corner[q];
+                if (std::max(e.y, f.y) < lo || std::min(e.y, f.y) > hi) continue;
+                // The segment's part in the band: its ends' parameters clamped to it.
+                float s0 = 0.0f, s1 = 1.0f;
+                if (e.y != f.y) {
+                    s0 = std::clamp((lo - e.y) / (f.y - e.y), 0.0f, 1.0f);
+                    s1 = std::clamp((hi - e.y) / (f.y - e.y), 0.0f, 1.0f);
+                }
+                for (const float s : {s0, s1}) {
+                    const float u = e.x + s * (f.x - e.x);
+                    a = std::min(a, u);
+                    z = std::max(z, u);
+                }
+            }
+        auto& row = range.rows[size_t(j - range.j0)];
+        row = a <= z ? std::pair(std::max(first(a), range.i0), std::min(past(z), range.i1))
+                     : std::pair(range.i0, range.i0);
+        row.second = std::max(row.first, row.second);
+    }
+    return range;
 }
 
 // A perspective view from a point or spot light over [−extent, extent]² at unit distance, at up
