@@ -170,19 +170,25 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
 }
 
 // light += added, per cell: the added light's side joins the lit side, weighted by the radiance
-// each brings.
+// each brings. In parallel: a sky lights most cells, and serially this was 2 % of a moving sun's
+// frame over a static sky at R = 256 (perf, 2026-12-13).
 void addCellLight(const Voxelization& voxels, const std::vector<CellLight>& added,
                   std::vector<CellLight>& light) {
     VCT_CHECK_EQ(added.size(), light.size());
-    for (size_t c = 0; c < light.size(); ++c) {
-        if (maxComponent(added[c].radiance) <= 0.0f) continue;
-        const vec3 side = glm::normalize(added[c].lightDir);
-        const float wOld = luminance(light[c].radiance), wNew = luminance(added[c].radiance);
-        const vec3 old = glm::length(light[c].lightDir) > 0.0f ? glm::normalize(light[c].lightDir) : side;
-        const vec3 dir = wOld * old + wNew * side;
-        light[c].radiance += added[c].radiance;
-        if (glm::length(dir) > 0.0f) light[c].lightDir = voxels.cells[c].opacity * glm::normalize(dir);
-    }
+    tbb::parallel_for(
+            tbb::blocked_range<size_t>(0, light.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t c = r.begin(); c < r.end(); ++c) {
+                    if (maxComponent(added[c].radiance) <= 0.0f) continue;
+                    const vec3 side = glm::normalize(added[c].lightDir);
+                    const float wOld = luminance(light[c].radiance), wNew = luminance(added[c].radiance);
+                    const vec3 old =
+                            glm::length(light[c].lightDir) > 0.0f ? glm::normalize(light[c].lightDir) : side;
+                    const vec3 dir = wOld * old + wNew * side;
+                    light[c].radiance += added[c].radiance;
+                    if (glm::length(dir) > 0.0f)
+                        light[c].lightDir = voxels.cells[c].opacity * glm::normalize(dir);
+                }
+            });
 }
 
 void addStageTimes(const StageTimes& from, StageTimes* to) {
