@@ -1,9 +1,12 @@
 // Octree construction, top-down level by level (paper §4.1; OpenGL Insights ch. 22 §22.5):
 // flag → allocate child tiles → initialise, from the root to the leaves, then bricks.
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cstring>
+#include <iterator>
+#include <type_traits>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
@@ -371,13 +374,25 @@ struct TileSource {
     }
 }
 
+template <typename Fn>
+inline void callLeaf(Fn& fn, uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block,
+                     uint32_t parent, uint32_t c) {
+    if constexpr (std::is_invocable_v<Fn&, uint32_t, uint32_t, const std::array<uint32_t, 64>&, uint32_t,
+                                      uint32_t>)
+        fn(node, brick, block, parent, c);
+    else
+        fn(node, brick, block);
+}
+
 // Calls fn(node, brick, block) for every leaf with a brick, where block holds the indices (into
 // voxels.cells, or kNull) of the 4×4×4 cells around the leaf: its own 2×2×2 and a one-cell shell
-// taken from the 26 neighbouring leaves. Multi-threaded over the leaves' parents: a tile's 8 leaves
-// share a 6×6×6 block of cells, found through the parent's neighbourhood (the leaf level's own,
-// 87 MB at R = 512 on Crytek Sponza, is not derived: Octree::neighborhoods). `skipParent(i)`
-// (i: the parent's index within its level) leaves out a parent's leaves before their cells are
-// gathered (not at R = 2, whose only leaf is the root).
+// taken from the 26 neighbouring leaves; fn(node, brick, block, parent, c) where fn takes them too
+// (the parent's index within its level, kNull for the root leaf at R = 2, and the leaf's child
+// index c in its tile: the leaves of one parent come one after another, on one thread). Multi-threaded over
+// the leaves' parents: a tile's 8 leaves share a 6×6×6 block of cells, found through the parent's
+// neighbourhood (the leaf level's own, 87 MB at R = 512 on Crytek Sponza, is not derived:
+// Octree::neighborhoods). `skipParent(i)` (i: the parent's index within its level) leaves out a parent's
+// leaves before their cells are gathered (not at R = 2, whose only leaf is the root).
 template <typename Fn, typename SkipParent>
 void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, SkipParent&& skipParent) {
     const int leaf = o.leafLevel;
@@ -395,7 +410,7 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, Skip
                                                                uint32_t(b[2] - 1))]
                                       : kNull;
         }
-        fn(start, root.brick, block);
+        callLeaf(fn, start, root.brick, block, kNull, 0);
         return;
     }
     // Tile cell coordinate q + 1 ∈ [0, 6) per axis (q ∈ [−1, 4]: the tile's 4 cells and the shell):
@@ -439,7 +454,7 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, Skip
                                           for (uint32_t bx = 0; bx < 4; ++bx)
                                               block[bx + 4 * by + 16 * bz] =
                                                       tile[(cx + bx) + 6 * (cy + by) + 36 * (cz + bz)];
-                                  fn(node, brick, block);
+                                  callLeaf(fn, node, brick, block, pi, c);
                               }
                           }
                       });
@@ -642,7 +657,20 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
         }
         return true;
     };
-    const auto writeLeaf = [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block) {
+    // A tile's 5×5×5 distinct samples, each summed once for the leaves that share it (a face
+    // sample is a corner of two leaves' bricks, an edge one of four; the same sums in the same
+    // order, so the same bits: they are equal in every brick anyway). Per thread, for the parent
+    // whose leaves it writes (forEachLeafBlock gives a parent's leaves to one thread, in a row).
+    struct TileSamples {
+        uint64_t call = 0;
+        uint32_t parent = kNull;
+        bool done[125];
+        Float4 lo[125], hi[125];
+    };
+    static std::atomic<uint64_t> calls{0};
+    const uint64_t call = ++calls;
+    const auto writeLeaf = [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block,
+                               uint32_t parent, uint32_t child) {
         // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
         // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
         // Tested first: most leaves are dark. The cells' states are read until what decides is
@@ -656,23 +684,39 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
         if (previous && !(changed && (*changed)[node]) && !(state & kDiffers)) return;
         if (changed) (*changed)[node] = 1;
         b.lit[brick] = !dark;
+        static thread_local TileSamples tile;
+        if (tile.call != call || tile.parent != parent) {
+            tile.call = call;
+            tile.parent = parent;
+            std::fill(std::begin(tile.done), std::end(tile.done), false);
+        }
+        // The leaf's sample s is tile sample s + 2·(its bit) per axis.
+        const uint32_t ox = 2 * (child & 1), oy = child & 2, oz = (child >> 1) & 2;
         const char* lightBytes = reinterpret_cast<const char*>(light.data());
         for (uint32_t sz = 0; sz < 3; ++sz)
             for (uint32_t sy = 0; sy < 3; ++sy)
                 for (uint32_t sx = 0; sx < 3; ++sx) {
-                    // A cell's light as two overlapping groups of 4 floats, (r.x, r.y, r.z, d.x)
-                    // and (r.z, d.x, d.y, d.z): one FMA each instead of six scalar ones, the same
-                    // sums per component in the same order (the moving sun's leaf radiance write
-                    // 152–185 → 139–159 ms, six runs each, alternating, 2026-12-13).
-                    Float4 lo = {}, hi = {};
-                    forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
-                        Float4 first, second;
-                        std::memcpy(&first, lightBytes + sizeof(CellLight) * c, sizeof(first));
-                        std::memcpy(&second, lightBytes + sizeof(CellLight) * c + 2 * sizeof(float),
-                                    sizeof(second));
-                        lo += w * first;
-                        hi += w * second;
-                    });
+                    const uint32_t k = (ox + sx) + 5 * (oy + sy) + 25 * (oz + sz);
+                    if (!tile.done[k]) {
+                        // A cell's light as two overlapping groups of 4 floats, (r.x, r.y, r.z, d.x)
+                        // and (r.z, d.x, d.y, d.z): one FMA each instead of six scalar ones, the
+                        // same sums per component in the same order (the moving sun's leaf
+                        // radiance write 152–185 → 139–159 ms, six runs each, alternating,
+                        // 2026-12-13).
+                        Float4 lo = {}, hi = {};
+                        forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
+                            Float4 first, second;
+                            std::memcpy(&first, lightBytes + sizeof(CellLight) * c, sizeof(first));
+                            std::memcpy(&second, lightBytes + sizeof(CellLight) * c + 2 * sizeof(float),
+                                        sizeof(second));
+                            lo += w * first;
+                            hi += w * second;
+                        });
+                        tile.lo[k] = lo;
+                        tile.hi[k] = hi;
+                        tile.done[k] = true;
+                    }
+                    const Float4 lo = tile.lo[k], hi = tile.hi[k];
                     const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
                     b.light[s].radiance = vec3(lo[0], lo[1], lo[2]);
                     b.surface[s].lightDir = vec3(hi[1], hi[2], hi[3]);
