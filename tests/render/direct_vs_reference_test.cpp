@@ -1,5 +1,7 @@
 // `--mode direct` and the reference path tracer at --bounces 0 estimate the same integral; they
 // must agree within noise on the Cornell box, with a point light and with an area light + sky.
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "support/test_scenes.h"
@@ -50,9 +52,11 @@ TEST(DirectVsReference, CornellBoxAreaLightAndSky) {
                   vec3(0.213f, 0.5388f, 0.332f), vec3(0.213f, 0.5388f, 0.227f),
                   uint32_t(s.materials.size() - 1));
     s.environment.radiance = vec3(0.2f, 0.25f, 0.3f);
-    // 64 jittered primary samples (4 light samples each), like the reference's 256 jittered paths:
-    // the bright quad's edge pixels then alias alike in both.
-    const Image d = render(s, RenderMode::Direct, 256, 64, 32);
+    // 256 primary samples (a light sample each), at the positions of the reference's 256 paths
+    // (render/camera.h pixelJitter, the same seed): the bright quad's edge pixels then alias alike
+    // in both. (With 64, whose positions cover the pixel as evenly, their edges differed more than
+    // two reference renders do: 0.0372 against a floor of 0.0262.)
+    const Image d = render(s, RenderMode::Direct, 256, 256, 32);
     const Image r = render(s, RenderMode::Reference, 256, 1, 32);
     Result<ImageMetrics> m = compareImages(d, r);
     ASSERT_TRUE(m.ok());
@@ -63,6 +67,7 @@ TEST(DirectVsReference, CornellBoxAreaLightAndSky) {
     // beside the two-sided light quad is very noisy in both); 25% margin.
     const Image r2 = render(s, RenderMode::Reference, 256, 1, 32, 8);
     const double noise = compareImages(r2, r)->maeRel;
+    std::printf("[measured] direct against the reference %.4f, two references %.4f\n", m->maeRel, noise);
     EXPECT_LT(m->maeRel, 1.25 * noise) << "noise floor " << noise;
     if (HasFailure()) {
         test::writeFailureImage("direct_vs_reference_area_direct.exr", d);

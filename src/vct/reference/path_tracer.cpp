@@ -9,6 +9,7 @@
 #include <fmt/format.h>
 
 #include "vct/core/log.h"
+#include "vct/render/camera.h"
 #include "vct/render/direct.h"
 
 namespace vct {
@@ -70,8 +71,10 @@ PathTracerResult renderReference(const RayScene& rays, const LightSampler& light
             for (int y = r.rows().begin(); y < r.rows().end(); ++y) {
                 for (int x = r.cols().begin(); x < r.cols().end(); ++x) {
                     Rng rng(hashSeed(options.seed, uint64_t(y) << 32 | uint32_t(x), uint64_t(pass)), 0xa11ce);
-                    const float jx = rng.next(), jy = rng.next();
-                    const Ray ray = camera.ray(float(x) + jx, float(y) + jy);
+                    // The pass's position in the pixel as the G-buffer's samples (camera.h), so
+                    // that both renderers integrate the pixel alike.
+                    const vec2 j = pixelJitter(options.seed, x, y, uint64_t(pass));
+                    const Ray ray = camera.ray(float(x) + j.x, float(y) + j.y);
                     const vec3 l =
                             tracePath(rays, lights, ray, camera.pixelSpread, options.bounces, rng, local);
                     sum[size_t(y) * size_t(w) + size_t(x)] += glm::dvec3(l);

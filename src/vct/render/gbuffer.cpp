@@ -1,6 +1,7 @@
 #include "vct/render/gbuffer.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <tbb/blocked_range2d.h>
 #include <tbb/parallel_for.h>
@@ -38,11 +39,20 @@ Result<CameraFrame> makeCameraFrame(const Camera& camera, int width, int height)
     return f;
 }
 
+vec2 pixelJitter(uint64_t seed, int x, int y, uint64_t s) {
+    // 1/φ₂ and 1/φ₂², φ₂ the plastic number (the real root of x³ = x + 1); in double, so that the
+    // lattice stays exact to float for millions of samples.
+    constexpr double kA1 = 0.7548776662466927, kA2 = 0.5698402909980532;
+    Rng rng(hashSeed(seed, uint64_t(uint32_t(y)) << 32 | uint32_t(x)), 0x9e37);
+    const double jx = double(rng.next()) + kA1 * double(s), jy = double(rng.next()) + kA2 * double(s);
+    // float(1 − 2⁻⁵³) rounds to 1: kept below it.
+    const auto frac = [](double v) { return std::min(float(v - std::floor(v)), 0x1.fffffep-1f); };
+    return vec2(frac(jx), frac(jy));
+}
+
 vec2 pixelSamplePosition(int x, int y, int s, int samplesPerPixel, uint64_t seed) {
     if (samplesPerPixel <= 1) return vec2(float(x) + 0.5f, float(y) + 0.5f);
-    Rng rng(hashSeed(seed, uint64_t(y) << 32 | uint32_t(x), uint64_t(s)), 0x9e37);
-    const float jx = rng.next(), jy = rng.next();
-    return vec2(float(x) + jx, float(y) + jy);
+    return vec2(float(x), float(y)) + pixelJitter(seed, x, y, uint64_t(s));
 }
 
 GBuffer renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesPerPixel, uint64_t seed) {

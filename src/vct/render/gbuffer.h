@@ -30,8 +30,8 @@ struct GBuffer {
     }
 };
 
-/// Pixel-sample positions: with one sample the pixel centre, else jittered uniformly within the
-/// pixel (deterministic for the seed).
+/// Pixel-sample positions: with one sample the pixel centre, else spread over the pixel by
+/// pixelJitter (camera.h; deterministic for the seed).
 vec2 pixelSamplePosition(int x, int y, int s, int samplesPerPixel, uint64_t seed);
 
 /// Traces the primary rays (multi-threaded over tiles).
