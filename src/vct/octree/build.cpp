@@ -386,13 +386,14 @@ inline void callLeaf(Fn& fn, uint32_t node, uint32_t brick, const std::array<uin
 
 // Calls fn(node, brick, block) for every leaf with a brick, where block holds the indices (into
 // voxels.cells, or kNull) of the 4×4×4 cells around the leaf: its own 2×2×2 and a one-cell shell
-// taken from the 26 neighbouring leaves; fn(node, brick, block, parent, c) where fn takes them too
-// (the parent's index within its level, kNull for the root leaf at R = 2, and the leaf's child
-// index c in its tile: the leaves of one parent come one after another, on one thread). Multi-threaded over
-// the leaves' parents: a tile's 8 leaves share a 6×6×6 block of cells, found through the parent's
-// neighbourhood (the leaf level's own, 87 MB at R = 512 on Crytek Sponza, is not derived:
-// Octree::neighborhoods). `skipParent(i)` (i: the parent's index within its level) leaves out a parent's
-// leaves before their cells are gathered (not at R = 2, whose only leaf is the root).
+// taken from the 26 neighbouring leaves; fn(node, brick, block, parent, c) where fn takes them
+// too (the parent's index within its level, kNull for the root leaf at R = 2, and the leaf's
+// child index c in its tile: the leaves of one parent come one after another, on one thread).
+// Multi-threaded over the leaves' parents: a tile's 8 leaves share a 6×6×6 block of cells, found
+// through the parent's neighbourhood (the leaf level's own, 87 MB at R = 512 on Crytek Sponza, is
+// not derived: Octree::neighborhoods). `skipParent(i)` (i: the parent's index within its level)
+// leaves out a parent's leaves before their cells are gathered (not at R = 2, whose only leaf is
+// the root).
 template <typename Fn, typename SkipParent>
 void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, SkipParent&& skipParent) {
     const int leaf = o.leafLevel;
