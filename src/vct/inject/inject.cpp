@@ -401,11 +401,18 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         out.assign(voxels.cells.size(), CellLight{});
     }
     for (const std::vector<Splat>& splats : perLight) {
-        for (const Splat& sp : splats) {
+        // The cells of the photons 64 ahead requested early: the serial sums wait on their cells'
+        // random lines (4.7–5.2 → 3.1–3.4 ms at R = 512, alternate frames of one run, 2026-12-13).
+        // A prefetch of the cell search's first table entry, before a packet's photons land, made
+        // the injection slower (58.2 → 64.4 ms): its address costs the hit point's arithmetic twice.
+        const size_t count = splats.size();
+        for (size_t i = 0; i < count; ++i) {
+            if (i + 64 < count) __builtin_prefetch(&out[splats[i + 64].cell], 1);
+            const Splat& sp = splats[i];
             out[sp.cell].radiance += sp.flux;
             out[sp.cell].lightDir += luminance(sp.flux) * sp.toLight;
         }
-        stats.splatted += splats.size();
+        stats.splatted += count;
     }
     // Σ Φ · ρ/π over the cell's photons, ρ the cell's mean albedo (its colour / opacity), divided
     // by its area: the opacities cancel.
