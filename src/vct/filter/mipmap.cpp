@@ -153,9 +153,12 @@ const std::array<LatticeSource, kBlockSamples>& latticeSources() {
 }
 
 // Per child node t of the 4×4×4, the lattice samples whose first choice it is (node[0] of their
-// LatticeSource): 8, or fewer for t = 0 on an axis, which gives its local 1 only.
+// LatticeSource) and their offsets in its brick (offset[0]): 8 (its locals 0 and 1 per axis), or
+// fewer for t = 0 on an axis, which gives its local 1 only. In increasing i, so in the brick's
+// order (x fastest): row pairs of neighbouring records.
 struct FirstChoices {
     uint8_t count = 0;
+    uint8_t offset[8];
     uint16_t sample[8];
 };
 
@@ -164,8 +167,10 @@ const std::array<FirstChoices, 64>& firstChoiceSamples() {
         std::array<FirstChoices, 64> t{};
         const auto& sources = latticeSources();
         for (int i = 0; i < kBlockSamples; ++i) {
-            FirstChoices& f = t[sources[size_t(i)].node[0]];
+            const LatticeSource& src = sources[size_t(i)];
+            FirstChoices& f = t[src.node[0]];
             VCT_CHECK_LT(int(f.count), 8);
+            f.offset[f.count] = src.offset[0];
             f.sample[f.count++] = uint16_t(i);
         }
         return t;
@@ -239,37 +244,23 @@ inline void zeroSample(int i, Block& block) {
 }
 
 // The block from the children's bricks (kDirectional: the children's directional values too).
-// Each lattice sample is read from the first child in its LatticeSource that has a brick. The
-// first choice (node r/2 at local r % 2 per axis, lattice index r = b + 1) is taken brick by
-// brick: node t ≥ 1 gives its locals 0 and 1 on each axis, node 0 its local 1, in row pairs of
-// neighbouring records; only the samples whose first choice has no brick search the others.
-// The per-sample search and its attribute tests had been two fifths of a light pass's own perf
-// samples (2026-12-13).
+// Each lattice sample is read from the first child in its LatticeSource that has a brick. Child
+// by child: a child with a brick gives the samples it is the first choice for
+// (firstChoiceSamples), and only those of a child without one search the others. The per-sample
+// search and its attribute tests had been two fifths of a light pass's own perf samples, and a
+// test of all 343 samples' first choices a sixth of the light gather's (2026-12-13).
 template <Groups kGroups, bool kDirectional>
 void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) {
-    for (uint32_t tz = 0; tz < 4; ++tz)
-        for (uint32_t ty = 0; ty < 4; ++ty)
-            for (uint32_t tx = 0; tx < 4; ++tx) {
-                const uint32_t brick = childBricks[tx + 4 * ty + 16 * tz];
-                if (brick == kNull) continue;
-                const uint32_t x0 = tx == 0, y0 = ty == 0, z0 = tz == 0;  // the first local taken
-                for (uint32_t lz = z0; lz < 2; ++lz)
-                    for (uint32_t ly = y0; ly < 2; ++ly)
-                        for (uint32_t lx = x0; lx < 2; ++lx) {
-                            const int i = int(2 * tx + lx - 1) + 7 * int(2 * ty + ly - 1) +
-                                          49 * int(2 * tz + lz - 1);
-                            loadSample<kGroups, kDirectional>(o, brick, svo::brickSampleOffset(lx, ly, lz), i,
-                                                              block);
-                        }
-            }
-    // The samples of the children without a brick: found through those children, not by a test
-    // of all 343 samples' first choices (perf put a sixth of the light gather's samples on that
-    // test; its time moved little: FilterLight/128 9.3 → 9.2 ms, six alternating runs, 2026-12-13).
     const auto& sources = latticeSources();
     const auto& firstChoices = firstChoiceSamples();
     for (int t = 0; t < 64; ++t) {
-        if (childBricks[t] != kNull) continue;
         const FirstChoices& mine = firstChoices[size_t(t)];
+        const uint32_t brick = childBricks[t];
+        if (brick != kNull) {
+            for (int k = 0; k < mine.count; ++k)
+                loadSample<kGroups, kDirectional>(o, brick, mine.offset[k], mine.sample[k], block);
+            continue;
+        }
         for (int k = 0; k < mine.count; ++k) {
             const int i = mine.sample[k];
             const LatticeSource& src = sources[size_t(i)];

@@ -94,10 +94,10 @@ void landHit(const CellFinder& cells, const VoxelGrid& grid, const Ray& ray, con
     if (cell != UINT32_MAX) out.push_back(Splat{cell, flux, toLight});
 }
 
-// Photons [i0, i1) × [j0, j1) of a light view's grid; where `rows` is not empty, row j's photons
-// are only [rows[j − j0].first, rows[j − j0].second).
+// The photons of a light view's grid to trace: rows j0, j0 + 1, …, row j's photons i in
+// [rows[j − j0].first, rows[j − j0].second).
 struct PhotonRange {
-    int i0, i1, j0, j1;
+    int j0 = 0;
     std::vector<std::pair<int, int>> rows;
 };
 
@@ -106,15 +106,14 @@ struct PhotonRange {
 template <typename PhotonFn>
 void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const PhotonRange& range,
                uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
-    const int rowCount = std::max(0, range.j1 - range.j0);
+    const int rowCount = int(range.rows.size());
     std::vector<std::vector<Splat>> rows(static_cast<size_t>(rowCount));
     std::vector<uint64_t> traced(static_cast<size_t>(rowCount), 0);
     tbb::parallel_for(tbb::blocked_range<int>(0, rowCount, 4), [&](const tbb::blocked_range<int>& r) {
         for (int jr = r.begin(); jr < r.end(); ++jr) {
             const int j = range.j0 + jr;
             auto& row = rows[size_t(jr)];
-            const auto [first, past] =
-                    range.rows.empty() ? std::pair(range.i0, range.i1) : range.rows[size_t(jr)];
+            const auto [first, past] = range.rows[size_t(jr)];
             // 16 neighbouring photons of a row as one ray packet (parallel rays side by side; 7 % less
             // of a moving sun's injection than packets of 8).
             for (int i0 = first; i0 < past; i0 += 16) {
@@ -151,7 +150,7 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
 // same seeds, in the same order, so the result keeps its bits.
 PhotonRange photonsOverBounds(const Bounds& bounds, vec3 centre, vec3 t, vec3 b, float radius, float step,
                               int n) {
-    if (!(bounds.min.x <= bounds.max.x)) return PhotonRange{0, 0, 0, 0, {}};  // no geometry
+    if (!(bounds.min.x <= bounds.max.x)) return PhotonRange{};  // no geometry
     vec2 corner[8];
     float u0 = std::numeric_limits<float>::max(), u1 = -u0, v0 = u0, v1 = -u0;
     for (int k = 0; k < 8; ++k) {
@@ -167,9 +166,9 @@ PhotonRange photonsOverBounds(const Bounds& bounds, vec3 centre, vec3 t, vec3 b,
     // side for the rounding of these bounds.
     const auto first = [&](float x) { return std::clamp(int(std::floor((x + radius) / step)) - 1, 0, n); };
     const auto past = [&](float x) { return std::clamp(int(std::ceil((x + radius) / step)) + 1, 0, n); };
-    PhotonRange range{first(u0), past(u1), first(v0), past(v1), {}};
-    range.rows.resize(size_t(std::max(0, range.j1 - range.j0)));
-    for (int j = range.j0; j < range.j1; ++j) {
+    const int i0 = first(u0), i1 = past(u1), j0 = first(v0), j1 = past(v1);
+    PhotonRange range{j0, std::vector<std::pair<int, int>>(size_t(std::max(0, j1 - j0)))};
+    for (int j = j0; j < j1; ++j) {
         // The band of row j's photons, widened by a photon's margin on either side as above.
         const float lo = -radius + float(j - 1) * step, hi = -radius + float(j + 2) * step;
         float a = std::numeric_limits<float>::max(), z = -a;
@@ -189,9 +188,8 @@ PhotonRange photonsOverBounds(const Bounds& bounds, vec3 centre, vec3 t, vec3 b,
                     z = std::max(z, u);
                 }
             }
-        auto& row = range.rows[size_t(j - range.j0)];
-        row = a <= z ? std::pair(std::max(first(a), range.i0), std::min(past(z), range.i1))
-                     : std::pair(range.i0, range.i0);
+        auto& row = range.rows[size_t(j - j0)];
+        row = a <= z ? std::pair(std::max(first(a), i0), std::min(past(z), i1)) : std::pair(i0, i0);
         row.second = std::max(row.first, row.second);
     }
     return range;
