@@ -332,6 +332,9 @@ TEST(Cli, BenchMovesAnimatedLightsAndRefiltersWhatTheyChanged) {
     const auto js = nlohmann::json::parse(still.out);
     EXPECT_FALSE(js["light_animation"].get<bool>());
     EXPECT_FALSE(js["stages"].contains("inject"));  // the light held at t = 0
+    // The frame of a moving camera traces its G-buffer.
+    EXPECT_FALSE(js["gbuffer_kept"].get<bool>());
+    EXPECT_TRUE(js["stages"].contains("gbuffer"));
     // Moving: 24 frames/s, the point light crossing the floor in 1 s; frames 1 and 2 inject.
     const auto moving = runVct("bench " + scene + size + " --frames 2");
     ASSERT_EQ(moving.exitCode, 0) << moving.err;
@@ -340,6 +343,9 @@ TEST(Cli, BenchMovesAnimatedLightsAndRefiltersWhatTheyChanged) {
     EXPECT_TRUE(jm["light_animation"].get<bool>());
     EXPECT_EQ(jm["fps"].get<double>(), 24.0);
     EXPECT_GT(jm["stages"]["inject"].get<double>(), 0.0);
+    // The camera holds still: the warm-up frame's G-buffer serves the timed frames.
+    EXPECT_TRUE(jm["gbuffer_kept"].get<bool>());
+    EXPECT_FALSE(jm["stages"].contains("gbuffer"));
     const auto nodes = jm["octree_nodes"].get<uint64_t>();
     const auto refiltered = jm["refiltered_nodes"].get<uint64_t>();
     EXPECT_GT(refiltered, 0u);  // the light moved: what it lights changed

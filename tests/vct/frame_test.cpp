@@ -219,6 +219,39 @@ TEST(VctFrames, ASequencesFrameEqualsThatFrameAlone) {
     }
 }
 
+// A light animation seen by a camera that holds still, then moves: while the camera and the
+// geometry hold still the sequence keeps the last frame's G-buffer (no "gbuffer" stage), and its
+// frames still equal those instants alone, bit for bit; once the camera moves, each frame traces
+// its own.
+TEST(VctFrames, AStillCameraKeepsItsGBufferWhileTheLightMoves) {
+    Scene s = makeCornellBox();
+    auto lightAnim = std::make_shared<Animation>();
+    lightAnim->keys = {{.t = 0.0f}, {.t = 2.0f, .position = s.lights[0].position + vec3(0.2f, -0.15f, 0.0f)}};
+    s.lights[0].animation = lightAnim;
+    auto camAnim = std::make_shared<Animation>();  // still until t = 1, then moving
+    camAnim->keys = {
+            {.t = 0.0f}, {.t = 1.0f}, {.t = 2.0f, .position = s.camera.position + vec3(0.1f, 0.05f, 0.1f)}};
+    s.camera.animation = camAnim;
+    RenderOptions o;
+    o.width = o.height = kSize;
+    o.voxelResolution = 64;
+    o.aa = 2;
+    const FrameRange range{.first = 0, .last = 5, .fps = 3.0};  // t = 0 … 5/3 s
+    std::vector<bool> traced;
+    const Status st = renderFrames(s, o, range, [&](int, const Image&, const RenderStats& stats) -> Status {
+        traced.push_back(stats.stageMs.count("gbuffer") != 0);
+        return Ok{};
+    });
+    ASSERT_TRUE(st.ok()) << st.error().message;
+    EXPECT_EQ(traced, (std::vector<bool>{true, false, false, false, true, true}));
+    const std::vector<Image> frames = sequenceEqualToFramesAlone(s, o, range);
+    ASSERT_EQ(frames.size(), 6u);
+    // The light moved while the camera held: frames 0 and 3 differ.
+    size_t moved = 0;
+    for (size_t i = 0; i < frames[0].pixels.size(); ++i) moved += frames[0].pixels[i] != frames[3].pixels[i];
+    EXPECT_GT(moved, frames[0].pixels.size() / 2);
+}
+
 // A moving object: the sequence updates the octree's dynamic part every frame (and keeps the
 // static part), yet each frame equals that instant rendered alone — bit for bit, as the merged
 // cells, the leaf bricks and the re-filtered samples are the same sums in the same order. Moving

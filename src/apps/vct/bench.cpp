@@ -18,7 +18,9 @@
 //                     kept, so that a frame costs what that motion costs (the injection of the
 //                     moved lights, and the re-filter of what their light changed, while a
 //                     static sky's or emitter's light is not filtered again). The camera and
-//                     the meshes hold their t = 0 placement.
+//                     the meshes hold their t = 0 placement, so the G-buffer of the warm-up
+//                     frame is kept, as renderFrames keeps it for a still camera (no "gbuffer"
+//                     stage; JSON "gbuffer_kept"). Every other frame traces its G-buffer.
 //   direct, reference: renderImage per frame (BVH included); stage "total" is its own time, plus
 //                     whatever RenderStats::stageMs holds.
 #include <algorithm>
@@ -112,8 +114,10 @@ int runBench(const BenchArgs& args) {
             }
             FrameTimes f;
             t0 = Clock::now();
-            renderGBuffer(rays, *camera, options.aa, options.seed, g);
-            f.stages["gbuffer"] = msSince(t0);
+            if (!animatedLights || !g.holds(*camera, options.aa, options.seed)) {
+                renderGBuffer(rays, *camera, options.aa, options.seed, g);
+                f.stages["gbuffer"] = msSince(t0);
+            }
             Result<Image> image = renderVctFrame(*state, rays, lights, g, &f.stages);
             f.frameMs = msSince(t0);
             if (!image) return fail(sceneName + ": " + image.error().message);
@@ -175,6 +179,7 @@ int runBench(const BenchArgs& args) {
             j["static_light"] = args.staticLight;
             j["light_animation"] = animatedLights;
             if (animatedLights) j["fps"] = ra.fps;
+            j["gbuffer_kept"] = animatedLights;
             j["refiltered_nodes"] = refilteredNodes;
             j["octree_nodes"] = octreeNodes;
             j["gather_scale"] = options.cones.gatherScale;
@@ -193,7 +198,11 @@ int runBench(const BenchArgs& args) {
             "%d threads, %s kernels\n",
             sceneName.c_str(), ra.mode.c_str(), options.width, options.height, res.c_str(), options.bounces,
             args.frames, threads, simdPathName(activeSimdPath()));
-    if (animatedLights) std::printf("vct bench: the lights move as animated, at %g frames/s\n", ra.fps);
+    if (animatedLights)
+        std::printf(
+                "vct bench: the lights move as animated, at %g frames/s; the still camera's G-buffer is "
+                "kept\n",
+                ra.fps);
     for (const auto& [stage, ms] : setup) std::printf("vct: setup  %-20s %10.1f ms\n", stage.c_str(), ms);
     for (const auto& [stage, ms] : stages.items())
         std::printf("vct: median %-20s %10.1f ms\n", stage.c_str(), ms.get<double>());

@@ -19,6 +19,8 @@ struct CameraFrame {
     /// Angle (rad) between neighbouring pixel centres: the ray-cone spread for texture mip levels.
     float pixelSpread = 0.0f;
 
+    friend bool operator==(const CameraFrame&, const CameraFrame&) = default;
+
     Ray ray(float px, float py) const {
         const float aspect = float(width) / float(height);
         const float sx = (2.0f * px / float(width) - 1.0f) * tanHalfFovY * aspect;

@@ -66,6 +66,8 @@ void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesP
     g.width = camera.width;
     g.height = camera.height;
     g.samplesPerPixel = std::max(1, samplesPerPixel);
+    g.camera = camera;
+    g.seed = seed;
     // ~100 B per sample, 100 MB at 720p: on huge pages (core/memory.h), as its first touch in 4 KB
     // pages cost a fifth of the stage; and kept from frame to frame by the frame loops, as even
     // in huge pages the first touch of a new buffer was an eighth of it (perf, 2026-12-13).

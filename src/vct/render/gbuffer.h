@@ -2,6 +2,7 @@
 // input of every shading pass (direct light now, cone-traced indirect light later).
 #pragma once
 
+#include <algorithm>
 #include <vector>
 
 #include "vct/render/camera.h"
@@ -21,6 +22,17 @@ struct GBuffer {
     int height = 0;
     int samplesPerPixel = 1;
     std::vector<GSample> samples;  // (y·width + x)·samplesPerPixel + s
+    // What renderGBuffer traced it for (with the geometry, which the caller tracks).
+    CameraFrame camera;
+    uint64_t seed = 0;
+
+    /// Whether renderGBuffer of this camera, sample count and seed would write what this holds,
+    /// the geometry unchanged: the frame loops keep it then (a light animation seen by a still
+    /// camera traces no primary rays after its first frame).
+    bool holds(const CameraFrame& c, int samplesPerPixel_, uint64_t seed_) const {
+        return !samples.empty() && c == camera && std::max(1, samplesPerPixel_) == samplesPerPixel &&
+               seed_ == seed;
+    }
 
     GSample& at(int x, int y, int s) {
         return samples[(size_t(y) * size_t(width) + size_t(x)) * size_t(samplesPerPixel) + size_t(s)];

@@ -149,6 +149,7 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
             if (!camera) return Error{fmt::format("frame {}: {}", frame, camera.error().message)};
             StageTimes times;
             auto t0 = std::chrono::steady_clock::now();
+            bool newGeometry = false;
             if (!rays || dynamicMeshes) {
                 // Moving meshes: the BVH and the emitter tables of this instant.
                 lights.reset();
@@ -156,9 +157,13 @@ Status renderFrames(const Scene& scene, const RenderOptions& options, const Fram
                 lights = std::make_unique<const LightSampler>(*rays);
                 times["rays"] = msSince(t0);
                 t0 = std::chrono::steady_clock::now();
+                newGeometry = true;
             }
-            renderGBuffer(*rays, *camera, options.aa, options.seed, g);
-            times["gbuffer"] = msSince(t0);
+            // A still camera over still geometry sees what it saw: the last frame's G-buffer.
+            if (newGeometry || !g.holds(*camera, options.aa, options.seed)) {
+                renderGBuffer(*rays, *camera, options.aa, options.seed, g);
+                times["gbuffer"] = msSince(t0);
+            }
             if (!state) {
                 Result<VctState> built = buildVctState(now, vctOptions(options), &times);
                 if (!built) return built.error();

@@ -168,6 +168,9 @@ vec3 animatedValue(const Animation& a, std::optional<vec3> AnimationKey::*channe
     const vec3 v0 = channelAt(a.keys[s.i], channel, base);
     if (s.f == 0.0f) return isDirection ? glm::normalize(v0) : v0;
     const vec3 v1 = channelAt(a.keys[s.i + 1], channel, base);
+    // A channel that holds between two keys holds exactly (a mix of equal values can round away
+    // from them), so that what holds still is seen to (the frame loops keep what it gave).
+    if (v1 == v0) return isDirection ? glm::normalize(v0) : v0;
     if (!isDirection) return glm::mix(v0, v1, s.f);
     const vec3 a0 = glm::normalize(v0), a1 = glm::normalize(v1);
     const float cosAngle = std::clamp(glm::dot(a0, a1), -1.0f, 1.0f);
