@@ -13,9 +13,10 @@
 namespace vct {
 namespace {
 
-Image render(const Scene& s, RenderMode mode, int scale) {
+Image render(const Scene& s, RenderMode mode, int scale, int aa = 1) {
     RenderOptions o;
     o.mode = mode;
+    o.aa = aa;
     o.width = o.height = 96;
     o.voxelResolution = 64;
     o.cones.gatherScale = scale;
@@ -55,6 +56,29 @@ TEST(GatherScale, HalfAndQuarterResolutionGathersStayCloseToFullResolution) {
     EXPECT_LT(block[2], 0.08);
     EXPECT_LT(block[4], 0.13);
     EXPECT_LE(block[2], block[4] * 1.05);
+}
+
+// With several samples per pixel the upsampling runs once per surface a pixel shows (a pixel's
+// samples on one surface share its light, render/vct.cpp sharesLight): the half-resolution
+// gather stays as close to the full-resolution one (every sample gathered) as with one sample.
+TEST(GatherScale, SamplesOfAPixelShareTheUpsampledLightAndStayCloseToFullResolution) {
+    const Scene s = makeCornellBox();
+    const Image direct = render(s, RenderMode::Direct, 1, 4);
+    const Image full = subtract(render(s, RenderMode::Vct, 1, 4), direct);
+    const Image half = subtract(render(s, RenderMode::Vct, 2, 4), direct);
+    Result<ImageMetrics> m = compareImages(half, full);
+    Result<ImageMetrics> b = compareImages(boxDownsample(half, 4), boxDownsample(full, 4));
+    ASSERT_TRUE(m.ok() && b.ok());
+    std::printf(
+            "[measured] gather scale 2 vs full resolution at 4 samples per pixel, indirect: energy %.4f, "
+            "mae_rel per pixel %.4f, on 4x4 blocks %.4f\n",
+            m->energyRatio, m->maeRel, b->maeRel);
+    // The bounds of one sample per pixel (above). Measured: 0.095 per pixel (a pixel's samples
+    // average some of the full-resolution gathers' noise) and 0.060 on blocks, as with one sample.
+    EXPECT_NEAR(m->energyRatio, 1.0, 0.06);
+    EXPECT_GT(m->maeRel, 0.0);
+    EXPECT_LT(m->maeRel, 0.14);
+    EXPECT_LT(b->maeRel, 0.08);
 }
 
 }  // namespace

@@ -110,6 +110,21 @@ struct GatherBatch {
     }
 };
 
+// Whether a pixel's sample at q with unit normal m takes the diffuse light of another of its
+// samples, at p with unit normal n, in the interactive setting (a gather at 1/scale of the
+// resolution, upsampled): both on one surface — normals within 8°, q within a quarter cell of
+// p's tangent plane and within a cell of p. The upsampling weighs the same low-resolution samples
+// for both, by a plane distance within a cell and normals within 60°, so each would get nearly
+// the same light (on Sponza at 4 and 8 samples per pixel the image's error against the path
+// tracer is the same to 4 digits), and a pixel's samples are upsampled once per surface it shows
+// instead of once each.
+bool sharesLight(vec3 p, vec3 n, vec3 q, vec3 m) {
+    constexpr float kMinCos = 0.99f, kPlaneCells = 0.25f, kDistanceCells = 1.0f;
+    const vec3 d = q - p;
+    return glm::dot(n, m) >= kMinCos && std::abs(glm::dot(n, d)) <= kPlaneCells &&
+           glm::dot(d, d) <= kDistanceCells * kDistanceCells;
+}
+
 // The 8×8 blocks of an image range (a range of the partitioner can be larger than its grain):
 // a block's cones are one batch, and neighbouring samples' cones share bricks.
 template <typename Range, typename Fn>
@@ -514,17 +529,27 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             uint64_t localLookups = 0, localGathered = 0;
             GatherBatch batch;
             std::vector<GatherResult> diffuseLight;  // per sample of the block
+            struct First {
+                uint32_t slot;
+                vec3 p, n;
+            };
+            std::vector<First> firsts;                          // per pixel: its samples' surfaces
+            std::vector<std::pair<uint32_t, uint32_t>> shared;  // (slot, the slot whose light it takes)
             const int spp = g.samplesPerPixel;
             forEachBlock(r, [&](int x0, int x1, int y0, int y1) {
                 const int blockWidth = x1 - x0;
                 auto slot = [&](int x, int y, int s) {
                     return uint32_t(((y - y0) * blockWidth + (x - x0)) * spp + s);
                 };
-                // The block's diffuse light first: upsampled, or gathered in one batch.
+                // The block's diffuse light first: upsampled, or gathered in one batch. With the
+                // gather at a lower resolution, a pixel's samples on one surface take the light of
+                // the first of them (sharesLight).
                 diffuseLight.assign(size_t(blockWidth * (y1 - y0) * spp), GatherResult{});
                 batch.clear();
+                shared.clear();
                 for (int y = y0; y < y1; ++y)
-                    for (int x = x0; x < x1; ++x)
+                    for (int x = x0; x < x1; ++x) {
+                        firsts.clear();
                         for (int s = 0; s < spp; ++s) {
                             const GSample& gs = g.at(x, y, s);
                             if (!gs.hit) continue;
@@ -534,18 +559,32 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                                    options.cones.aoStrength > 0.0f);
                             if (!diffuse) continue;
                             const vec3 p = state.grid.voxelFromWorld(sp.position);
+                            const uint32_t here = slot(x, y, s);
                             if (scale > 1) {
+                                const auto first = std::find_if(
+                                        firsts.begin(), firsts.end(),
+                                        [&](const auto& f) { return sharesLight(f.p, f.n, p, sp.n); });
+                                if (first != firsts.end()) {
+                                    shared.emplace_back(here, first->slot);
+                                    continue;
+                                }
+                                firsts.push_back({here, p, sp.n});
                                 const Upsampled up = upsampleGather(low, x, y, p, sp.n);
                                 if (up.ok) {
-                                    diffuseLight[slot(x, y, s)].radiance = up.value;
-                                    diffuseLight[slot(x, y, s)].occlusion = up.extra;
+                                    diffuseLight[here].radiance = up.value;
+                                    diffuseLight[here].occlusion = up.extra;
                                     continue;
                                 }
                             }
-                            batch.add(slot(x, y, s), p, sp.n);
+                            batch.add(here, p, sp.n);
                         }
+                    }
                 gatherBatch(batch);
                 for (size_t k = 0; k < batch.out.size(); ++k) diffuseLight[batch.slot[k]] = batch.out[k];
+                for (const auto& [to, from] : shared) {
+                    diffuseLight[to] = diffuseLight[from];
+                    diffuseLight[to].lookups = 0;  // counted with the sample that was gathered
+                }
                 localGathered += batch.out.size();
                 for (int y = y0; y < y1; ++y)
                     for (int x = x0; x < x1; ++x) {
