@@ -186,22 +186,27 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
 
 // light += added, per cell: the added light's side joins the lit side, weighted by the radiance
 // each brings. In parallel: a sky lights most cells, and serially this was 2 % of a moving sun's
-// frame over a static sky at R = 256 (perf, 2026-12-13).
-void addCellLight(const Voxelization& voxels, const std::vector<CellLight>& added,
-                  std::vector<CellLight>& light) {
+// frame over a static sky at R = 256 (perf, 2026-12-13). The added light direction is opacity ×
+// the unit side (voxelBounce), so the cell's opacity is its length, not read from the cell's
+// 60-byte record (2.41 → 2.27 ms at R = 256, alternate frames of one run, 2026-12-14).
+void addCellLight(const std::vector<CellLight>& added, std::vector<CellLight>& light) {
     VCT_CHECK_EQ(added.size(), light.size());
     tbb::parallel_for(
             tbb::blocked_range<size_t>(0, light.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
                 for (size_t c = r.begin(); c < r.end(); ++c) {
                     if (maxComponent(added[c].radiance) <= 0.0f) continue;
-                    const vec3 side = glm::normalize(added[c].lightDir);
+                    const float opacity = glm::length(added[c].lightDir);
+                    if (!(opacity > 0.0f)) {  // no side to join (voxelBounce gives one)
+                        light[c].radiance += added[c].radiance;
+                        continue;
+                    }
+                    const vec3 side = added[c].lightDir / opacity;
                     const float wOld = luminance(light[c].radiance), wNew = luminance(added[c].radiance);
                     const vec3 old =
                             glm::length(light[c].lightDir) > 0.0f ? glm::normalize(light[c].lightDir) : side;
                     const vec3 dir = wOld * old + wNew * side;
                     light[c].radiance += added[c].radiance;
-                    if (glm::length(dir) > 0.0f)
-                        light[c].lightDir = voxels.cells[c].opacity * glm::normalize(dir);
+                    if (glm::length(dir) > 0.0f) light[c].lightDir = opacity * glm::normalize(dir);
                 }
             });
 }
@@ -432,7 +437,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                 state.emitterLight = voxelBounce(octree, voxels, cones, tanHalf, co, lights, true);
                 times["inject_emitters_sky"] = msSince(t0);
             }
-            addCellLight(voxels, state.emitterLight, light);
+            addCellLight(state.emitterLight, light);
         }
         for (int b = 2; b <= options.bounces; ++b) {
             // The light so far must be in the octree for the next bounce's voxel gather.
@@ -440,7 +445,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             t0 = Clock::now();
             writeLeafRadiance(octree, voxels, light);
             filterOctree(octree, FilterAttributes::Light);
-            addCellLight(voxels, voxelBounce(octree, voxels, cones, tanHalf, co, lights, false), light);
+            addCellLight(voxelBounce(octree, voxels, cones, tanHalf, co, lights, false), light);
             times["bounce"] += msSince(t0);
             state.lastLight.clear();  // the octree no longer holds the last frame's light
         }
