@@ -6,6 +6,8 @@
 #include <algorithm>
 #include <cstdio>
 
+#include <fmt/format.h>
+
 #include "support/test_scenes.h"
 #include "vct/render/camera.h"
 #include "vct/render/gbuffer.h"
@@ -220,10 +222,10 @@ TEST(VctFrames, ASequencesFrameEqualsThatFrameAlone) {
 }
 
 // A light animation seen by a camera that holds still, then moves: while the camera and the
-// geometry hold still the sequence keeps the last frame's G-buffer (no "gbuffer" stage), and its
-// frames still equal those instants alone, bit for bit; once the camera moves, each frame traces
-// its own.
-TEST(VctFrames, AStillCameraKeepsItsGBufferWhileTheLightMoves) {
+// geometry hold still the sequence keeps the last frame's G-buffer (no "gbuffer" stage) and its
+// gather plan (render/gather_plan.h), and its frames still equal those instants alone, bit for
+// bit; once the camera moves, each frame traces its own.
+void expectStillCameraKeepsItsGBuffer(int gatherScale, RenderMode mode) {
     Scene s = makeCornellBox();
     auto lightAnim = std::make_shared<Animation>();
     lightAnim->keys = {{.t = 0.0f}, {.t = 2.0f, .position = s.lights[0].position + vec3(0.2f, -0.15f, 0.0f)}};
@@ -236,6 +238,8 @@ TEST(VctFrames, AStillCameraKeepsItsGBufferWhileTheLightMoves) {
     o.width = o.height = kSize;
     o.voxelResolution = 64;
     o.aa = 2;
+    o.mode = mode;
+    o.cones.gatherScale = gatherScale;
     const FrameRange range{.first = 0, .last = 5, .fps = 3.0};  // t = 0 … 5/3 s
     std::vector<bool> traced;
     const Status st = renderFrames(s, o, range, [&](int, const Image&, const RenderStats& stats) -> Status {
@@ -246,10 +250,21 @@ TEST(VctFrames, AStillCameraKeepsItsGBufferWhileTheLightMoves) {
     EXPECT_EQ(traced, (std::vector<bool>{true, false, false, false, true, true}));
     const std::vector<Image> frames = sequenceEqualToFramesAlone(s, o, range);
     ASSERT_EQ(frames.size(), 6u);
+    if (mode == RenderMode::Ao) return;  // occlusion does not see the light
     // The light moved while the camera held: frames 0 and 3 differ.
     size_t moved = 0;
     for (size_t i = 0; i < frames[0].pixels.size(); ++i) moved += frames[0].pixels[i] != frames[3].pixels[i];
     EXPECT_GT(moved, frames[0].pixels.size() / 2);
+}
+
+// With the gather at full resolution and in the interactive setting (the plan's upsampling taps
+// and a pixel's shared light), and in AO mode.
+TEST(VctFrames, AStillCameraKeepsItsGBufferWhileTheLightMoves) {
+    for (const auto& [scale, mode] :
+         {std::pair{1, RenderMode::Vct}, std::pair{2, RenderMode::Vct}, std::pair{2, RenderMode::Ao}}) {
+        SCOPED_TRACE(fmt::format("gather scale {}, mode {}", scale, mode == RenderMode::Ao ? "ao" : "vct"));
+        expectStillCameraKeepsItsGBuffer(scale, mode);
+    }
 }
 
 // A moving object: the sequence updates the octree's dynamic part every frame (and keeps the

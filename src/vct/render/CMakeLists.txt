@@ -7,4 +7,5 @@ target_sources(vct_lib PRIVATE
   voxel_view.cpp
   vct.cpp
   upsample.cpp
+  gather_plan.cpp
   renderer.cpp)

@@ -1,6 +1,7 @@
 #include "vct/render/gbuffer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include <tbb/blocked_range2d.h>
@@ -68,6 +69,8 @@ void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesP
     g.samplesPerPixel = std::max(1, samplesPerPixel);
     g.camera = camera;
     g.seed = seed;
+    static std::atomic<uint64_t> generations{0};
+    g.generation = ++generations;
     // ~100 B per sample, 100 MB at 720p: on huge pages (core/memory.h), as its first touch in 4 KB
     // pages cost a fifth of the stage; and kept from frame to frame by the frame loops, as even
     // in huge pages the first touch of a new buffer was an eighth of it (perf, 2026-12-13).

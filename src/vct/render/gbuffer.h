@@ -25,6 +25,9 @@ struct GBuffer {
     // What renderGBuffer traced it for (with the geometry, which the caller tracks).
     CameraFrame camera;
     uint64_t seed = 0;
+    // Which renderGBuffer call wrote it, unique in the process (0: none): what is derived from
+    // it (render/gather_plan.h) is kept while this is.
+    uint64_t generation = 0;
 
     /// Whether renderGBuffer of this camera, sample count and seed would write what this holds,
     /// the geometry unchanged: the frame loops keep it then (a light animation seen by a still

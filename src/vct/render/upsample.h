@@ -9,6 +9,7 @@
 // Space: positions in voxel units (cells), so that the plane tolerance is in cells.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "vct/core/math.h"
@@ -36,14 +37,25 @@ struct LowResGather {
     ivec2 fullPixel(int X, int Y, int fullWidth, int fullHeight) const;
 };
 
+/// Where a full-resolution point takes its value: up to four low-resolution samples and their
+/// weights. They depend on the samples' positions and normals only, not on their values, so a
+/// still camera over still geometry keeps them from frame to frame (render/gather_plan.h).
+struct UpsampleTaps {
+    uint32_t index[4] = {};  // into LowResGather::samples
+    float weight[4] = {};    // unnormalized; a tap of weight 0 is unused
+    float total = 0.0f;      // their sum
+    bool ok = false;         // false: no low-resolution sample lies on this surface; gather it instead
+};
+
+/// The taps of full-resolution pixel (x, y) for its surface point p (voxel units) with unit normal n.
+UpsampleTaps upsampleTaps(const LowResGather& low, int x, int y, vec3 p, vec3 n);
+
 struct Upsampled {
     vec3 value{0.0f};
     float extra = 0.0f;
-    bool ok = false;  // false: no low-resolution sample lies on this surface; gather it instead
 };
 
-/// The upsampled value at full-resolution pixel (x, y) for its surface point p (voxel units) with
-/// unit normal n.
-Upsampled upsampleGather(const LowResGather& low, int x, int y, vec3 p, vec3 n);
+/// The taps' weighted mean of the low-resolution values (taps.ok).
+Upsampled upsample(const LowResGather& low, const UpsampleTaps& taps);
 
 }  // namespace vct

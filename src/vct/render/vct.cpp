@@ -91,40 +91,6 @@ void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, s
     }
 }
 
-// A block's surface samples to gather (voxel-space points, unit normals) and where each result goes.
-struct GatherBatch {
-    std::vector<uint32_t> slot;
-    std::vector<vec3> points, normals;
-    std::vector<GatherResult> out;
-    GatherBuffers buffers;
-
-    void clear() {
-        slot.clear();
-        points.clear();
-        normals.clear();
-    }
-    void add(uint32_t where, vec3 p, vec3 n) {
-        slot.push_back(where);
-        points.push_back(p);
-        normals.push_back(n);
-    }
-};
-
-// Whether a pixel's sample at q with unit normal m takes the diffuse light of another of its
-// samples, at p with unit normal n, in the interactive setting (a gather at 1/scale of the
-// resolution, upsampled): both on one surface — normals within 8°, q within a quarter cell of
-// p's tangent plane and within a cell of p. The upsampling weighs the same low-resolution samples
-// for both, by a plane distance within a cell and normals within 60°, so each would get nearly
-// the same light (on Sponza at 4 and 8 samples per pixel the image's error against the path
-// tracer is the same to 4 digits), and a pixel's samples are upsampled once per surface it shows
-// instead of once each.
-bool sharesLight(vec3 p, vec3 n, vec3 q, vec3 m) {
-    constexpr float kMinCos = 0.99f, kPlaneCells = 0.25f, kDistanceCells = 1.0f;
-    const vec3 d = q - p;
-    return glm::dot(n, m) >= kMinCos && std::abs(glm::dot(n, d)) <= kPlaneCells &&
-           glm::dot(d, d) <= kDistanceCells * kDistanceCells;
-}
-
 // The 8×8 blocks of an image range (a range of the partitioner can be larger than its grain):
 // a block's cones are one batch, and neighbouring samples' cones share bricks.
 template <typename Range, typename Fn>
@@ -481,165 +447,152 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
     if (options.aoOnly || options.bounces >= 1) {
         t0 = Clock::now();
         // The interactive setting: the diffuse cones at 1/scale of the resolution, upsampled by
-        // the full-resolution G-buffer's depth and normals (render/upsample.h).
-        LowResGather low;
+        // the full-resolution G-buffer's depth and normals (render/upsample.h). What each sample
+        // takes is planned from the G-buffer (render/gather_plan.h), and kept while it is.
         const int scale = haveOctree ? std::max(1, options.cones.gatherScale) : 1;
+        GatherPlan& plan = state.gatherPlan;
+        const GatherPlanKey key{.gbuffer = g.generation,
+                                .gridOrigin = state.grid.origin,
+                                .gridSize = state.grid.size,
+                                .gridResolution = state.grid.resolution,
+                                .scale = scale,
+                                .aoOnly = options.aoOnly,
+                                .gatherAll = options.cones.aoStrength > 0.0f,
+                                .haveOctree = haveOctree};
+        const bool replan = !plan.holds(key);
+        if (replan) {
+            plan.key = key;
+            plan.blocksX = (g.width + kPlanBlock - 1) / kPlanBlock;
+            plan.blocksY = (g.height + kPlanBlock - 1) / kPlanBlock;
+            plan.blocks.resize(size_t(plan.blocksX) * size_t(plan.blocksY));
+            if (scale > 1) planLowResolution(g, state.grid, scale, plan.low);
+        }
+        LowResGather& low = plan.low;
         std::atomic<uint64_t> lookups{0}, gathered{0};
         const TopNodes top = topNodes(octree);
-        // The diffuse gathers of a block's surface samples, one batch of cones; the sky a sample
-        // sees through the cones is its light too.
-        auto gatherBatch = [&](GatherBatch& batch) {
-            batch.out.resize(batch.points.size());
-            gatherDiffuse(octree, top, cones, batch.points, batch.normals, tanHalf, co, coneSky,
-                          batch.buffers, batch.out);
-            for (GatherResult& gr : batch.out) gr.radiance += gr.sky;
+        // Diffuse gathers at points in one batch of cones; the sky a point sees through the cones
+        // is its light too.
+        auto gatherPoints = [&](std::span<const vec3> points, std::span<const vec3> normals,
+                                GatherBuffers& buffers, std::vector<GatherResult>& out) {
+            out.resize(points.size());
+            gatherDiffuse(octree, top, cones, points, normals, tanHalf, co, coneSky, buffers, out);
+            for (GatherResult& gr : out) gr.radiance += gr.sky;
         };
         if (scale > 1) {
-            low.resize(g.width, g.height, scale);
             // In 8×8 blocks, as the full-resolution gather: neighbouring samples' cones share bricks.
             tbb::parallel_for(
                     tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8), [&](const auto& r) {
                         uint64_t localLookups = 0, localGathered = 0;
-                        GatherBatch batch;
+                        GatherBuffers buffers;
+                        std::vector<uint32_t> slots;
+                        std::vector<vec3> points, normals;
+                        std::vector<GatherResult> out;
                         forEachBlock(r, [&](int x0, int x1, int y0, int y1) {
-                            batch.clear();
+                            slots.clear();
+                            points.clear();
+                            normals.clear();
                             for (int Y = y0; Y < y1; ++Y)
                                 for (int X = x0; X < x1; ++X) {
-                                    const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
-                                    const GSample& gs = g.at(px.x, px.y, 0);
-                                    if (!gs.hit) continue;
                                     const uint32_t i = uint32_t(Y) * uint32_t(low.width) + uint32_t(X);
-                                    const vec3 p = state.grid.voxelFromWorld(gs.surface.position);
-                                    batch.add(i, p, gs.surface.n);
-                                    LowResSample& ls = low.samples[i];
-                                    ls.position = p;
-                                    ls.normal = gs.surface.n;
-                                    ls.valid = true;
+                                    const LowResSample& ls = low.samples[i];
+                                    if (!ls.valid) continue;
+                                    slots.push_back(i);
+                                    points.push_back(ls.position);
+                                    normals.push_back(ls.normal);
                                 }
-                            gatherBatch(batch);
-                            for (size_t k = 0; k < batch.out.size(); ++k) {
-                                low.samples[batch.slot[k]].value = batch.out[k].radiance;
-                                low.samples[batch.slot[k]].extra = batch.out[k].occlusion;
-                                localLookups += batch.out[k].lookups;
+                            gatherPoints(points, normals, buffers, out);
+                            for (size_t k = 0; k < out.size(); ++k) {
+                                low.samples[slots[k]].value = out[k].radiance;
+                                low.samples[slots[k]].extra = out[k].occlusion;
+                                localLookups += out[k].lookups;
                             }
-                            localGathered += batch.out.size();
+                            localGathered += out.size();
                         });
                         lookups += localLookups;
                         gathered += localGathered;
                     });
         }
         std::atomic<int64_t> glossyNs{0};
-        tbb::parallel_for(tbb::blocked_range2d<int>(0, g.height, 8, 0, g.width, 8), [&](const auto& r) {
-            int64_t localGlossy = 0;
-            uint64_t localLookups = 0, localGathered = 0;
-            GatherBatch batch;
-            std::vector<GatherResult> diffuseLight;  // per sample of the block
-            struct First {
-                uint32_t slot;
-                vec3 p, n;
-            };
-            std::vector<First> firsts;                          // per pixel: its samples' surfaces
-            std::vector<std::pair<uint32_t, uint32_t>> shared;  // (slot, the slot whose light it takes)
-            const int spp = g.samplesPerPixel;
-            forEachBlock(r, [&](int x0, int x1, int y0, int y1) {
-                const int blockWidth = x1 - x0;
-                auto slot = [&](int x, int y, int s) {
-                    return uint32_t(((y - y0) * blockWidth + (x - x0)) * spp + s);
-                };
-                // The block's diffuse light first: upsampled, or gathered in one batch. With the
-                // gather at a lower resolution, a pixel's samples on one surface take the light of
-                // the first of them (sharesLight).
-                diffuseLight.assign(size_t(blockWidth * (y1 - y0) * spp), GatherResult{});
-                batch.clear();
-                shared.clear();
-                for (int y = y0; y < y1; ++y)
-                    for (int x = x0; x < x1; ++x) {
-                        firsts.clear();
-                        for (int s = 0; s < spp; ++s) {
-                            const GSample& gs = g.at(x, y, s);
-                            if (!gs.hit) continue;
-                            const SurfacePoint& sp = gs.surface;
-                            const bool diffuse =
-                                    haveOctree && (options.aoOnly || maxComponent(sp.albedo) > 0.0f ||
-                                                   options.cones.aoStrength > 0.0f);
-                            if (!diffuse) continue;
-                            const vec3 p = state.grid.voxelFromWorld(sp.position);
-                            const uint32_t here = slot(x, y, s);
-                            if (scale > 1) {
-                                const auto first = std::find_if(
-                                        firsts.begin(), firsts.end(),
-                                        [&](const auto& f) { return sharesLight(f.p, f.n, p, sp.n); });
-                                if (first != firsts.end()) {
-                                    shared.emplace_back(here, first->slot);
-                                    continue;
+        const int spp = g.samplesPerPixel;
+        tbb::parallel_for(
+                tbb::blocked_range2d<int>(0, plan.blocksY, 1, 0, plan.blocksX, 1), [&](const auto& r) {
+                    int64_t localGlossy = 0;
+                    uint64_t localLookups = 0, localGathered = 0;
+                    GatherBuffers buffers;
+                    std::vector<GatherResult> light;  // the block's full-resolution gathers
+                    for (int by = r.rows().begin(); by < r.rows().end(); ++by)
+                        for (int bx = r.cols().begin(); bx < r.cols().end(); ++bx) {
+                            const int x0 = bx * kPlanBlock, x1 = std::min(x0 + kPlanBlock, g.width);
+                            const int y0 = by * kPlanBlock, y1 = std::min(y0 + kPlanBlock, g.height);
+                            BlockPlan& bp = plan.blocks[size_t(by) * size_t(plan.blocksX) + size_t(bx)];
+                            if (replan) planBlock(g, state.grid, low, key, x0, x1, y0, y1, bp);
+                            gatherPoints(bp.points, bp.normals, buffers, light);
+                            localGathered += light.size();
+                            for (const GatherResult& gr : light) localLookups += gr.lookups;
+                            size_t nextGlossy = 0;
+                            uint32_t pixel = 0;
+                            for (int y = y0; y < y1; ++y)
+                                for (int x = x0; x < x1; ++x, ++pixel) {
+                                    vec3 sum = options.aoOnly ? vec3(float(bp.open[pixel])) : vec3(0.0f);
+                                    for (uint32_t k = bp.pixelGroups[pixel]; k < bp.pixelGroups[pixel + 1];
+                                         ++k) {
+                                        const PlanGroup& group = bp.groups[k];
+                                        vec3 radiance;
+                                        float occlusion;
+                                        if (group.source & kGatheredSource) {
+                                            const GatherResult& gr = light[group.source & ~kGatheredSource];
+                                            radiance = gr.radiance;
+                                            occlusion = gr.occlusion;
+                                        } else {
+                                            const Upsampled up = upsample(low, bp.taps[group.source]);
+                                            radiance = up.value;
+                                            occlusion = up.extra;
+                                        }
+                                        const float ao = std::clamp(1.0f - occlusion, 0.0f, 1.0f);
+                                        sum += options.aoOnly ? group.weight * ao
+                                                              : group.weight * radiance *
+                                                                        (1.0f + options.cones.aoStrength *
+                                                                                        (ao - 1.0f));
+                                    }
+                                    if (nextGlossy < bp.glossy.size() &&
+                                        bp.glossy[nextGlossy] / uint32_t(spp) == pixel) {
+                                        const auto gt = Clock::now();
+                                        for (; nextGlossy < bp.glossy.size() &&
+                                               bp.glossy[nextGlossy] / uint32_t(spp) == pixel;
+                                             ++nextGlossy) {
+                                            const GSample& gs =
+                                                    g.at(x, y, int(bp.glossy[nextGlossy] % uint32_t(spp)));
+                                            const SurfacePoint& sp = gs.surface;
+                                            const vec3 p = state.grid.voxelFromWorld(sp.position);
+                                            const vec3 wo = -gs.viewDir;
+                                            const vec3 refl =
+                                                    glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
+                                            const ConeSurface surface{p, sp.n};
+                                            const ConeResult cr = traceCone(
+                                                    octree, p + sp.n * kConeOriginOffset, refl,
+                                                    glossyConeTanHalf(sp.exponent), glossyOptions, &surface);
+                                            const vec3 seen =
+                                                    coneSky ? cr.radiance + (1.0f - cr.opacity) *
+                                                                                    coneSky->environment(refl)
+                                                            : cr.radiance;
+                                            // Normalized Phong: ∫ f cos dω over the lobe ≈ cos
+                                            // θ_r·(n+2)/(n+1).
+                                            sum += sp.specular * seen *
+                                                   (std::max(0.0f, glm::dot(sp.n, refl)) *
+                                                    (sp.exponent + 2.0f) / (sp.exponent + 1.0f));
+                                            localLookups += cr.samples;
+                                        }
+                                        localGlossy += std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                               Clock::now() - gt)
+                                                               .count();
+                                    }
+                                    image.at(x, y) += sum / float(spp);
                                 }
-                                firsts.push_back({here, p, sp.n});
-                                const Upsampled up = upsampleGather(low, x, y, p, sp.n);
-                                if (up.ok) {
-                                    diffuseLight[here].radiance = up.value;
-                                    diffuseLight[here].occlusion = up.extra;
-                                    continue;
-                                }
-                            }
-                            batch.add(here, p, sp.n);
                         }
-                    }
-                gatherBatch(batch);
-                for (size_t k = 0; k < batch.out.size(); ++k) diffuseLight[batch.slot[k]] = batch.out[k];
-                for (const auto& [to, from] : shared) {
-                    diffuseLight[to] = diffuseLight[from];
-                    diffuseLight[to].lookups = 0;  // counted with the sample that was gathered
-                }
-                localGathered += batch.out.size();
-                for (int y = y0; y < y1; ++y)
-                    for (int x = x0; x < x1; ++x) {
-                        vec3 sum(0.0f);
-                        for (int s = 0; s < spp; ++s) {
-                            const GSample& gs = g.at(x, y, s);
-                            if (!gs.hit) {
-                                if (options.aoOnly) sum += vec3(1.0f);
-                                continue;
-                            }
-                            const SurfacePoint& sp = gs.surface;
-                            const GatherResult& gr = diffuseLight[slot(x, y, s)];
-                            localLookups += gr.lookups;
-                            const float ao = std::clamp(1.0f - gr.occlusion, 0.0f, 1.0f);
-                            if (options.aoOnly) {
-                                sum += vec3(ao);
-                                continue;
-                            }
-                            vec3 indirect =
-                                    sp.albedo * gr.radiance * (1.0f + options.cones.aoStrength * (ao - 1.0f));
-                            if (haveOctree && maxComponent(sp.specular) > 0.0f) {
-                                const auto gt = Clock::now();
-                                const vec3 p = state.grid.voxelFromWorld(sp.position);
-                                const vec3 wo = -gs.viewDir;
-                                const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
-                                const ConeSurface surface{p, sp.n};
-                                const ConeResult cr =
-                                        traceCone(octree, p + sp.n * kConeOriginOffset, refl,
-                                                  glossyConeTanHalf(sp.exponent), glossyOptions, &surface);
-                                // Normalized Phong: ∫ f cos dω over the lobe ≈ cos θ_r·(n+2)/(n+1).
-                                const vec3 seen = coneSky ? cr.radiance + (1.0f - cr.opacity) *
-                                                                                  coneSky->environment(refl)
-                                                          : cr.radiance;
-                                indirect += sp.specular * seen *
-                                            (std::max(0.0f, glm::dot(sp.n, refl)) * (sp.exponent + 2.0f) /
-                                             (sp.exponent + 1.0f));
-                                localLookups += cr.samples;
-                                localGlossy += std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                       Clock::now() - gt)
-                                                       .count();
-                            }
-                            sum += indirect;
-                        }
-                        image.at(x, y) += sum / float(spp);
-                    }
-            });
-            glossyNs += localGlossy;
-            lookups += localLookups;
-            gathered += localGathered;
-        });
+                    glossyNs += localGlossy;
+                    lookups += localLookups;
+                    gathered += localGathered;
+                });
         state.coneLookups = lookups.load();
         state.gatheredSamples = gathered.load();
         const double total = msSince(t0);

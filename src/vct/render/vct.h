@@ -24,6 +24,7 @@
 #include "vct/inject/inject.h"
 #include "vct/octree/dynamic.h"
 #include "vct/octree/octree.h"
+#include "vct/render/gather_plan.h"
 #include "vct/render/gbuffer.h"
 #include "vct/render/lights.h"
 
@@ -87,6 +88,7 @@ struct VctState {
     DynamicUpdateStats lastUpdate;
     Voxelization spareVoxels;  // last frame's merged cells: the next merge's buffer
     uint32_t rebuilds = 0;     // full rebuilds after the first frame (a reserve ran out)
+    GatherPlan gatherPlan;     // the last frame's camera gather plan, kept while its G-buffer is
 };
 
 /// Voxelize → octree build → leaf bricks → filter (the geometry). A scene with no surface in the

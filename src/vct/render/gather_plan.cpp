@@ -1,0 +1,116 @@
+// The camera gather's plan (render/gather_plan.h): the per-pixel part of the paper's final gather
+// (§5, diffuse cones per visible surface point) that the light does not change.
+#include "vct/render/gather_plan.h"
+
+#include <algorithm>
+
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
+
+namespace vct {
+namespace {
+
+// Whether a pixel's sample at q with unit normal m takes the diffuse light of another of its
+// samples, at p with unit normal n, in the interactive setting (a gather at 1/scale of the
+// resolution, upsampled): both on one surface — normals within 8°, q within a quarter cell of
+// p's tangent plane and within a cell of p. The upsampling weighs the same low-resolution samples
+// for both, by a plane distance within a cell and normals within 60°, so each would get nearly
+// the same light (on Sponza at 4 and 8 samples per pixel the image's error against the path
+// tracer is the same to 4 digits), and a pixel's samples are upsampled once per surface it shows
+// instead of once each.
+bool sharesLight(vec3 p, vec3 n, vec3 q, vec3 m) {
+    constexpr float kMinCos = 0.99f, kPlaneCells = 0.25f, kDistanceCells = 1.0f;
+    const vec3 d = q - p;
+    return glm::dot(n, m) >= kMinCos && std::abs(glm::dot(n, d)) <= kPlaneCells &&
+           glm::dot(d, d) <= kDistanceCells * kDistanceCells;
+}
+
+}  // namespace
+
+void BlockPlan::clear() {
+    pixelGroups.clear();
+    groups.clear();
+    taps.clear();
+    points.clear();
+    normals.clear();
+    glossy.clear();
+    open.clear();
+}
+
+void planLowResolution(const GBuffer& g, const VoxelGrid& grid, int scale, LowResGather& low) {
+    low.resize(g.width, g.height, scale);
+    tbb::parallel_for(tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8), [&](const auto& r) {
+        for (int Y = r.rows().begin(); Y < r.rows().end(); ++Y)
+            for (int X = r.cols().begin(); X < r.cols().end(); ++X) {
+                const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
+                const GSample& gs = g.at(px.x, px.y, 0);
+                if (!gs.hit) continue;
+                LowResSample& ls = low.samples[size_t(Y) * size_t(low.width) + size_t(X)];
+                ls.position = grid.voxelFromWorld(gs.surface.position);
+                ls.normal = gs.surface.n;
+                ls.valid = true;
+            }
+    });
+}
+
+void planBlock(const GBuffer& g, const VoxelGrid& grid, const LowResGather& low, const GatherPlanKey& key,
+               int x0, int x1, int y0, int y1, BlockPlan& out) {
+    out.clear();
+    const int spp = g.samplesPerPixel;
+    struct First {
+        uint32_t group;
+        vec3 p, n;
+    };
+    std::vector<First> firsts;  // the pixel's surfaces so far
+    firsts.reserve(size_t(spp));
+    uint32_t pixel = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x, ++pixel) {
+            out.pixelGroups.push_back(uint32_t(out.groups.size()));
+            uint32_t open = 0;
+            firsts.clear();
+            for (int s = 0; s < spp; ++s) {
+                const GSample& gs = g.at(x, y, s);
+                if (!gs.hit) {
+                    ++open;
+                    continue;
+                }
+                const SurfacePoint& sp = gs.surface;
+                if (key.haveOctree && !key.aoOnly && maxComponent(sp.specular) > 0.0f)
+                    out.glossy.push_back(pixel * uint32_t(spp) + uint32_t(s));
+                const bool diffuse =
+                        key.haveOctree && (key.aoOnly || key.gatherAll || maxComponent(sp.albedo) > 0.0f);
+                if (!diffuse) {
+                    ++open;
+                    continue;
+                }
+                const vec3 weight = key.aoOnly ? vec3(1.0f) : sp.albedo;
+                const vec3 p = grid.voxelFromWorld(sp.position);
+                if (key.scale > 1) {
+                    // With the gather at a lower resolution, a pixel's samples on one surface take
+                    // the light of the first of them.
+                    const auto first = std::find_if(firsts.begin(), firsts.end(), [&](const First& f) {
+                        return sharesLight(f.p, f.n, p, sp.n);
+                    });
+                    if (first != firsts.end()) {
+                        out.groups[first->group].weight += weight;
+                        continue;
+                    }
+                    firsts.push_back({uint32_t(out.groups.size()), p, sp.n});
+                    const UpsampleTaps taps = upsampleTaps(low, x, y, p, sp.n);
+                    if (taps.ok) {
+                        out.groups.push_back({weight, uint32_t(out.taps.size())});
+                        out.taps.push_back(taps);
+                        continue;
+                    }
+                }
+                out.groups.push_back({weight, kGatheredSource | uint32_t(out.points.size())});
+                out.points.push_back(p);
+                out.normals.push_back(sp.n);
+            }
+            out.open.push_back(open);
+        }
+    out.pixelGroups.push_back(uint32_t(out.groups.size()));
+}
+
+}  // namespace vct
