@@ -4,9 +4,6 @@
 
 #include <algorithm>
 
-#include <tbb/blocked_range2d.h>
-#include <tbb/parallel_for.h>
-
 namespace vct {
 namespace {
 
@@ -37,20 +34,19 @@ void BlockPlan::clear() {
     open.clear();
 }
 
-void planLowResolution(const GBuffer& g, const VoxelGrid& grid, int scale, LowResGather& low) {
-    low.resize(g.width, g.height, scale);
-    tbb::parallel_for(tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8), [&](const auto& r) {
-        for (int Y = r.rows().begin(); Y < r.rows().end(); ++Y)
-            for (int X = r.cols().begin(); X < r.cols().end(); ++X) {
-                const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
-                const GSample& gs = g.at(px.x, px.y, 0);
-                if (!gs.hit) continue;
-                LowResSample& ls = low.samples[size_t(Y) * size_t(low.width) + size_t(X)];
-                ls.position = grid.voxelFromWorld(gs.surface.position);
-                ls.normal = gs.surface.n;
-                ls.valid = true;
-            }
-    });
+void planLowResolution(const GBuffer& g, const VoxelGrid& grid, int X0, int X1, int Y0, int Y1,
+                       LowResGather& low) {
+    for (int Y = Y0; Y < Y1; ++Y)
+        for (int X = X0; X < X1; ++X) {
+            LowResSample& ls = low.samples[size_t(Y) * size_t(low.width) + size_t(X)];
+            const ivec2 px = low.fullPixel(X, Y, g.width, g.height);
+            const GSample& gs = g.at(px.x, px.y, 0);
+            ls = LowResSample{};
+            if (!gs.hit) continue;
+            ls.position = grid.voxelFromWorld(gs.surface.position);
+            ls.normal = gs.surface.n;
+            ls.valid = true;
+        }
 }
 
 void planBlock(const GBuffer& g, const VoxelGrid& grid, const LowResGather& low, const GatherPlanKey& key,
@@ -61,12 +57,14 @@ void planBlock(const GBuffer& g, const VoxelGrid& grid, const LowResGather& low,
         uint32_t group;
         vec3 p, n;
     };
-    std::vector<First> firsts;  // the pixel's surfaces so far
-    firsts.reserve(size_t(spp));
+    thread_local std::vector<First> firsts;  // the pixel's surfaces so far (memory kept per thread)
+    const size_t pixels = size_t(x1 - x0) * size_t(y1 - y0);
+    out.pixelGroups.resize(pixels + 1);
+    out.open.resize(pixels);
     uint32_t pixel = 0;
     for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x, ++pixel) {
-            out.pixelGroups.push_back(uint32_t(out.groups.size()));
+            out.pixelGroups[pixel] = uint32_t(out.groups.size());
             uint32_t open = 0;
             firsts.clear();
             for (int s = 0; s < spp; ++s) {
@@ -108,9 +106,9 @@ void planBlock(const GBuffer& g, const VoxelGrid& grid, const LowResGather& low,
                 out.points.push_back(p);
                 out.normals.push_back(sp.n);
             }
-            out.open.push_back(open);
+            out.open[pixel] = open;
         }
-    out.pixelGroups.push_back(uint32_t(out.groups.size()));
+    out.pixelGroups[pixels] = uint32_t(out.groups.size());
 }
 
 }  // namespace vct

@@ -64,10 +64,11 @@ struct GatherPlan {
     bool holds(const GatherPlanKey& k) const { return k.gbuffer != 0 && k == key; }
 };
 
-/// The low-resolution gather's samples (their positions and normals; values zero) for a gather at
-/// 1/scale of the G-buffer's resolution: low-resolution pixel (X, Y) at the first sample of the
-/// full-resolution pixel it stands for (LowResGather::fullPixel).
-void planLowResolution(const GBuffer& g, const VoxelGrid& grid, int scale, LowResGather& low);
+/// The low-resolution gather's samples [X0, X1) × [Y0, Y1) (their positions and normals), `low`
+/// resized for the G-buffer (LowResGather::resize): low-resolution pixel (X, Y) at the first
+/// sample of the full-resolution pixel it stands for (LowResGather::fullPixel).
+void planLowResolution(const GBuffer& g, const VoxelGrid& grid, int X0, int X1, int Y0, int Y1,
+                       LowResGather& low);
 
 /// The plan of pixels [x0, x1) × [y0, y1) into `out` (its memory re-used), with `low` planned
 /// (planLowResolution) when key.scale > 1.

@@ -465,7 +465,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             plan.blocksX = (g.width + kPlanBlock - 1) / kPlanBlock;
             plan.blocksY = (g.height + kPlanBlock - 1) / kPlanBlock;
             plan.blocks.resize(size_t(plan.blocksX) * size_t(plan.blocksY));
-            if (scale > 1) planLowResolution(g, state.grid, scale, plan.low);
+            if (scale > 1) plan.low.resize(g.width, g.height, scale);
         }
         LowResGather& low = plan.low;
         std::atomic<uint64_t> lookups{0}, gathered{0};
@@ -488,6 +488,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                         std::vector<vec3> points, normals;
                         std::vector<GatherResult> out;
                         forEachBlock(r, [&](int x0, int x1, int y0, int y1) {
+                            if (replan) planLowResolution(g, state.grid, x0, x1, y0, y1, low);
                             slots.clear();
                             points.clear();
                             normals.clear();
