@@ -127,6 +127,60 @@ TEST(RayPackets, EqualSingleRaysThroughAlphaMasks) {
     EXPECT_GT(hitCount, 0);
 }
 
+// A mesh whose materials are partly alpha-masked is traced as two Embree geometries, so that only
+// its masked triangles take the alpha test (render/ray_scene.cpp). Its hits must be those of the
+// same triangles as two meshes: the same answers, distances and materials, for rays from above
+// the occluder through its holes and texels onto the floor, and between the two. The floor's
+// triangles come first in the joined mesh, so the masked ones' indices there are not their
+// indices in their own geometry (the alpha test, and the single and packet queries' hits, must
+// name the mesh's triangle).
+TEST(RayScene, AMeshOfMaskedAndOpaqueMaterialsHitsAsTwoMeshes) {
+    const Scene apart = maskedOccluderScene();  // mesh 0 the floor (material 0), mesh 1 the occluder (1)
+    ASSERT_EQ(apart.meshes.size(), 2u);
+    Scene joined = apart;
+    Mesh& into = joined.meshes[0];
+    const Mesh& occluder = apart.meshes[1];
+    ASSERT_EQ(into.worldFromObject, occluder.worldFromObject);
+    const auto offset = uint32_t(into.positions.size());
+    into.uvs.resize(into.positions.size());  // the floor's, unused: its material has no alpha mask
+    into.normals.resize(occluder.normals.empty() ? 0 : into.positions.size(), vec3(0, 1, 0));
+    into.positions.insert(into.positions.end(), occluder.positions.begin(), occluder.positions.end());
+    into.uvs.insert(into.uvs.end(), occluder.uvs.begin(), occluder.uvs.end());
+    into.normals.insert(into.normals.end(), occluder.normals.begin(), occluder.normals.end());
+    for (uint32_t i : occluder.indices) into.indices.push_back(offset + i);
+    into.materialIds.insert(into.materialIds.end(), occluder.materialIds.begin(), occluder.materialIds.end());
+    joined.meshes.pop_back();
+    const RayScene twoMeshes(apart), oneMesh(joined);
+    auto material = [](const Scene& s, const Hit& h) { return s.meshes[h.mesh].materialIds[h.triangle]; };
+    Rng rng(5, 1);
+    int throughHoles = 0, onTexels = 0;
+    for (int i = 0; i < 600; ++i) {
+        // Half the rays from above the occluder down to below it, half anywhere below 3 m.
+        const bool down = i % 2 == 0;
+        const vec3 from(8.0f * rng.next() - 4.0f, down ? 1.2f + 2.0f * rng.next() : 3.0f * rng.next(),
+                        8.0f * rng.next() - 4.0f);
+        const vec3 to(8.0f * rng.next() - 4.0f, down ? -0.5f : 3.0f * rng.next(), 8.0f * rng.next() - 4.0f);
+        const Ray ray{from, glm::normalize(to - from), 0.0f, glm::length(to - from)};
+        const Hit a = twoMeshes.intersect(ray), b = oneMesh.intersect(ray);
+        ASSERT_EQ(a.valid(), b.valid()) << "ray " << i;
+        EXPECT_EQ(twoMeshes.occluded(ray), oneMesh.occluded(ray)) << "ray " << i;
+        if (!a.valid()) continue;
+        // The same triangles in the same two geometries: the same distance up to the BVH's
+        // rounding of the hit (1e-5 relative).
+        EXPECT_NEAR(a.t, b.t, 1e-5f * a.t) << "ray " << i;
+        EXPECT_EQ(material(apart, a), material(joined, b)) << "ray " << i;
+        Hit packet8, packet16;  // the packet queries map their primitives the same way
+        oneMesh.intersect8(&ray, 1, &packet8);
+        oneMesh.intersect16(&ray, 1, &packet16);
+        EXPECT_EQ(packet8.triangle, b.triangle) << "ray " << i;
+        EXPECT_EQ(packet16.triangle, b.triangle) << "ray " << i;
+        if (down) (material(apart, a) == 0 ? throughHoles : onTexels) += 1;
+    }
+    // About half of the downward rays pass a hole (checked: both cases occur).
+    EXPECT_GT(throughHoles, 60);
+    EXPECT_GT(onTexels, 60);
+}
+
 // The direct pass traces its delta lights' shadow rays in packets (render/direct.cpp); each
 // pixel must still be emission + directFromDeltaLights, per sample, averaged: the same sums in the
 // same order, equal within 2·10⁻⁷ relative (the compiler may fuse a contribution's last multiply

@@ -12,11 +12,21 @@ namespace vct {
 struct RayScene::Impl {
     RTCDevice device = nullptr;
     RTCScene scene = nullptr;
-    std::vector<uint32_t> meshOfGeometry;
+    // Per Embree geometry: its mesh, and the mesh's triangle of each of its primitives (empty: the
+    // same index). A mesh whose materials are partly alpha-masked is two geometries, the masked
+    // triangles and the others, so that only hits on the masked ones call the alpha test: Crytek
+    // Sponza is one mesh of 24 materials, and the test on every candidate hit was 10–16 % of its
+    // shadow rays' and photons' time and 12 % of its primary rays' (2026-12-22).
+    struct Source {
+        uint32_t mesh = UINT32_MAX;
+        std::vector<uint32_t> triangles;
+        uint32_t triangle(uint32_t prim) const { return triangles.empty() ? prim : triangles[prim]; }
+    };
+    std::vector<Source> sources;
     bool native16 = false;  // the CPU traces 16-ray packets as such (AVX-512)
     struct FilterData {
         const RayScene* owner;
-        uint32_t mesh;
+        const Source* source;
     };
     std::vector<std::unique_ptr<FilterData>> filterData;
 };
@@ -27,18 +37,19 @@ void alphaFilter(const RTCFilterFunctionNArguments* args) {
     const auto* data = static_cast<const RayScene::Impl::FilterData*>(args->geometryUserPtr);
     for (unsigned i = 0; i < args->N; ++i) {
         if (args->valid[i] != -1) continue;
-        const unsigned prim = RTCHitN_primID(args->hit, args->N, i);
+        const uint32_t triangle = data->source->triangle(RTCHitN_primID(args->hit, args->N, i));
         const float u = RTCHitN_u(args->hit, args->N, i);
         const float v = RTCHitN_v(args->hit, args->N, i);
-        if (data->owner->isHole(data->mesh, prim, u, v)) args->valid[i] = 0;
+        if (data->owner->isHole(data->source->mesh, triangle, u, v)) args->valid[i] = 0;
     }
 }
 
-bool meshHasAlphaMask(const Scene& scene, const Mesh& mesh) {
+// Whether triangle t of the mesh takes the alpha test (RayScene::isHole); a mesh without texture
+// coordinates never does.
+bool triangleHasAlphaMask(const Scene& scene, const Mesh& mesh, uint32_t t) {
     if (mesh.uvs.empty()) return false;
-    for (uint32_t m : mesh.materialIds)
-        if (m < scene.materials.size() && scene.materials[m].alphaMask) return true;
-    return false;
+    const uint32_t m = mesh.materialIds[t];
+    return m < scene.materials.size() && scene.materials[m].alphaMask;
 }
 
 }  // namespace
@@ -51,6 +62,7 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
     rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
     rtcSetSceneBuildQuality(impl_->scene, RTC_BUILD_QUALITY_HIGH);
     world_.resize(scene.meshes.size());
+    impl_->sources.reserve(2 * scene.meshes.size());  // at most two geometries per mesh
     for (uint32_t mi = 0; mi < scene.meshes.size(); ++mi) {
         const Mesh& mesh = scene.meshes[mi];
         WorldMesh& wm = world_[mi];
@@ -70,29 +82,49 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
         }
         if (mesh.triangleCount() == 0) continue;
 
-        RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-        auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(
-                geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), wm.positions.size()));
-        for (size_t i = 0; i < wm.positions.size(); ++i) {
-            vb[3 * i] = wm.positions[i].x;
-            vb[3 * i + 1] = wm.positions[i].y;
-            vb[3 * i + 2] = wm.positions[i].z;
+        std::vector<uint32_t> masked, opaque;
+        for (uint32_t t = 0; t < mesh.triangleCount(); ++t)
+            (triangleHasAlphaMask(scene, mesh, t) ? masked : opaque).push_back(t);
+        // One geometry of the triangles in `triangles` (empty: all), alpha-tested or not.
+        auto attach = [&](std::vector<uint32_t> triangles, bool alphaTested) {
+            const size_t count = triangles.empty() ? mesh.triangleCount() : triangles.size();
+            RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+            auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
+                                                                   RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+                                                                   wm.positions.size()));
+            for (size_t i = 0; i < wm.positions.size(); ++i) {
+                vb[3 * i] = wm.positions[i].x;
+                vb[3 * i + 1] = wm.positions[i].y;
+                vb[3 * i + 2] = wm.positions[i].z;
+            }
+            auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
+                    geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), count));
+            if (triangles.empty())
+                std::copy(mesh.indices.begin(), mesh.indices.end(), ib);
+            else
+                for (size_t k = 0; k < count; ++k)
+                    std::copy_n(&mesh.indices[3 * size_t(triangles[k])], 3, ib + 3 * k);
+            const unsigned id = rtcAttachGeometry(impl_->scene, geom);
+            VCT_CHECK_LT(size_t(id), impl_->sources.capacity());
+            if (impl_->sources.size() <= id) impl_->sources.resize(id + 1);
+            impl_->sources[id] = Impl::Source{mi, std::move(triangles)};
+            if (alphaTested) {
+                // The filter data points into sources, which no later attach moves (reserved).
+                impl_->filterData.push_back(
+                        std::make_unique<Impl::FilterData>(Impl::FilterData{this, &impl_->sources[id]}));
+                rtcSetGeometryUserData(geom, impl_->filterData.back().get());
+                rtcSetGeometryIntersectFilterFunction(geom, alphaFilter);
+                rtcSetGeometryOccludedFilterFunction(geom, alphaFilter);
+            }
+            rtcCommitGeometry(geom);
+            rtcReleaseGeometry(geom);
+        };
+        if (masked.empty() || opaque.empty()) {
+            attach({}, !masked.empty());
+        } else {
+            attach(std::move(opaque), false);
+            attach(std::move(masked), true);
         }
-        auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0,
-                                                                  RTC_FORMAT_UINT3, 3 * sizeof(uint32_t),
-                                                                  mesh.triangleCount()));
-        std::copy(mesh.indices.begin(), mesh.indices.end(), ib);
-        if (meshHasAlphaMask(scene, mesh)) {
-            impl_->filterData.push_back(std::make_unique<Impl::FilterData>(Impl::FilterData{this, mi}));
-            rtcSetGeometryUserData(geom, impl_->filterData.back().get());
-            rtcSetGeometryIntersectFilterFunction(geom, alphaFilter);
-            rtcSetGeometryOccludedFilterFunction(geom, alphaFilter);
-        }
-        rtcCommitGeometry(geom);
-        const unsigned id = rtcAttachGeometry(impl_->scene, geom);
-        rtcReleaseGeometry(geom);
-        if (impl_->meshOfGeometry.size() <= id) impl_->meshOfGeometry.resize(id + 1, UINT32_MAX);
-        impl_->meshOfGeometry[id] = mi;
     }
     rtcCommitScene(impl_->scene);
 }
@@ -134,8 +166,9 @@ Hit RayScene::intersect(const Ray& ray) const {
     Hit hit;
     if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return hit;
     hit.t = rh.ray.tfar;
-    hit.mesh = impl_->meshOfGeometry[rh.hit.geomID];
-    hit.triangle = rh.hit.primID;
+    const Impl::Source& source = impl_->sources[rh.hit.geomID];
+    hit.mesh = source.mesh;
+    hit.triangle = source.triangle(rh.hit.primID);
     hit.u = rh.hit.u;
     hit.v = rh.hit.v;
     return hit;
@@ -176,7 +209,7 @@ RTCIntersectContext coherentContext() {
 
 // rtcIntersect8 or rtcIntersect16 (RTCRayHit8, RTCRayHit16) of rays [0, count).
 template <int N, typename RayHitN, typename IntersectN>
-void intersectN(RTCScene scene, const std::vector<uint32_t>& meshOfGeometry, IntersectN intersect,
+void intersectN(RTCScene scene, const std::vector<RayScene::Impl::Source>& sources, IntersectN intersect,
                 const Ray* rays, int count, Hit* hits) {
     if (count == 0) return;
     RTCIntersectContext context = coherentContext();
@@ -193,8 +226,9 @@ void intersectN(RTCScene scene, const std::vector<uint32_t>& meshOfGeometry, Int
         hit = Hit{};
         if (rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
         hit.t = rh.ray.tfar[i];
-        hit.mesh = meshOfGeometry[rh.hit.geomID[i]];
-        hit.triangle = rh.hit.primID[i];
+        const RayScene::Impl::Source& source = sources[rh.hit.geomID[i]];
+        hit.mesh = source.mesh;
+        hit.triangle = source.triangle(rh.hit.primID[i]);
         hit.u = rh.hit.u[i];
         hit.v = rh.hit.v[i];
     }
@@ -203,7 +237,7 @@ void intersectN(RTCScene scene, const std::vector<uint32_t>& meshOfGeometry, Int
 }  // namespace
 
 void RayScene::intersect8(const Ray* rays, int count, Hit* hits) const {
-    intersectN<8, RTCRayHit8>(impl_->scene, impl_->meshOfGeometry, rtcIntersect8, rays, count, hits);
+    intersectN<8, RTCRayHit8>(impl_->scene, impl_->sources, rtcIntersect8, rays, count, hits);
 }
 
 void RayScene::intersect16(const Ray* rays, int count, Hit* hits) const {
@@ -212,7 +246,7 @@ void RayScene::intersect16(const Ray* rays, int count, Hit* hits) const {
         intersect8(rays + 8, std::max(count - 8, 0), hits + 8);
         return;
     }
-    intersectN<16, RTCRayHit16>(impl_->scene, impl_->meshOfGeometry, rtcIntersect16, rays, count, hits);
+    intersectN<16, RTCRayHit16>(impl_->scene, impl_->sources, rtcIntersect16, rays, count, hits);
 }
 
 bool RayScene::occluded(const Ray& ray) const {
