@@ -18,7 +18,7 @@ import sys
 
 # Stages in pipeline order; others follow alphabetically.
 ORDER = ["bvh", "voxelize", "build", "gbuffer", "inject", "inject_emitters_sky", "bounce", "filter", "direct",
-         "gather_diffuse", "gather_glossy", "ao", "total"]
+         "gather_plan", "gather_diffuse", "gather_glossy", "ao", "total"]
 
 
 def stage_key(name):

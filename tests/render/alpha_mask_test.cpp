@@ -142,6 +142,7 @@ TEST(RayScene, AMeshOfMaskedAndOpaqueMaterialsHitsAsTwoMeshes) {
     const Mesh& occluder = apart.meshes[1];
     ASSERT_EQ(into.worldFromObject, occluder.worldFromObject);
     const auto offset = uint32_t(into.positions.size());
+    const auto floorTriangles = uint32_t(into.triangleCount());
     into.uvs.resize(into.positions.size());  // the floor's, unused: its material has no alpha mask
     into.normals.resize(occluder.normals.empty() ? 0 : into.positions.size(), vec3(0, 1, 0));
     into.positions.insert(into.positions.end(), occluder.positions.begin(), occluder.positions.end());
@@ -163,17 +164,30 @@ TEST(RayScene, AMeshOfMaskedAndOpaqueMaterialsHitsAsTwoMeshes) {
         const Ray ray{from, glm::normalize(to - from), 0.0f, glm::length(to - from)};
         const Hit a = twoMeshes.intersect(ray), b = oneMesh.intersect(ray);
         ASSERT_EQ(a.valid(), b.valid()) << "ray " << i;
-        EXPECT_EQ(twoMeshes.occluded(ray), oneMesh.occluded(ray)) << "ray " << i;
-        if (!a.valid()) continue;
-        // The same triangles in the same two geometries: the same distance up to the BVH's
-        // rounding of the hit (1e-5 relative).
-        EXPECT_NEAR(a.t, b.t, 1e-5f * a.t) << "ray " << i;
-        EXPECT_EQ(material(apart, a), material(joined, b)) << "ray " << i;
+        const bool occluded = twoMeshes.occluded(ray);
+        bool occluded8 = false, occluded16 = false;
+        oneMesh.occluded8(&ray, 1, &occluded8);
+        oneMesh.occluded16(&ray, 1, &occluded16);
+        EXPECT_EQ(oneMesh.occluded(ray), occluded) << "ray " << i;
+        EXPECT_EQ(occluded8, occluded) << "ray " << i;
+        EXPECT_EQ(occluded16, occluded) << "ray " << i;
         Hit packet8, packet16;  // the packet queries map their primitives the same way
         oneMesh.intersect8(&ray, 1, &packet8);
         oneMesh.intersect16(&ray, 1, &packet16);
-        EXPECT_EQ(packet8.triangle, b.triangle) << "ray " << i;
-        EXPECT_EQ(packet16.triangle, b.triangle) << "ray " << i;
+        for (const Hit& h : {b, packet8, packet16}) {
+            ASSERT_EQ(h.valid(), a.valid()) << "ray " << i;
+            if (!a.valid()) continue;
+            EXPECT_EQ(h.mesh, 0u) << "ray " << i;
+            // The joined mesh's triangle: the floor's as it was, the occluder's after the floor's.
+            EXPECT_EQ(h.triangle, a.mesh == 1 ? floorTriangles + a.triangle : a.triangle) << "ray " << i;
+            // The same triangles in the same two geometries: the same distance and barycentrics
+            // up to the BVH's rounding of the hit (1e-5 relative).
+            EXPECT_NEAR(h.t, a.t, 1e-5f * a.t) << "ray " << i;
+            EXPECT_NEAR(h.u, a.u, 1e-5f) << "ray " << i;
+            EXPECT_NEAR(h.v, a.v, 1e-5f) << "ray " << i;
+        }
+        if (!a.valid()) continue;
+        EXPECT_EQ(material(apart, a), material(joined, b)) << "ray " << i;
         if (down) (material(apart, a) == 0 ? throughHoles : onTexels) += 1;
     }
     // About half of the downward rays pass a hole (checked: both cases occur).

@@ -223,10 +223,20 @@ TEST(VctFrames, ASequencesFrameEqualsThatFrameAlone) {
 
 // A light animation seen by a camera that holds still, then moves: while the camera and the
 // geometry hold still the sequence keeps the last frame's G-buffer (no "gbuffer" stage) and its
-// gather plan (render/gather_plan.h), and its frames still equal those instants alone, bit for
-// bit; once the camera moves, each frame traces its own.
-void expectStillCameraKeepsItsGBuffer(int gatherScale, RenderMode mode) {
+// gather plan (render/gather_plan.h: no "gather_plan" stage), and its frames still equal those
+// instants alone, bit for bit; once the camera moves, each frame traces and plans its own.
+struct StillCameraCase {
+    int gatherScale = 1;
+    RenderMode mode = RenderMode::Vct;
+    bool glossy = false;  // a specular lobe on the white surfaces: the plan's glossy samples
+    float aoStrength = 0.0f;
+};
+
+void expectStillCameraKeepsItsGBuffer(const StillCameraCase& c) {
     Scene s = makeCornellBox();
+    if (c.glossy)
+        for (Material& m : s.materials)
+            if (m.name == "white") m.specular = vec3(0.3f), m.exponent = 60.0f;
     auto lightAnim = std::make_shared<Animation>();
     lightAnim->keys = {{.t = 0.0f}, {.t = 2.0f, .position = s.lights[0].position + vec3(0.2f, -0.15f, 0.0f)}};
     s.lights[0].animation = lightAnim;
@@ -238,19 +248,23 @@ void expectStillCameraKeepsItsGBuffer(int gatherScale, RenderMode mode) {
     o.width = o.height = kSize;
     o.voxelResolution = 64;
     o.aa = 2;
-    o.mode = mode;
-    o.cones.gatherScale = gatherScale;
+    o.mode = c.mode;
+    o.cones.gatherScale = c.gatherScale;
+    o.cones.aoStrength = c.aoStrength;
     const FrameRange range{.first = 0, .last = 5, .fps = 3.0};  // t = 0 … 5/3 s
-    std::vector<bool> traced;
+    std::vector<bool> traced, planned;
     const Status st = renderFrames(s, o, range, [&](int, const Image&, const RenderStats& stats) -> Status {
         traced.push_back(stats.stageMs.count("gbuffer") != 0);
+        planned.push_back(stats.stageMs.count("gather_plan") != 0);
         return Ok{};
     });
     ASSERT_TRUE(st.ok()) << st.error().message;
-    EXPECT_EQ(traced, (std::vector<bool>{true, false, false, false, true, true}));
+    const std::vector<bool> first{true, false, false, false, true, true};  // or the camera moved
+    EXPECT_EQ(traced, first);
+    EXPECT_EQ(planned, first);
     const std::vector<Image> frames = sequenceEqualToFramesAlone(s, o, range);
     ASSERT_EQ(frames.size(), 6u);
-    if (mode == RenderMode::Ao) return;  // occlusion does not see the light
+    if (c.mode == RenderMode::Ao) return;  // occlusion does not see the light
     // The light moved while the camera held: frames 0 and 3 differ.
     size_t moved = 0;
     for (size_t i = 0; i < frames[0].pixels.size(); ++i) moved += frames[0].pixels[i] != frames[3].pixels[i];
@@ -258,12 +272,14 @@ void expectStillCameraKeepsItsGBuffer(int gatherScale, RenderMode mode) {
 }
 
 // With the gather at full resolution and in the interactive setting (the plan's upsampling taps
-// and a pixel's shared light), and in AO mode.
+// and a pixel's shared light), with glossy samples and AO darkening the light, and in AO mode.
 TEST(VctFrames, AStillCameraKeepsItsGBufferWhileTheLightMoves) {
-    for (const auto& [scale, mode] :
-         {std::pair{1, RenderMode::Vct}, std::pair{2, RenderMode::Vct}, std::pair{2, RenderMode::Ao}}) {
-        SCOPED_TRACE(fmt::format("gather scale {}, mode {}", scale, mode == RenderMode::Ao ? "ao" : "vct"));
-        expectStillCameraKeepsItsGBuffer(scale, mode);
+    for (const StillCameraCase& c : {StillCameraCase{}, StillCameraCase{.gatherScale = 2},
+                                     StillCameraCase{.gatherScale = 2, .glossy = true, .aoStrength = 0.5f},
+                                     StillCameraCase{.gatherScale = 2, .mode = RenderMode::Ao}}) {
+        SCOPED_TRACE(fmt::format("gather scale {}, mode {}, glossy {}, AO strength {}", c.gatherScale,
+                                 c.mode == RenderMode::Ao ? "ao" : "vct", c.glossy, c.aoStrength));
+        expectStillCameraKeepsItsGBuffer(c);
     }
 }
 

@@ -127,14 +127,15 @@ std::string frameName(const std::string& name, const FramePattern& p, int frame)
 
 // One frame's record of --stats-json: the stages as named in the code, plus the issue's
 // aggregates: octree (voxelize + build; 0 when the frame reused the octree) and gather (the
-// per-pixel cones: diffuse + glossy, or AO).
+// per-pixel cones: their plan, diffuse + glossy, or AO).
 json frameStatsJson(int frame, const RenderStats& stats) {
     json ms = json::object();
     double octree = 0.0, gather = 0.0;
     for (const auto& [stage, v] : stats.stageMs) {
         ms[stage] = v;
         if (stage == "voxelize" || stage == "build") octree += v;
-        if (stage == "gather_diffuse" || stage == "gather_glossy" || stage == "ao") gather += v;
+        if (stage == "gather_plan" || stage == "gather_diffuse" || stage == "gather_glossy" || stage == "ao")
+            gather += v;
     }
     ms["octree"] = octree;
     ms["gather"] = gather;

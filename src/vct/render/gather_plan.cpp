@@ -76,8 +76,9 @@ void planBlock(const GBuffer& g, const VoxelGrid& grid, const LowResGather& low,
                 const SurfacePoint& sp = gs.surface;
                 if (key.haveOctree && !key.aoOnly && maxComponent(sp.specular) > 0.0f)
                     out.glossy.push_back(pixel * uint32_t(spp) + uint32_t(s));
-                const bool diffuse =
-                        key.haveOctree && (key.aoOnly || key.gatherAll || maxComponent(sp.albedo) > 0.0f);
+                // A sample of albedo 0 reflects none of the gathered light (even where AO darkens
+                // it, ConeSettings::aoStrength): it does not gather.
+                const bool diffuse = key.haveOctree && (key.aoOnly || maxComponent(sp.albedo) > 0.0f);
                 if (!diffuse) {
                     ++open;
                     continue;

@@ -4,8 +4,8 @@
 // samples share one surface's light, and which trace a glossy cone. All of it follows from the
 // G-buffer and the voxel grid, none of it from the light, so the frames of a still camera over
 // still geometry, whose G-buffer is kept (GBuffer::holds), keep it too: their camera gather is the
-// cones and a weighted sum per pixel, without reading the G-buffer's samples again (at 8 samples
-// per pixel those are 52 MB per frame at 320×180).
+// cones and a weighted sum per pixel, and reads no diffuse sample of the G-buffer (at 8 samples
+// per pixel 52 MB per frame at 320×180); only the glossy samples are read again, for their cones.
 //
 // Space: points in voxel units (cells). The image is planned in blocks of kPlanBlock² pixels, the
 // batches of the full-resolution gather (neighbouring samples' cones share bricks).
@@ -30,8 +30,7 @@ struct GatherPlanKey {
     float gridSize = 0.0f;
     int gridResolution = 0;
     int scale = 1;            // the low-resolution gather's 1/scale (1: every sample gathered)
-    bool aoOnly = false;      // --mode ao: every surface sample gathers, its weight 1
-    bool gatherAll = false;   // AO darkens the light (ConeSettings::aoStrength > 0): albedo 0 gathers too
+    bool aoOnly = false;      // --mode ao: every surface sample gathers, its weight 1 (else its albedo)
     bool haveOctree = false;  // without one nothing gathers
     bool operator==(const GatherPlanKey&) const = default;
 };

@@ -95,10 +95,9 @@ void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, s
 // a block's cones are one batch, and neighbouring samples' cones share bricks.
 template <typename Range, typename Fn>
 void forEachBlock(const Range& r, Fn&& fn) {
-    constexpr int kBlock = 8;
-    for (int y0 = r.rows().begin(); y0 < r.rows().end(); y0 += kBlock)
-        for (int x0 = r.cols().begin(); x0 < r.cols().end(); x0 += kBlock)
-            fn(x0, std::min(x0 + kBlock, r.cols().end()), y0, std::min(y0 + kBlock, r.rows().end()));
+    for (int y0 = r.rows().begin(); y0 < r.rows().end(); y0 += kPlanBlock)
+        for (int x0 = r.cols().begin(); x0 < r.cols().end(); x0 += kPlanBlock)
+            fn(x0, std::min(x0 + kPlanBlock, r.cols().end()), y0, std::min(y0 + kPlanBlock, r.rows().end()));
 }
 
 // A voxel-space gather at every cell: the light albedo × gathered light that each cell adds to its
@@ -457,7 +456,6 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 .gridResolution = state.grid.resolution,
                                 .scale = scale,
                                 .aoOnly = options.aoOnly,
-                                .gatherAll = options.cones.aoStrength > 0.0f,
                                 .haveOctree = haveOctree};
         const bool replan = !plan.holds(key);
         if (replan) {
@@ -478,17 +476,29 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             gatherDiffuse(octree, top, cones, points, normals, tanHalf, co, coneSky, buffers, out);
             for (GatherResult& gr : out) gr.radiance += gr.sky;
         };
+        // Planning time, summed over threads (a frame of a moving camera plans in the gather's
+        // own blocks).
+        std::atomic<int64_t> planNs{0};
+        auto timed = [](int64_t& ns, auto&& fn) {
+            const auto t = Clock::now();
+            fn();
+            ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t).count();
+        };
         if (scale > 1) {
-            // In 8×8 blocks, as the full-resolution gather: neighbouring samples' cones share bricks.
+            // In blocks, as the full-resolution gather: neighbouring samples' cones share bricks.
             tbb::parallel_for(
-                    tbb::blocked_range2d<int>(0, low.height, 8, 0, low.width, 8), [&](const auto& r) {
+                    tbb::blocked_range2d<int>(0, low.height, kPlanBlock, 0, low.width, kPlanBlock),
+                    [&](const auto& r) {
+                        int64_t localPlan = 0;
                         uint64_t localLookups = 0, localGathered = 0;
                         GatherBuffers buffers;
                         std::vector<uint32_t> slots;
                         std::vector<vec3> points, normals;
                         std::vector<GatherResult> out;
                         forEachBlock(r, [&](int x0, int x1, int y0, int y1) {
-                            if (replan) planLowResolution(g, state.grid, x0, x1, y0, y1, low);
+                            if (replan)
+                                timed(localPlan,
+                                      [&] { planLowResolution(g, state.grid, x0, x1, y0, y1, low); });
                             slots.clear();
                             points.clear();
                             normals.clear();
@@ -509,6 +519,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                             }
                             localGathered += out.size();
                         });
+                        planNs += localPlan;
                         lookups += localLookups;
                         gathered += localGathered;
                     });
@@ -517,7 +528,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         const int spp = g.samplesPerPixel;
         tbb::parallel_for(
                 tbb::blocked_range2d<int>(0, plan.blocksY, 1, 0, plan.blocksX, 1), [&](const auto& r) {
-                    int64_t localGlossy = 0;
+                    int64_t localGlossy = 0, localPlan = 0;
                     uint64_t localLookups = 0, localGathered = 0;
                     GatherBuffers buffers;
                     std::vector<GatherResult> light;  // the block's full-resolution gathers
@@ -526,7 +537,9 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                             const int x0 = bx * kPlanBlock, x1 = std::min(x0 + kPlanBlock, g.width);
                             const int y0 = by * kPlanBlock, y1 = std::min(y0 + kPlanBlock, g.height);
                             BlockPlan& bp = plan.blocks[size_t(by) * size_t(plan.blocksX) + size_t(bx)];
-                            if (replan) planBlock(g, state.grid, low, key, x0, x1, y0, y1, bp);
+                            if (replan)
+                                timed(localPlan,
+                                      [&] { planBlock(g, state.grid, low, key, x0, x1, y0, y1, bp); });
                             gatherPoints(bp.points, bp.normals, buffers, light);
                             localGathered += light.size();
                             for (const GatherResult& gr : light) localLookups += gr.lookups;
@@ -591,17 +604,21 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 }
                         }
                     glossyNs += localGlossy;
+                    planNs += localPlan;
                     lookups += localLookups;
                     gathered += localGathered;
                 });
         state.coneLookups = lookups.load();
         state.gatheredSamples = gathered.load();
         const double total = msSince(t0);
-        // Glossy time is summed over threads; report it as its share of the gather's wall time.
-        const double glossyMs =
-                double(glossyNs.load()) * 1e-6 / double(std::max(1, tbb::this_task_arena::max_concurrency()));
-        times[options.aoOnly ? "ao" : "gather_diffuse"] = total - glossyMs;
+        // Glossy and planning times are summed over threads; each is reported as its share of the
+        // gather's wall time.
+        const double threads = double(std::max(1, tbb::this_task_arena::max_concurrency()));
+        const double glossyMs = double(glossyNs.load()) * 1e-6 / threads;
+        const double planMs = double(planNs.load()) * 1e-6 / threads;
+        times[options.aoOnly ? "ao" : "gather_diffuse"] = total - glossyMs - planMs;
         if (!options.aoOnly) times["gather_glossy"] = glossyMs;
+        if (replan) times["gather_plan"] = planMs;
     }
     addStageTimes(times, timesOut);
     return image;

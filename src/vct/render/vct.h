@@ -41,8 +41,8 @@ struct VctOptions {
     uint64_t maxMemoryBytes = 0;
 };
 
-/// Milliseconds per stage (voxelize, build, filter, inject, bounce, direct, gather_diffuse,
-/// gather_glossy, ao).
+/// Milliseconds per stage (voxelize, build, filter, inject, bounce, direct, gather_plan — only in
+/// a frame that plans its gather, render/gather_plan.h —, gather_diffuse, gather_glossy, ao).
 using StageTimes = std::map<std::string, double>;
 
 /// Diffuse cone directions (in the frame t, b, n) and their cosine weights (sum 1), so that a
