@@ -85,18 +85,22 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
         std::vector<uint32_t> masked, opaque;
         for (uint32_t t = 0; t < mesh.triangleCount(); ++t)
             (triangleHasAlphaMask(scene, mesh, t) ? masked : opaque).push_back(t);
+        // The mesh's vertices, in one buffer that its geometries share (an Embree vertex buffer is
+        // read 16 bytes at a time: one float of padding).
+        RTCBuffer vertices = rtcNewBuffer(impl_->device, (3 * wm.positions.size() + 1) * sizeof(float));
+        auto* vb = static_cast<float*>(rtcGetBufferData(vertices));
+        for (size_t i = 0; i < wm.positions.size(); ++i) {
+            vb[3 * i] = wm.positions[i].x;
+            vb[3 * i + 1] = wm.positions[i].y;
+            vb[3 * i + 2] = wm.positions[i].z;
+        }
+        vb[3 * wm.positions.size()] = 0.0f;
         // One geometry of the triangles in `triangles` (empty: all), alpha-tested or not.
         auto attach = [&](std::vector<uint32_t> triangles, bool alphaTested) {
             const size_t count = triangles.empty() ? mesh.triangleCount() : triangles.size();
             RTCGeometry geom = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-            auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                                   RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                                   wm.positions.size()));
-            for (size_t i = 0; i < wm.positions.size(); ++i) {
-                vb[3 * i] = wm.positions[i].x;
-                vb[3 * i + 1] = wm.positions[i].y;
-                vb[3 * i + 2] = wm.positions[i].z;
-            }
+            rtcSetGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices, 0,
+                                 3 * sizeof(float), wm.positions.size());
             auto* ib = static_cast<uint32_t*>(rtcSetNewGeometryBuffer(
                     geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(uint32_t), count));
             if (triangles.empty())
@@ -125,6 +129,7 @@ RayScene::RayScene(const Scene& scene) : scene_(scene), impl_(std::make_unique<I
             attach(std::move(opaque), false);
             attach(std::move(masked), true);
         }
+        rtcReleaseBuffer(vertices);  // the geometries hold it
     }
     rtcCommitScene(impl_->scene);
 }
