@@ -222,9 +222,10 @@ TEST(VctFrames, ASequencesFrameEqualsThatFrameAlone) {
 }
 
 // A light animation seen by a camera that holds still, then moves: while the camera and the
-// geometry hold still the sequence keeps the last frame's G-buffer (no "gbuffer" stage) and its
-// gather plan (render/gather_plan.h: no "gather_plan" stage), and its frames still equal those
-// instants alone, bit for bit; once the camera moves, each frame traces and plans its own.
+// geometry hold still the sequence keeps the last frame's G-buffer (no "gbuffer" stage) and, in
+// the interactive setting, its gather plan (render/gather_plan.h: no "gather_plan" stage), and its
+// frames still equal those instants alone, bit for bit; once the camera moves, each frame traces
+// and plans its own.
 struct StillCameraCase {
     int gatherScale = 1;
     RenderMode mode = RenderMode::Vct;
@@ -261,7 +262,8 @@ void expectStillCameraKeepsItsGBuffer(const StillCameraCase& c) {
     ASSERT_TRUE(st.ok()) << st.error().message;
     const std::vector<bool> first{true, false, false, false, true, true};  // or the camera moved
     EXPECT_EQ(traced, first);
-    EXPECT_EQ(planned, first);
+    // At full resolution the plan is not kept: every frame plans.
+    EXPECT_EQ(planned, c.gatherScale > 1 ? first : std::vector<bool>(6, true));
     const std::vector<Image> frames = sequenceEqualToFramesAlone(s, o, range);
     ASSERT_EQ(frames.size(), 6u);
     if (c.mode == RenderMode::Ao) return;  // occlusion does not see the light

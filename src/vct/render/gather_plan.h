@@ -6,6 +6,8 @@
 // still geometry, whose G-buffer is kept (GBuffer::holds), keep it too: their camera gather is the
 // cones and a weighted sum per pixel, and reads no diffuse sample of the G-buffer (at 8 samples
 // per pixel 52 MB per frame at 320×180); only the glossy samples are read again, for their cones.
+// The frame keeps it in the interactive setting (a gather at a lower resolution); at full
+// resolution its 40 bytes per sample would buy little (render/vct.cpp).
 //
 // Space: points in voxel units (cells). The image is planned in blocks of kPlanBlock² pixels, the
 // batches of the full-resolution gather (neighbouring samples' cones share bricks).
