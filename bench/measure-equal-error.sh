@@ -11,6 +11,8 @@
 # Needs ../shared/scenes (skips without). Usage: bench/measure-equal-error.sh [path/to/vct] [R]
 #   VARIANTS: vct's option sets, separated by ';' (default: the sky by rays, by the cones, and by
 #   the cones with the diffuse gather at half resolution); AA (default 4): its samples per pixel.
+#   The performance issue's 20× (docs/PERFORMANCE.md, "Speedups … 216d398 → 83c5c7e"):
+#   AA=8 VARIANTS="--sky-light cones --gather-scale 2;--sky-light cones --gather-scale 4"
 set -euo pipefail
 cd "$(dirname "$0")/.."
 vct=${1:-build/dev/src/apps/vct}
