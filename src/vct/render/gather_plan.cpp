@@ -97,7 +97,7 @@ void planBlock(const GBuffer& g, const VoxelGrid& grid, const LowResGather& low,
                     }
                     firsts.push_back({uint32_t(out.groups.size()), p, sp.n});
                     const UpsampleTaps taps = upsampleTaps(low, x, y, p, sp.n);
-                    if (taps.ok) {
+                    if (taps.ok()) {
                         out.groups.push_back({weight, uint32_t(out.taps.size())});
                         out.taps.push_back(taps);
                         continue;

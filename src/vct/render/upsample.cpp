@@ -12,8 +12,6 @@ namespace {
 constexpr float kPlaneCells = 1.0f;
 // Normals must agree: weight cos^8 (0.5 at 24°), zero beyond 60°.
 constexpr float kMinCos = 0.5f;
-// Below this total weight no sample lies on the point's surface.
-constexpr float kMinWeight = 1e-3f;
 
 }  // namespace
 
@@ -54,7 +52,6 @@ UpsampleTaps upsampleTaps(const LowResGather& low, int x, int y, vec3 p, vec3 n)
             out.weight[used++] = w;
             out.total += w;
         }
-    out.ok = out.total >= kMinWeight;
     return out;
 }
 

@@ -41,10 +41,15 @@ struct LowResGather {
 /// weights. They depend on the samples' positions and normals only, not on their values, so a
 /// still camera over still geometry keeps them from frame to frame (render/gather_plan.h).
 struct UpsampleTaps {
+    // Below this total weight no low-resolution sample lies on the point's surface.
+    static constexpr float kMinWeight = 1e-3f;
+
     uint32_t index[4] = {};  // into LowResGather::samples
     float weight[4] = {};    // unnormalized; a tap of weight 0 is unused
     float total = 0.0f;      // their sum
-    bool ok = false;         // false: no low-resolution sample lies on this surface; gather it instead
+
+    /// False: no low-resolution sample lies on this surface; gather it instead.
+    bool ok() const { return total >= kMinWeight; }
 };
 
 /// The taps of full-resolution pixel (x, y) for its surface point p (voxel units) with unit normal n.
@@ -55,7 +60,7 @@ struct Upsampled {
     float extra = 0.0f;
 };
 
-/// The taps' weighted mean of the low-resolution values (taps.ok).
+/// The taps' weighted mean of the low-resolution values (taps.ok()).
 Upsampled upsample(const LowResGather& low, const UpsampleTaps& taps);
 
 }  // namespace vct

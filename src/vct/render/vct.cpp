@@ -91,6 +91,34 @@ void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, s
     }
 }
 
+// The glossy light of a G-buffer sample: one cone along the mirror direction (its aperture from
+// the Phong exponent), the sky beyond its opacity with `sky`, times the specular colour. Adds the
+// cone's octree lookups to `lookups`.
+vec3 glossyLight(const Octree& octree, const VoxelGrid& grid, const GSample& gs, const ConeOptions& co,
+                 const LightSampler* sky, uint64_t& lookups) {
+    const SurfacePoint& sp = gs.surface;
+    const vec3 p = grid.voxelFromWorld(sp.position);
+    const vec3 wo = -gs.viewDir;
+    const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
+    const ConeSurface surface{p, sp.n};
+    const ConeResult cr = traceCone(octree, p + sp.n * kConeOriginOffset, refl,
+                                    glossyConeTanHalf(sp.exponent), co, &surface);
+    lookups += cr.samples;
+    const vec3 seen = sky ? cr.radiance + (1.0f - cr.opacity) * sky->environment(refl) : cr.radiance;
+    // Normalized Phong: ∫ f cos dω over the lobe ≈ cos θ_r·(n+2)/(n+1).
+    return sp.specular * seen *
+           (std::max(0.0f, glm::dot(sp.n, refl)) * (sp.exponent + 2.0f) / (sp.exponent + 1.0f));
+}
+
+// The diffuse light (radiance, occlusion) of a plan's group: its block's full-resolution gather,
+// or upsampled from the low-resolution one.
+Upsampled groupLight(const PlanGroup& group, const BlockPlan& bp, const std::vector<GatherResult>& gathered,
+                     const LowResGather& low) {
+    if (!(group.source & kGatheredSource)) return upsample(low, bp.taps[group.source]);
+    const GatherResult& gr = gathered[group.source & ~kGatheredSource];
+    return {gr.radiance, gr.occlusion};
+}
+
 // The 8×8 blocks of an image range (a range of the partitioner can be larger than its grain):
 // a block's cones are one batch, and neighbouring samples' cones share bricks.
 template <typename Range, typename Fn>
@@ -531,90 +559,58 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         }
         std::atomic<int64_t> glossyNs{0};
         const int spp = g.samplesPerPixel;
-        tbb::parallel_for(
-                tbb::blocked_range2d<int>(0, plan.blocksY, 1, 0, plan.blocksX, 1), [&](const auto& r) {
-                    int64_t localGlossy = 0, localPlan = 0;
-                    uint64_t localLookups = 0, localGathered = 0;
-                    GatherBuffers buffers;
-                    std::vector<GatherResult> light;  // the block's full-resolution gathers
-                    for (int by = r.rows().begin(); by < r.rows().end(); ++by)
-                        for (int bx = r.cols().begin(); bx < r.cols().end(); ++bx) {
-                            const int x0 = bx * kPlanBlock, x1 = std::min(x0 + kPlanBlock, g.width);
-                            const int y0 = by * kPlanBlock, y1 = std::min(y0 + kPlanBlock, g.height);
-                            thread_local BlockPlan scratch;
-                            BlockPlan& bp = keep ? plan.blocks[size_t(by) * size_t(plan.blocksX) + size_t(bx)]
-                                                 : scratch;
-                            if (replan)
-                                timed(localPlan,
-                                      [&] { planBlock(g, state.grid, low, key, x0, x1, y0, y1, bp); });
-                            gatherPoints(bp.points, bp.normals, buffers, light);
-                            localGathered += light.size();
-                            for (const GatherResult& gr : light) localLookups += gr.lookups;
-                            size_t nextGlossy = 0;
-                            uint32_t pixel = 0;
-                            for (int y = y0; y < y1; ++y)
-                                for (int x = x0; x < x1; ++x, ++pixel) {
-                                    vec3 sum = options.aoOnly ? vec3(float(bp.open[pixel])) : vec3(0.0f);
-                                    for (uint32_t k = bp.pixelGroups[pixel]; k < bp.pixelGroups[pixel + 1];
-                                         ++k) {
-                                        const PlanGroup& group = bp.groups[k];
-                                        vec3 radiance;
-                                        float occlusion;
-                                        if (group.source & kGatheredSource) {
-                                            const GatherResult& gr = light[group.source & ~kGatheredSource];
-                                            radiance = gr.radiance;
-                                            occlusion = gr.occlusion;
-                                        } else {
-                                            const Upsampled up = upsample(low, bp.taps[group.source]);
-                                            radiance = up.value;
-                                            occlusion = up.extra;
-                                        }
-                                        const float ao = std::clamp(1.0f - occlusion, 0.0f, 1.0f);
-                                        sum += options.aoOnly ? group.weight * ao
-                                                              : group.weight * radiance *
-                                                                        (1.0f + options.cones.aoStrength *
-                                                                                        (ao - 1.0f));
-                                    }
-                                    if (nextGlossy < bp.glossy.size() &&
-                                        bp.glossy[nextGlossy] / uint32_t(spp) == pixel) {
-                                        const auto gt = Clock::now();
-                                        for (; nextGlossy < bp.glossy.size() &&
-                                               bp.glossy[nextGlossy] / uint32_t(spp) == pixel;
-                                             ++nextGlossy) {
-                                            const GSample& gs =
-                                                    g.at(x, y, int(bp.glossy[nextGlossy] % uint32_t(spp)));
-                                            const SurfacePoint& sp = gs.surface;
-                                            const vec3 p = state.grid.voxelFromWorld(sp.position);
-                                            const vec3 wo = -gs.viewDir;
-                                            const vec3 refl =
-                                                    glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
-                                            const ConeSurface surface{p, sp.n};
-                                            const ConeResult cr = traceCone(
-                                                    octree, p + sp.n * kConeOriginOffset, refl,
-                                                    glossyConeTanHalf(sp.exponent), glossyOptions, &surface);
-                                            const vec3 seen =
-                                                    coneSky ? cr.radiance + (1.0f - cr.opacity) *
-                                                                                    coneSky->environment(refl)
-                                                            : cr.radiance;
-                                            // Normalized Phong: ∫ f cos dω over the lobe ≈ cos
-                                            // θ_r·(n+2)/(n+1).
-                                            sum += sp.specular * seen *
-                                                   (std::max(0.0f, glm::dot(sp.n, refl)) *
-                                                    (sp.exponent + 2.0f) / (sp.exponent + 1.0f));
-                                            localLookups += cr.samples;
-                                        }
-                                        localGlossy += std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                               Clock::now() - gt)
-                                                               .count();
-                                    }
-                                    image.at(x, y) += sum / float(spp);
-                                }
+        tbb::parallel_for(tbb::blocked_range2d<int>(0, plan.blocksY, 1, 0, plan.blocksX, 1), [&](const auto&
+                                                                                                         r) {
+            int64_t localGlossy = 0, localPlan = 0;
+            uint64_t localLookups = 0, localGathered = 0;
+            GatherBuffers buffers;
+            std::vector<GatherResult> light;  // the block's full-resolution gathers
+            for (int by = r.rows().begin(); by < r.rows().end(); ++by)
+                for (int bx = r.cols().begin(); bx < r.cols().end(); ++bx) {
+                    const int x0 = bx * kPlanBlock, x1 = std::min(x0 + kPlanBlock, g.width);
+                    const int y0 = by * kPlanBlock, y1 = std::min(y0 + kPlanBlock, g.height);
+                    thread_local BlockPlan scratch;
+                    BlockPlan& bp =
+                            keep ? plan.blocks[size_t(by) * size_t(plan.blocksX) + size_t(bx)] : scratch;
+                    if (replan)
+                        timed(localPlan, [&] { planBlock(g, state.grid, low, key, x0, x1, y0, y1, bp); });
+                    gatherPoints(bp.points, bp.normals, buffers, light);
+                    localGathered += light.size();
+                    for (const GatherResult& gr : light) localLookups += gr.lookups;
+                    size_t nextGlossy = 0;
+                    uint32_t pixel = 0;
+                    for (int y = y0; y < y1; ++y)
+                        for (int x = x0; x < x1; ++x, ++pixel) {
+                            vec3 sum = options.aoOnly ? vec3(float(bp.open[pixel])) : vec3(0.0f);
+                            for (uint32_t k = bp.pixelGroups[pixel]; k < bp.pixelGroups[pixel + 1]; ++k) {
+                                const Upsampled l = groupLight(bp.groups[k], bp, light, low);
+                                const float ao = std::clamp(1.0f - l.extra, 0.0f, 1.0f);
+                                const vec3 w = bp.groups[k].weight;
+                                sum += options.aoOnly
+                                               ? w * ao
+                                               : w * l.value *
+                                                         (1.0f + options.cones.aoStrength * (ao - 1.0f));
+                            }
+                            const auto glossyHere = [&] {
+                                return nextGlossy < bp.glossy.size() &&
+                                       bp.glossy[nextGlossy] / uint32_t(spp) == pixel;
+                            };
+                            if (glossyHere())
+                                timed(localGlossy, [&] {
+                                    for (; glossyHere(); ++nextGlossy)
+                                        sum += glossyLight(
+                                                octree, state.grid,
+                                                g.at(x, y, int(bp.glossy[nextGlossy] % uint32_t(spp))),
+                                                glossyOptions, coneSky, localLookups);
+                                });
+                            image.at(x, y) += sum / float(spp);
                         }
-                    glossyNs += localGlossy;
-                    planNs += localPlan;
-                    lookups += localLookups;
-                    gathered += localGathered;
-                });
+                }
+            glossyNs += localGlossy;
+            planNs += localPlan;
+            lookups += localLookups;
+            gathered += localGathered;
+        });
         state.coneLookups = lookups.load();
         state.gatheredSamples = gathered.load();
         const double total = msSince(t0);
