@@ -23,6 +23,7 @@ using svo::kNull;
 // and group instead of one per component; the sums per component are the same, in the same
 // order). A light-only pass touches the first groups only.
 typedef float Float4 __attribute__((vector_size(16)));
+typedef float Float8 __attribute__((vector_size(32)));
 
 // Isotropic child-lattice groups; directional groups (per face).
 enum IsoGroup { kIsoOpacityRadiance, kIsoLightDir, kIsoColor, kIsoNormal, kIsoEmission, kIsoGroups };
@@ -243,22 +244,21 @@ inline void zeroSample(int i, Block& block) {
     }
 }
 
-// The block from the children's bricks (kDirectional: the children's directional values too).
+// The block's samples from the children's bricks, load(brick, offset, i) or zero(i) each.
 // Each lattice sample is read from the first child in its LatticeSource that has a brick. Child
 // by child: a child with a brick gives the samples it is the first choice for
 // (firstChoiceSamples), and only those of a child without one search the others. The per-sample
 // search and its attribute tests had been two fifths of a light pass's own perf samples, and a
 // test of all 343 samples' first choices a sixth of the light gather's (2026-12-13).
-template <Groups kGroups, bool kDirectional>
-void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) {
+template <typename Load, typename Zero>
+void gatherLattice(const uint32_t childBricks[64], Load&& load, Zero&& zero) {
     const auto& sources = latticeSources();
     const auto& firstChoices = firstChoiceSamples();
     for (int t = 0; t < 64; ++t) {
         const FirstChoices& mine = firstChoices[size_t(t)];
         const uint32_t brick = childBricks[t];
         if (brick != kNull) {
-            for (int k = 0; k < mine.count; ++k)
-                loadSample<kGroups, kDirectional>(o, brick, mine.offset[k], mine.sample[k], block);
+            for (int k = 0; k < mine.count; ++k) load(brick, mine.offset[k], mine.sample[k]);
             continue;
         }
         for (int k = 0; k < mine.count; ++k) {
@@ -267,11 +267,21 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) 
             int c = 1;
             while (c < src.count && childBricks[src.node[c]] == kNull) ++c;
             if (c < src.count)
-                loadSample<kGroups, kDirectional>(o, childBricks[src.node[c]], src.offset[c], i, block);
+                load(childBricks[src.node[c]], src.offset[c], i);
             else
-                zeroSample<kGroups, kDirectional>(i, block);
+                zero(i);
         }
     }
+}
+
+template <Groups kGroups, bool kDirectional>
+void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) {
+    gatherLattice(
+            childBricks,
+            [&](uint32_t brick, uint32_t offset, int i) {
+                loadSample<kGroups, kDirectional>(o, brick, offset, i, block);
+            },
+            [&](int i) { zeroSample<kGroups, kDirectional>(i, block); });
 }
 
 // Requests the cache lines that gatherBlock will read of the children with a brick (their
@@ -314,25 +324,33 @@ constexpr int kIsoForDir[kDirGroups] = {kIsoOpacityRadiance, kIsoColor, kIsoEmis
 
 // The tent along one axis of a child-lattice row: parent sample k (0..2) of 7 values at stride
 // `stride`, the values 2k, 2k + 1, 2k + 2 (the tent is separable: the 3D filter is three of
-// these, and the directional layers are two).
-inline Float4 tent(const Float4* row, int stride, int k) {
+// these, and the directional layers are two). V: a group of 4 floats, or two groups side by side
+// (the light pass, Float8): the same sums per lane.
+template <typename V>
+inline V tent(const V* row, int stride, int k) {
     return kTent[0] * row[2 * k * stride] + kTent[1] * row[(2 * k + 1) * stride] +
            kTent[2] * row[(2 * k + 2) * stride];
 }
 
 // The block's values filtered along x: [z][y][kx], 7 × 7 × 3; along y: [z][ky][x], 7 × 3 × 7.
-struct AlongX {
-    Float4 v[7][7][3];
+template <typename V>
+struct AlongXOf {
+    V v[7][7][3];
 };
-struct AlongY {
-    Float4 v[7][3][7];
+template <typename V>
+struct AlongYOf {
+    V v[7][3][7];
 };
-void filterAlongX(const Float4* block, AlongX& out) {
+using AlongX = AlongXOf<Float4>;
+using AlongY = AlongYOf<Float4>;
+template <typename V>
+void filterAlongX(const V* block, AlongXOf<V>& out) {
     for (int z = 0; z < 7; ++z)
         for (int y = 0; y < 7; ++y)
             for (int k = 0; k < 3; ++k) out.v[z][y][k] = tent(block + 7 * y + 49 * z, 1, k);
 }
-void filterAlongY(const Float4* block, AlongY& out) {
+template <typename V>
+void filterAlongY(const V* block, AlongYOf<V>& out) {
     for (int z = 0; z < 7; ++z)
         for (int k = 0; k < 3; ++k)
             for (int x = 0; x < 7; ++x) out.v[z][k][x] = tent(block + x + 49 * z, 7, k);
@@ -340,28 +358,34 @@ void filterAlongY(const Float4* block, AlongY& out) {
 
 // A face's layers (mipmap.h): for axis a, the 7 child-lattice layers along a, each tent-filtered
 // across to the 3×3 parent samples [v][u], u and v the other axes in order (x before y before z).
-typedef Float4 Layers[7][3][3];
+template <typename V>
+using LayersOf = V[7][3][3];
+using Layers = LayersOf<Float4>;
 
 // From the block filtered along one of the axes across: axis x from AlongY (then z), axis y from
 // AlongX (then z), axis z from AlongX (then y).
-void layersX(const AlongY& ay, Layers& l) {
+template <typename V>
+void layersX(const AlongYOf<V>& ay, LayersOf<V>& l) {
     for (int x = 0; x < 7; ++x)
         for (int kz = 0; kz < 3; ++kz)
             for (int ky = 0; ky < 3; ++ky) l[x][kz][ky] = tent(&ay.v[0][ky][x], 21, kz);
 }
-void layersY(const AlongX& ax, Layers& l) {
+template <typename V>
+void layersY(const AlongXOf<V>& ax, LayersOf<V>& l) {
     for (int y = 0; y < 7; ++y)
         for (int kz = 0; kz < 3; ++kz)
             for (int kx = 0; kx < 3; ++kx) l[y][kz][kx] = tent(&ax.v[0][y][kx], 21, kz);
 }
-void layersZ(const AlongX& ax, Layers& l) {
+template <typename V>
+void layersZ(const AlongXOf<V>& ax, LayersOf<V>& l) {
     for (int z = 0; z < 7; ++z)
         for (int ky = 0; ky < 3; ++ky)
             for (int kx = 0; kx < 3; ++kx) l[z][ky][kx] = tent(&ax.v[z][0][kx], 3, ky);
 }
 
 // The isotropic parent samples [kz][ky][kx] from the z layers (the block filtered in x and y).
-void isoFromLayersZ(const Layers& lz, Float4 out[27]) {
+template <typename V>
+void isoFromLayersZ(const LayersOf<V>& lz, V out[27]) {
     for (int kz = 0; kz < 3; ++kz)
         for (int ky = 0; ky < 3; ++ky)
             for (int kx = 0; kx < 3; ++kx) out[kx + 3 * ky + 9 * kz] = tent(&lz[0][ky][kx], 9, kz);
@@ -376,15 +400,15 @@ struct LayerOpacity {
     float colorScale[7][3][3];
 };
 
-void layerOpacity(const Layers& opacityRadiance, LayerOpacity& out) {
+// `opacity`: the first layer entry's opacity, the others `stride` floats apart.
+void layerOpacity(const float* opacity, int stride, LayerOpacity& out) {
     static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[1] == 1.0f && kLayerThickness[2] == 0.5f);
     // The 63 entries [p][v][u] in order, their square roots and scales eight at a time (scalar,
     // this function was a quarter of a light pass's filtering samples in perf).
     constexpr int kEntries = 7 * 3 * 3, kPadded = 64;
     static_assert(sizeof(out.corrected) == kEntries * sizeof(float));
-    const Float4* layer = &opacityRadiance[0][0][0];
     alignas(32) float a[kPadded], root[kPadded], scale[kPadded];
-    for (int i = 0; i < kEntries; ++i) a[i] = std::min(layer[i][0], 1.0f);
+    for (int i = 0; i < kEntries; ++i) a[i] = std::min(opacity[i * stride], 1.0f);
     a[kEntries] = 0.0f;
 #if defined(__AVX__)
     for (int i = 0; i < kPadded; i += 8) {
@@ -415,11 +439,22 @@ void layerOpacity(const Layers& opacityRadiance, LayerOpacity& out) {
     }
 }
 
-// Composites one face's layers front to back into its 27 directional samples (mipmap.h).
-// Templated on the face, so that the axis's index arithmetic is constant: with a run-time face,
-// its sample index went through the stack, the composite's hottest instructions (perf, 2026-12-13).
-template <int kGroups, uint32_t kFace>
-void compositeFace(const Layers* const layers[], const LayerOpacity& lo, Float4 out[][27],
+// Group `half` (0 or 1) of a value: the value itself, or one of a Float8's two groups.
+inline Float4 groupOf(const Float4& v, int) {
+    return v;
+}
+inline Float4 groupOf(const Float8& v, int half) {
+    Float4 g;
+    std::memcpy(&g, reinterpret_cast<const float*>(&v) + 4 * half, sizeof(g));
+    return g;
+}
+
+// Composites one face's layers front to back into its 27 directional samples (mipmap.h), from
+// group `half` of the layers' values. Templated on the face, so that the axis's index arithmetic
+// is constant: with a run-time face, its sample index went through the stack, the composite's
+// hottest instructions (perf, 2026-12-13).
+template <int kGroups, uint32_t kFace, typename V>
+void compositeFace(const LayersOf<V>* const layers[], int half, const LayerOpacity& lo, Float4 out[][27],
                    float opacity[27]) {
     constexpr int kAxis = int(kFace / 2);
     constexpr bool kPositive = kFace & 1;
@@ -435,7 +470,8 @@ void compositeFace(const Layers* const layers[], const LayerOpacity& lo, Float4 
                     const int p = 2 * ka + (kPositive ? layer : 2 - layer);  // front to back
                     const float corrected = lo.corrected[p][kv][ku];
                     const float scale = transmittance * lo.colorScale[p][kv][ku];
-                    for (int g = 0; g < kGroups; ++g) sum[g] += scale * (*layers[g])[p][kv][ku];
+                    for (int g = 0; g < kGroups; ++g)
+                        sum[g] += scale * groupOf((*layers[g])[p][kv][ku], half);
                     alpha += transmittance * corrected;
                     transmittance *= 1.0f - corrected;
                 }
@@ -445,14 +481,14 @@ void compositeFace(const Layers* const layers[], const LayerOpacity& lo, Float4 
             }
 }
 
-template <int kGroups>
-void compositeFace(const Layers* const layers[], const LayerOpacity& lo, uint32_t face, Float4 out[][27],
-                   float opacity[27]) {
-    using Composite = void (*)(const Layers* const[], const LayerOpacity&, Float4[][27], float[27]);
-    static constexpr Composite kFaces[svo::kFaces] = {compositeFace<kGroups, 0>, compositeFace<kGroups, 1>,
-                                                      compositeFace<kGroups, 2>, compositeFace<kGroups, 3>,
-                                                      compositeFace<kGroups, 4>, compositeFace<kGroups, 5>};
-    kFaces[face](layers, lo, out, opacity);
+template <int kGroups, typename V>
+void compositeFace(const LayersOf<V>* const layers[], int half, const LayerOpacity& lo, uint32_t face,
+                   Float4 out[][27], float opacity[27]) {
+    using Composite = void (*)(const LayersOf<V>* const[], int, const LayerOpacity&, Float4[][27], float[27]);
+    static constexpr Composite kFaces[svo::kFaces] = {
+            compositeFace<kGroups, 0, V>, compositeFace<kGroups, 1, V>, compositeFace<kGroups, 2, V>,
+            compositeFace<kGroups, 3, V>, compositeFace<kGroups, 4, V>, compositeFace<kGroups, 5, V>};
+    kFaces[face](layers, half, lo, out, opacity);
 }
 
 // One parent node's brick from its children's block, by separable tents (three 1D passes for
@@ -536,8 +572,8 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
         }
         // Leaf children: both faces of an axis share the layers, and so their opacities.
         static_assert(dirGroups.group[0] == kDirOpacityRadiance);
-        if (kChildDirectional || f % 2 == 0) layerOpacity(*layers[0], lo);
-        compositeFace<dirGroups.count>(layers, lo, f, out, opacity);
+        if (kChildDirectional || f % 2 == 0) layerOpacity(&(*layers[0])[0][0][0][0], 4, lo);
+        compositeFace<dirGroups.count>(layers, 0, lo, f, out, opacity);
         constexpr int kColorSlot = kGroups.dirSlot(kDirColor), kEmissionSlot = kGroups.dirSlot(kDirEmission);
         for (uint32_t i = 0; i < uint32_t(svo::kBrickSamples); ++i) {
             const size_t ds = svo::directionalIndex(brick, f, i);  // i is brickSampleOffset's order
@@ -549,14 +585,112 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
     }
 }
 
-// One node: its block gathered from its children's bricks, then filtered into its brick.
-template <Groups kGroups, bool kChildDirectional>
-void gatherAndFilter(Octree& o, uint32_t brick, const uint32_t childBricks[64], Block& block) {
-    gatherBlock<kGroups, kChildDirectional>(o, childBricks, block);
-    filterNode<kGroups, kChildDirectional>(o, brick, block);
+// The light pass (FilterAttributes::Light): its groups in pairs, two groups of 4 floats side by
+// side in one AVX register, filtered at once with the same sums per lane as one group at a time:
+// the isotropic opacity + radiance with the light direction, and per axis its two faces'
+// opacity + radiance (they are filtered along the same axes). Half the tents' instructions of
+// the groups one by one (… ms of the moving sun's inner levels at R = 512, 2026-12-22).
+struct LightBlock {
+    Float8 iso[kBlockSamples];     // (α, L) | (l, 0)
+    Float8 dir[3][kBlockSamples];  // axis a: face 2a's (α, L) | face 2a + 1's
+};
+
+inline Float8 pairOf(Float4 a, Float4 b) {
+    return __builtin_shufflevector(a, b, 0, 1, 2, 3, 4, 5, 6, 7);
 }
 
-using Filter = void (*)(Octree&, uint32_t, const uint32_t[64], Block&);
+template <bool kDirectional>
+void gatherLightBlock(const Octree& o, const uint32_t childBricks[64], LightBlock& block) {
+    const BrickPool& b = o.bricks;
+    const DirectionalPool& d = o.directional;
+    gatherLattice(
+            childBricks,
+            [&](uint32_t brick, uint32_t offset, int i) {
+                // The records' halves as in loadSample: (α, n), (l, 0); (L, e.x).
+                const size_t s = svo::brickSampleIndex(brick, offset);
+                const Float4 surfaceLo = widen4(halves(b.surface[s]));
+                const Float4 lightLo = widen4(halves(b.light[s]));
+                block.iso[i] = pairOf(__builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6}),
+                                      widen4(halves(b.surface[s]) + 4));
+                if constexpr (kDirectional)
+                    for (uint32_t a = 0; a < 3; ++a)
+                        block.dir[a][i] = pairOf(
+                                widen4(halves(
+                                        d.opacityRadiance[svo::directionalIndex(brick, 2 * a, offset)])),
+                                widen4(halves(
+                                        d.opacityRadiance[svo::directionalIndex(brick, 2 * a + 1, offset)])));
+            },
+            [&](int i) {
+                block.iso[i] = Float8{};
+                if constexpr (kDirectional)
+                    for (auto& axis : block.dir) axis[i] = Float8{};
+            });
+}
+
+// filterNode's light alone, the groups in pairs (LightBlock).
+template <bool kChildDirectional>
+void filterLightNode(Octree& o, uint32_t brick, const LightBlock& block) {
+    AlongXOf<Float8> ax;
+    AlongYOf<Float8> ay;
+    LayersOf<Float8> layers[3];  // per axis
+    Float8 iso[27];
+    filterAlongX(block.iso, ax);
+    layersZ(ax, layers[2]);
+    isoFromLayersZ(layers[2], iso);
+    for (uint32_t offset = 0; offset < uint32_t(svo::kBrickSamples); ++offset) {
+        const size_t s = svo::brickSampleIndex(brick, offset);
+        o.bricks.light[s].radiance = narrow3(groupOf(iso[offset], 0), 1);
+        o.bricks.surface[s].lightDir = narrow3(groupOf(iso[offset], 1), 0);
+    }
+    if (!o.anisotropic) return;
+    if constexpr (!kChildDirectional) {
+        // Leaf children: every face's layers from the isotropic opacity + radiance (group 0).
+        layersY(ax, layers[1]);
+        filterAlongY(block.iso, ay);
+        layersX(ay, layers[0]);
+    } else {
+        filterAlongY(block.dir[0], ay);
+        layersX(ay, layers[0]);
+        filterAlongX(block.dir[1], ax);
+        layersY(ax, layers[1]);
+        filterAlongX(block.dir[2], ax);
+        layersZ(ax, layers[2]);
+    }
+    Float4 out[1][27];
+    float opacity[27];
+    LayerOpacity lo;
+    for (uint32_t f = 0; f < svo::kFaces; ++f) {
+        const LayersOf<Float8>* faceLayers[1] = {&layers[f / 2]};
+        // Leaf children: both faces of an axis share its layers and their opacities.
+        const int half = kChildDirectional ? int(f % 2) : 0;
+        if (kChildDirectional || f % 2 == 0) layerOpacity(&layers[f / 2][0][0][0][0] + 4 * half, 8, lo);
+        compositeFace<1>(faceLayers, half, lo, f, out, opacity);
+        for (uint32_t i = 0; i < uint32_t(svo::kBrickSamples); ++i)
+            o.directional.opacityRadiance[svo::directionalIndex(brick, f, i)].radiance =
+                    narrow3(out[0][i], 1);
+    }
+}
+
+// One node: its block gathered from its children's bricks, then filtered into its brick.
+// What a thread filters in (filterLevel keeps one per thread).
+struct Scratch {
+    Block block;
+    LightBlock light;
+};
+
+template <Groups kGroups, bool kChildDirectional>
+void gatherAndFilter(Octree& o, uint32_t brick, const uint32_t childBricks[64], Scratch& scratch) {
+    gatherBlock<kGroups, kChildDirectional>(o, childBricks, scratch.block);
+    filterNode<kGroups, kChildDirectional>(o, brick, scratch.block);
+}
+
+template <bool kChildDirectional>
+void gatherAndFilterLight(Octree& o, uint32_t brick, const uint32_t childBricks[64], Scratch& scratch) {
+    gatherLightBlock<kChildDirectional>(o, childBricks, scratch.light);
+    filterLightNode<kChildDirectional>(o, brick, scratch.light);
+}
+
+using Filter = void (*)(Octree&, uint32_t, const uint32_t[64], Scratch&);
 
 // The pass's gatherAndFilter: every combination of the geometry's flags (the light alone has none).
 template <bool kLight, bool kEmission, bool kColor>
@@ -566,8 +700,7 @@ Filter geometryFilter(bool childDirectional) {
 }
 
 Filter pickFilter(Groups g, bool childDirectional) {
-    if (!g.geometry)
-        return childDirectional ? gatherAndFilter<kLightGroups, true> : gatherAndFilter<kLightGroups, false>;
+    if (!g.geometry) return childDirectional ? gatherAndFilterLight<true> : gatherAndFilterLight<false>;
     using Pick = Filter (*)(bool);
     static constexpr Pick kPicks[2][2][2] = {
             {{geometryFilter<false, false, false>, geometryFilter<false, false, true>},
@@ -616,8 +749,8 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
         // page fault and a clearing of fresh pages each time — the kernel's page clearing under
         // this function was a sixth of a static build (perf, 2026-12-13). Every entry that a
         // filter reads is written by gatherBlock first.
-        static thread_local std::unique_ptr<Block> block;
-        if (!block) block.reset(new Block);
+        static thread_local std::unique_ptr<Scratch> block;
+        if (!block) block.reset(new Scratch);
         const auto filtered = [&](uint32_t i) {
             return o.nodes[start + i].brick != kNull && !(changed && !(*changed)[start + i]);
         };

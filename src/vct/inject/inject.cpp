@@ -54,9 +54,16 @@ class CellFinder {
     }
     /// Gives back the tables, valid for these cells.
     CellFinderBuffers release() { return CellFinderBuffers{std::move(start_), std::move(keys_), true}; }
-    uint32_t find(vec3 p, float slack = 1e-3f) const {
+    /// The last cell looked up and what was found there: neighbouring photons mostly land in one
+    /// cell (at ½ a cell apart, 4 per cell face), which is then not searched again.
+    struct Last {
+        ivec3 cell{-1};
+        uint32_t found = UINT32_MAX;
+    };
+    uint32_t find(vec3 p, Last& last, float slack = 1e-3f) const {
         const ivec3 c(glm::floor(p));
-        uint32_t found = lookup(c);
+        if (c != last.cell) last = Last{c, lookup(c)};
+        uint32_t found = last.found;
         const vec3 f = p - vec3(c);
         for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
             ivec3 d(0);
@@ -87,11 +94,24 @@ class CellFinder {
 // Where a photon along `ray` carrying `flux` lands, given what the ray hit: its splat into the
 // voxel cell it hits, if any. The hit point is taken along the ray: the triangle's vertices and
 // its texture are not read (the cell's albedo reflects the light, at the reduce).
-void landHit(const CellFinder& cells, const VoxelGrid& grid, const Ray& ray, const Hit& hit, vec3 flux,
-             vec3 toLight, std::vector<Splat>& out) {
+void landHit(const CellFinder& cells, CellFinder::Last& last, const VoxelGrid& grid, const Ray& ray,
+             const Hit& hit, vec3 flux, vec3 toLight, std::vector<Splat>& out) {
     if (!hit.valid()) return;
-    const uint32_t cell = cells.find(grid.voxelFromWorld(ray.origin + hit.t * ray.dir));
+    const uint32_t cell = cells.find(grid.voxelFromWorld(ray.origin + hit.t * ray.dir), last);
     if (cell != UINT32_MAX) out.push_back(Splat{cell, flux, toLight});
+}
+
+// Appends the rows' splats to `out` in row order, the rows copied in parallel (670,633 splats of
+// 28 bytes for the moving sun at R = 512, which one thread had copied while the other waited).
+void appendRows(const std::vector<std::vector<Splat>>& rows, std::vector<Splat>& out) {
+    std::vector<size_t> offset(rows.size() + 1, out.size());
+    for (size_t j = 0; j < rows.size(); ++j) offset[j + 1] = offset[j] + rows[j].size();
+    out.resize(offset.back());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, rows.size(), 8),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          for (size_t j = r.begin(); j < r.end(); ++j)
+                              std::copy(rows[j].begin(), rows[j].end(), out.begin() + ptrdiff_t(offset[j]));
+                      });
 }
 
 // The photons of a light view's grid to trace: rows j0, j0 + 1, …, row j's photons i in
@@ -114,6 +134,8 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
             const int j = range.j0 + jr;
             auto& row = rows[size_t(jr)];
             const auto [first, past] = range.rows[size_t(jr)];
+            row.reserve(size_t(std::max(0, past - first)));  // a photon lands once at most
+            CellFinder::Last last;
             // 16 neighbouring photons of a row as one ray packet (parallel rays side by side; 7 % less
             // of a moving sun's injection than packets of 8).
             for (int i0 = first; i0 < past; i0 += 16) {
@@ -128,14 +150,13 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
                 Hit hits[16];
                 rays.intersect16(batch, count, hits);
                 for (int k = 0; k < count; ++k)
-                    landHit(cells, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir), row);
+                    landHit(cells, last, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir),
+                            row);
             }
         }
     });
-    for (int j = 0; j < rowCount; ++j) {
-        stats.photons += traced[size_t(j)];
-        out.insert(out.end(), rows[size_t(j)].begin(), rows[size_t(j)].end());
-    }
+    appendRows(rows, out);
+    for (const uint64_t t : traced) stats.photons += t;
 }
 
 // The photons of a directional view's grid that can hit anything. The grid (n × n photons of
@@ -235,6 +256,7 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
     tbb::parallel_for(tbb::blocked_range<int>(0, nc, 1), [&](const tbb::blocked_range<int>& r) {
         for (int cj = r.begin(); cj < r.end(); ++cj) {
             auto& row = rows[size_t(cj)];
+            CellFinder::Last last;
             for (int ci = 0; ci < nc; ++ci) {
                 float d = centre[size_t(cj) * size_t(nc) + size_t(ci)];
                 for (int c = 0; c < 4; ++c)
@@ -250,7 +272,7 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                     Hit hits[16];
                     rays.intersect16(batch, count, hits);
                     for (int k = 0; k < count; ++k)
-                        landHit(cells, grid, batch[k], hits[k], flux[k], -batch[k].dir, row);
+                        landHit(cells, last, grid, batch[k], hits[k], flux[k], -batch[k].dir, row);
                     count = 0;
                 };
                 for (int b = 0; b < m; ++b)
@@ -278,10 +300,8 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
             }
         }
     });
-    for (int j = 0; j < nc; ++j) {
-        stats.photons += traced[size_t(j)];
-        out.insert(out.end(), rows[size_t(j)].begin(), rows[size_t(j)].end());
-    }
+    appendRows(rows, out);
+    for (const uint64_t t : traced) stats.photons += t;
 }
 
 }  // namespace
