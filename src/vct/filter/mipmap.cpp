@@ -105,6 +105,20 @@ Half3 narrow3(Float4 v, int first) {
     return out;
 }
 
+// Two groups' lanes [first, first + 3) as stored halves, as narrow3 each (one conversion).
+void narrow3x2(Float8 v, int first, Half3& a, Half3& b) {
+    Half h[8];
+#if defined(__AVX__) && defined(__F16C__)
+    // min/max return their second operand where either is NaN: the NaN passes through (narrow4).
+    __m256 x = _mm256_min_ps(_mm256_set1_ps(kHalfMax), __m256(v));
+    x = _mm256_max_ps(_mm256_set1_ps(-kHalfMax), x);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(h), _mm256_cvtps_ph(x, _MM_FROUND_TO_NEAREST_INT));
+#else
+    for (int i = 0; i < 8; ++i) h[i] = Half(v[i]);
+#endif
+    for (int c = 0; c < 3; ++c) a.c[c] = h[first + c], b.c[c] = h[4 + first + c];
+}
+
 // The 7×7×7 child-lattice block around a parent node (global child-lattice indices 4c−1 … 4c+5).
 struct Block {
     Float4 iso[kIsoGroups][kBlockSamples];
@@ -423,18 +437,19 @@ void layerOpacity(const float* opacity, int stride, LayerOpacity& out) {
         scale[i] = 1.0f / (1.0f + root[i]);
     }
 #endif
-    float* corrected = &out.corrected[0][0][0];
-    float* colorScale = &out.colorScale[0][0][0];
-    for (int i = 0; i < kEntries; ++i) {
-        if ((i / 9) & 1) {
-            corrected[i] = a[i];
-            colorScale[i] = 1.0f;
+    // Layer by layer (9 entries each), so that the loops vectorize.
+    for (int p = 0; p < 7; ++p) {
+        float* corrected = &out.corrected[p][0][0];
+        float* colorScale = &out.colorScale[p][0][0];
+        const int first = 9 * p;
+        if (p & 1) {
+            for (int k = 0; k < 9; ++k) corrected[k] = a[first + k], colorScale[k] = 1.0f;
         } else {
             // α' = 1 − (1 − α)^½, a square root (powf was a tenth of a full filter's time);
             // colour scales by α'/α = 1 / (1 + √(1 − α)), which is the thickness ½ in the
             // limit α → 0 (no division by a vanishing opacity).
-            corrected[i] = 1.0f - root[i];
-            colorScale[i] = scale[i];
+            for (int k = 0; k < 9; ++k)
+                corrected[k] = 1.0f - root[first + k], colorScale[k] = scale[first + k];
         }
     }
 }
@@ -453,7 +468,7 @@ inline Float4 groupOf(const Float8& v, int half) {
 // group `half` of the layers' values. Templated on the face, so that the axis's index arithmetic
 // is constant: with a run-time face, its sample index went through the stack, the composite's
 // hottest instructions (perf, 2026-12-13).
-template <int kGroups, uint32_t kFace, typename V>
+template <int kGroups, uint32_t kFace, typename V, bool kOpacity>
 void compositeFace(const LayersOf<V>* const layers[], int half, const LayerOpacity& lo, Float4 out[][27],
                    float opacity[27]) {
     constexpr int kAxis = int(kFace / 2);
@@ -472,22 +487,24 @@ void compositeFace(const LayersOf<V>* const layers[], int half, const LayerOpaci
                     const float scale = transmittance * lo.colorScale[p][kv][ku];
                     for (int g = 0; g < kGroups; ++g)
                         sum[g] += scale * groupOf((*layers[g])[p][kv][ku], half);
-                    alpha += transmittance * corrected;
+                    if constexpr (kOpacity) alpha += transmittance * corrected;
                     transmittance *= 1.0f - corrected;
                 }
                 const int i = ka * sa + ku * su + kv * sv;
                 for (int g = 0; g < kGroups; ++g) out[g][i] = sum[g];
-                opacity[i] = alpha;
+                if constexpr (kOpacity) opacity[i] = alpha;
             }
 }
 
-template <int kGroups, typename V>
+// kOpacity: the composited opacities too (`opacity`; a light pass does not write them).
+template <int kGroups, typename V, bool kOpacity = true>
 void compositeFace(const LayersOf<V>* const layers[], int half, const LayerOpacity& lo, uint32_t face,
                    Float4 out[][27], float opacity[27]) {
     using Composite = void (*)(const LayersOf<V>* const[], int, const LayerOpacity&, Float4[][27], float[27]);
     static constexpr Composite kFaces[svo::kFaces] = {
-            compositeFace<kGroups, 0, V>, compositeFace<kGroups, 1, V>, compositeFace<kGroups, 2, V>,
-            compositeFace<kGroups, 3, V>, compositeFace<kGroups, 4, V>, compositeFace<kGroups, 5, V>};
+            compositeFace<kGroups, 0, V, kOpacity>, compositeFace<kGroups, 1, V, kOpacity>,
+            compositeFace<kGroups, 2, V, kOpacity>, compositeFace<kGroups, 3, V, kOpacity>,
+            compositeFace<kGroups, 4, V, kOpacity>, compositeFace<kGroups, 5, V, kOpacity>};
     kFaces[face](layers, half, lo, out, opacity);
 }
 
@@ -639,8 +656,9 @@ void filterLightNode(Octree& o, uint32_t brick, const LightBlock& block) {
     isoFromLayersZ(layers[2], iso);
     for (uint32_t offset = 0; offset < uint32_t(svo::kBrickSamples); ++offset) {
         const size_t s = svo::brickSampleIndex(brick, offset);
-        o.bricks.light[s].radiance = narrow3(groupOf(iso[offset], 0), 1);
-        o.bricks.surface[s].lightDir = narrow3(groupOf(iso[offset], 1), 0);
+        // (α, L) | (l, 0): the radiance is lanes 1–3, the light direction 4–6.
+        narrow3x2(__builtin_shufflevector(iso[offset], iso[offset], 1, 2, 3, 0, 4, 5, 6, 7), 0,
+                  o.bricks.light[s].radiance, o.bricks.surface[s].lightDir);
     }
     if (!o.anisotropic) return;
     if constexpr (!kChildDirectional) {
@@ -657,27 +675,28 @@ void filterLightNode(Octree& o, uint32_t brick, const LightBlock& block) {
         layersZ(ax, layers[2]);
     }
     Float4 out[1][27];
-    float opacity[27];
     LayerOpacity lo;
     for (uint32_t f = 0; f < svo::kFaces; ++f) {
         const LayersOf<Float8>* faceLayers[1] = {&layers[f / 2]};
         // Leaf children: both faces of an axis share its layers and their opacities.
         const int half = kChildDirectional ? int(f % 2) : 0;
         if (kChildDirectional || f % 2 == 0) layerOpacity(&layers[f / 2][0][0][0][0] + 4 * half, 8, lo);
-        compositeFace<1>(faceLayers, half, lo, f, out, opacity);
-        for (uint32_t i = 0; i < uint32_t(svo::kBrickSamples); ++i)
-            o.directional.opacityRadiance[svo::directionalIndex(brick, f, i)].radiance =
-                    narrow3(out[0][i], 1);
+        compositeFace<1, Float8, false>(faceLayers, half, lo, f, out, nullptr);
+        // Two samples' radiance (lanes 1–3 of each) per conversion.
+        svo::OpacityRadiance* face = &o.directional.opacityRadiance[svo::directionalIndex(brick, f, 0)];
+        for (uint32_t i = 0; i + 1 < uint32_t(svo::kBrickSamples); i += 2)
+            narrow3x2(pairOf(out[0][i], out[0][i + 1]), 1, face[i].radiance, face[i + 1].radiance);
+        face[svo::kBrickSamples - 1].radiance = narrow3(out[0][svo::kBrickSamples - 1], 1);
     }
 }
 
-// One node: its block gathered from its children's bricks, then filtered into its brick.
 // What a thread filters in (filterLevel keeps one per thread).
 struct Scratch {
     Block block;
     LightBlock light;
 };
 
+// One node: its block gathered from its children's bricks, then filtered into its brick.
 template <Groups kGroups, bool kChildDirectional>
 void gatherAndFilter(Octree& o, uint32_t brick, const uint32_t childBricks[64], Scratch& scratch) {
     gatherBlock<kGroups, kChildDirectional>(o, childBricks, scratch.block);
