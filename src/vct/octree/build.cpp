@@ -228,17 +228,22 @@ const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
         return d;
     const uint32_t start = levelStart[size_t(leafLevel)];
     const uint32_t count = levelNodeCount(leafLevel);
+    VCT_CHECK_LT(voxels.cells.size(), size_t(1) << 28);  // leafCellRun's first index, 28 bits
     d.leafCellAt = PoolArray<uint32_t>(size_t(count) * 8);
+    d.leafCellRun = PoolArray<uint32_t>(count);
     // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
                       [&](const tbb::blocked_range<uint32_t>& r) {
                           for (uint32_t i = r.begin(); i < r.end(); ++i) {
                               std::fill_n(&d.leafCellAt[size_t(i) * 8], 8, kNull);
+                              d.leafCellRun[i] = 0;
                               const uint32_t key = nodeKey[start + i];
                               if (key == kNull) continue;  // a free reserve slot
-                              for (size_t c = firstCell(voxels.cells, key, 3);
-                                   c < voxels.cells.size() && (voxels.cells[c].morton >> 3) == key; ++c)
+                              const size_t first = firstCell(voxels.cells, key, 3);
+                              size_t c = first;
+                              for (; c < voxels.cells.size() && (voxels.cells[c].morton >> 3) == key; ++c)
                                   d.leafCellAt[size_t(i) * 8 + (voxels.cells[c].morton & 7u)] = uint32_t(c);
+                              d.leafCellRun[i] = uint32_t(first) << 4 | uint32_t(c - first);
                           }
                       });
     d.cellCentroid = PoolArray<vec3>(voxels.cells.size());
@@ -616,7 +621,7 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     // the write's perf samples; the sun lights 30 % of the tiles of Sponza at R = 512); so is one
     // whose cells and shell hold the last light, no leaf flagged (a sun moving over a static sky:
     // every cell is lit, and the tiles whose light holds are the most). Per parent, its own 4×4×4
-    // cells' states ORed: its 8 leaves' cells are 64 consecutive entries of leafCellAt. A tile's
+    // cells' states ORed: its 8 leaves' cells are their runs (leafCellRun). A tile's
     // cells are within its parent's 27-neighbourhood's.
     const int leaf = o.leafLevel;
     const uint32_t leafStart = o.levelStart[size_t(leaf)];
@@ -628,10 +633,9 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                 for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
                     const uint32_t children = o.nodes[parentStart + pi].children;
                     uint8_t any = 0;
-                    if (children != kNull) {
-                        const uint32_t* cells = &derived.leafCellAt[size_t(children - leafStart) * 8];
-                        for (int k = 0; k < 64 && any != (kLit | kDiffers); ++k)
-                            if (cells[k] != kNull) any |= cellState[cells[k]];
+                    for (uint32_t k = 0; k < 8 && children != kNull; ++k) {
+                        const uint32_t run = derived.leafCellRun[children - leafStart + k];
+                        for (uint32_t c = run >> 4; c < (run >> 4) + (run & 15u); ++c) any |= cellState[c];
                     }
                     ownState[pi] = any;
                 }
