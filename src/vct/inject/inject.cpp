@@ -122,36 +122,66 @@ struct PhotonRange {
 };
 
 // One light view: photons (i, j) of a grid, each traced by `photon(i, j, rng, ray, flux)`
-// returning false for texels outside the light's support.
+// returning false for texels outside the light's support. Traced in packets of 4 × 4 neighbouring
+// photons of 4 rows (parallel rays side by side: a square packet's rays share more of their
+// traversal than a row's 16, …), landed row by row in order.
 template <typename PhotonFn>
 void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const PhotonRange& range,
                uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
+    constexpr int kRows = 4, kColumns = 4;
     const int rowCount = int(range.rows.size());
     std::vector<std::vector<Splat>> rows(static_cast<size_t>(rowCount));
     std::vector<uint64_t> traced(static_cast<size_t>(rowCount), 0);
-    tbb::parallel_for(tbb::blocked_range<int>(0, rowCount, 4), [&](const tbb::blocked_range<int>& r) {
-        for (int jr = r.begin(); jr < r.end(); ++jr) {
-            const int j = range.j0 + jr;
-            auto& row = rows[size_t(jr)];
-            const auto [first, past] = range.rows[size_t(jr)];
-            row.reserve(size_t(std::max(0, past - first)));  // a photon lands once at most
-            CellFinder::Last last;
-            // 16 neighbouring photons of a row as one ray packet (parallel rays side by side; 7 % less
-            // of a moving sun's injection than packets of 8).
-            for (int i0 = first; i0 < past; i0 += 16) {
-                Ray batch[16];
-                vec3 flux[16];
-                int count = 0;
-                for (int i = i0; i < std::min(past, i0 + 16); ++i) {
+    const int groups = (rowCount + kRows - 1) / kRows;
+    tbb::parallel_for(tbb::blocked_range<int>(0, groups, 1), [&](const tbb::blocked_range<int>& r) {
+        // Per row of the group, its photons' rays, fluxes (none: outside the light's support) and hits.
+        struct Photon {
+            Ray ray;
+            vec3 flux;
+            bool traced;
+            Hit hit;
+        };
+        std::vector<Photon> photons[kRows];
+        for (int group = r.begin(); group < r.end(); ++group) {
+            const int jr0 = group * kRows, jr1 = std::min(rowCount, jr0 + kRows);
+            int columns0 = INT32_MAX, columns1 = INT32_MIN;
+            for (int jr = jr0; jr < jr1; ++jr) {
+                const int j = range.j0 + jr;
+                const auto [first, past] = range.rows[size_t(jr)];
+                auto& ps = photons[jr - jr0];
+                ps.resize(size_t(std::max(0, past - first)));
+                for (int i = first; i < past; ++i) {
                     Rng rng(hashSeed(seed, uint64_t(j), uint64_t(i)), 0x1a7);
-                    if (photon(i, j, rng, batch[count], flux[count])) ++count;
+                    Photon& p = ps[size_t(i - first)];
+                    p.traced = photon(i, j, rng, p.ray, p.flux);
+                    traced[size_t(jr)] += p.traced;
                 }
-                traced[size_t(jr)] += uint64_t(count);
+                if (first < past) columns0 = std::min(columns0, first), columns1 = std::max(columns1, past);
+            }
+            for (int i0 = columns0; i0 < columns1; i0 += kColumns) {
+                Ray batch[16];
+                Photon* of[16];
+                int count = 0;
+                for (int jr = jr0; jr < jr1; ++jr) {
+                    const auto [first, past] = range.rows[size_t(jr)];
+                    for (int i = std::max(i0, first); i < std::min(past, i0 + kColumns); ++i) {
+                        Photon& p = photons[jr - jr0][size_t(i - first)];
+                        if (!p.traced) continue;
+                        batch[count] = p.ray;
+                        of[count++] = &p;
+                    }
+                }
                 Hit hits[16];
                 rays.intersect16(batch, count, hits);
-                for (int k = 0; k < count; ++k)
-                    landHit(cells, last, grid, batch[k], hits[k], flux[k], -glm::normalize(batch[k].dir),
-                            row);
+                for (int k = 0; k < count; ++k) of[k]->hit = hits[k];
+            }
+            for (int jr = jr0; jr < jr1; ++jr) {
+                auto& row = rows[size_t(jr)];
+                row.reserve(photons[jr - jr0].size());  // a photon lands once at most
+                CellFinder::Last last;
+                for (const Photon& p : photons[jr - jr0])
+                    if (p.traced)
+                        landHit(cells, last, grid, p.ray, p.hit, p.flux, -glm::normalize(p.ray.dir), row);
             }
         }
     });
