@@ -606,7 +606,8 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
 // side in one AVX register, filtered at once with the same sums per lane as one group at a time:
 // the isotropic opacity + radiance with the light direction, and per axis its two faces'
 // opacity + radiance (they are filtered along the same axes). Half the tents' instructions of
-// the groups one by one (… ms of the moving sun's inner levels at R = 512, 2026-12-22).
+// the groups one by one: FilterLight/128 8.6–9.0 → 7.9–8.2 ms, level 6 of the moving sun at
+// R = 512 15.0 → 13.5 ms (2026-12-22).
 struct LightBlock {
     Float8 iso[kBlockSamples];     // (α, L) | (l, 0)
     Float8 dir[3][kBlockSamples];  // axis a: face 2a's (α, L) | face 2a + 1's
@@ -764,10 +765,10 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
         return true;
     };
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
-        // One block per thread, kept: a new 126 KB block per task (value-initialised) was a
-        // page fault and a clearing of fresh pages each time — the kernel's page clearing under
-        // this function was a sixth of a static build (perf, 2026-12-13). Every entry that a
-        // filter reads is written by gatherBlock first.
+        // One scratch (the blocks) per thread, kept: a new 126 KB block per task
+        // (value-initialised) was a page fault and a clearing of fresh pages each time — the
+        // kernel's page clearing under this function was a sixth of a static build (perf,
+        // 2026-12-13). Every entry that a filter reads is written by its gather first.
         static thread_local std::unique_ptr<Scratch> block;
         if (!block) block.reset(new Scratch);
         const auto filtered = [&](uint32_t i) {

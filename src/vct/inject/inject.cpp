@@ -124,7 +124,8 @@ struct PhotonRange {
 // One light view: photons (i, j) of a grid, each traced by `photon(i, j, rng, ray, flux)`
 // returning false for texels outside the light's support. Traced in packets of 4 × 4 neighbouring
 // photons of 4 rows (parallel rays side by side: a square packet's rays share more of their
-// traversal than a row's 16, …), landed row by row in order.
+// traversal than a row's 16; the moving sun's injection at R = 512 40.8–42.0 → 37.9–40.2 ms,
+// 2026-12-22), landed row by row in order.
 template <typename PhotonFn>
 void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const PhotonRange& range,
                uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
