@@ -110,4 +110,16 @@ inline void narrow4(const float in[4], Half out[4]) {
 #endif
 }
 
+/// Eight floats to halves at once (as narrow4 each, in one instruction with AVX and F16C).
+inline void narrow8(const float in[8], Half out[8]) {
+#if defined(__AVX__) && defined(__F16C__)
+    __m256 v = _mm256_min_ps(_mm256_set1_ps(kHalfMax), _mm256_loadu_ps(in));
+    v = _mm256_max_ps(_mm256_set1_ps(-kHalfMax), v);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm256_cvtps_ph(v, _MM_FROUND_TO_NEAREST_INT));
+#else
+    narrow4(in, out);
+    narrow4(in + 4, out + 4);
+#endif
+}
+
 }  // namespace vct

@@ -14,6 +14,13 @@
 #include "vct/core/check.h"
 #include "vct/core/half.h"
 
+// Float8 values are passed and returned by value between this file's internal functions; built
+// without AVX (VCT_X86_64_V3 off) GCC warns that the ABI of such calls differs from an AVX build's,
+// which matters only across translation units.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wpsabi"
+#endif
+
 namespace vct {
 namespace {
 
@@ -21,17 +28,16 @@ using svo::kNull;
 
 // Values travel in groups of 4 floats (GCC vector extensions: one SSE register, one FMA per tap
 // and group instead of one per component; the sums per component are the same, in the same
-// order). A light-only pass touches the first groups only.
+// order). The light alone is filtered in pairs of groups (LightBlock, Float8).
 typedef float Float4 __attribute__((vector_size(16)));
 typedef float Float8 __attribute__((vector_size(32)));
 
 // Isotropic child-lattice groups; directional groups (per face).
 enum IsoGroup { kIsoOpacityRadiance, kIsoLightDir, kIsoColor, kIsoNormal, kIsoEmission, kIsoGroups };
 enum DirGroup { kDirOpacityRadiance, kDirColor, kDirEmission, kDirGroups };
-constexpr int kIsoLightGroups = 2;  // opacity + radiance, light direction
 
 // What a node's filter reads and writes (FilterAttributes, and whether the octree has emitters):
-// - the light alone (radiance, light direction);
+// - the light alone (radiance, light direction), which its own kernel filters (filterLightNode);
 // - the geometry (opacity, colour, normal) with or without the light: a new octree has no light
 //   yet, and its light pages stay untouched (their first touch, the kernel zeroing them, is a
 //   large part of a build) until injection writes them;
@@ -41,15 +47,14 @@ constexpr int kIsoLightGroups = 2;  // opacity + radiance, light direction
 // - the colour or not (OctreeOptions::color), isotropic and directional.
 struct Groups {
     bool geometry, light, emission, color;
-    constexpr int isoCount() const {
-        return !geometry ? kIsoLightGroups : emission ? kIsoGroups : kIsoEmission;
-    }
+    // The general kernel's (filterNode: always the geometry) isotropic groups.
+    constexpr int isoCount() const { return emission ? kIsoGroups : kIsoEmission; }
     // The light direction is the one group that only the light needs.
     constexpr bool filters(int isoGroup) const {
         return isoGroup == kIsoLightDir ? light : isoGroup != kIsoColor || color;
     }
     constexpr bool filtersDir(int dirGroup) const {
-        return dirGroup == kDirOpacityRadiance || (geometry && (dirGroup == kDirColor ? color : emission));
+        return dirGroup == kDirOpacityRadiance || (dirGroup == kDirColor ? color : emission);
     }
     // The directional groups filtered, in order (kDirOpacityRadiance first).
     struct List {
@@ -70,7 +75,6 @@ struct Groups {
         return -1;
     }
 };
-constexpr Groups kLightGroups{false, true, false, false};
 
 constexpr float kTent[3] = {0.25f, 0.5f, 0.25f};
 constexpr float kLayerThickness[3] = {0.5f, 1.0f, 0.5f};
@@ -107,15 +111,10 @@ Half3 narrow3(Float4 v, int first) {
 
 // Two groups' lanes [first, first + 3) as stored halves, as narrow3 each (one conversion).
 void narrow3x2(Float8 v, int first, Half3& a, Half3& b) {
+    float f[8];
     Half h[8];
-#if defined(__AVX__) && defined(__F16C__)
-    // min/max return their second operand where either is NaN: the NaN passes through (narrow4).
-    __m256 x = _mm256_min_ps(_mm256_set1_ps(kHalfMax), __m256(v));
-    x = _mm256_max_ps(_mm256_set1_ps(-kHalfMax), x);
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(h), _mm256_cvtps_ph(x, _MM_FROUND_TO_NEAREST_INT));
-#else
-    for (int i = 0; i < 8; ++i) h[i] = Half(v[i]);
-#endif
+    std::memcpy(f, &v, sizeof(f));
+    narrow8(f, h);
     for (int c = 0; c < 3; ++c) a.c[c] = h[first + c], b.c[c] = h[4 + first + c];
 }
 
@@ -218,8 +217,8 @@ void childBricksOf(const Octree& o, const std::array<uint32_t, 27>& hood, uint32
 // pass filters.
 template <Groups kGroups, bool kDirectional>
 inline void loadSample(const Octree& o, uint32_t brick, uint32_t offset, int i, Block& block) {
-    constexpr bool kLightOnly = !kGroups.geometry, kEmission = kGroups.emission,
-                   kColor = kGroups.filtersDir(kDirColor);
+    static_assert(kGroups.geometry, "the light alone: gatherLightBlock");
+    constexpr bool kEmission = kGroups.emission, kColor = kGroups.filtersDir(kDirColor);
     const BrickPool& b = o.bricks;
     const size_t s = svo::brickSampleIndex(brick, offset);
     // The records' halves 0–3 and 4–7: (α, n), (l, 0); (L, e.x), (e.y, e.z, 0, 0).
@@ -229,10 +228,8 @@ inline void loadSample(const Octree& o, uint32_t brick, uint32_t offset, int i, 
     block.iso[kIsoOpacityRadiance][i] = __builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6});
     if constexpr (kGroups.filters(kIsoLightDir))
         block.iso[kIsoLightDir][i] = widen4(halves(b.surface[s]) + 4);
-    if constexpr (!kLightOnly) {
-        if constexpr (kColor) block.iso[kIsoColor][i] = load3(b.color[s]);
-        block.iso[kIsoNormal][i] = __builtin_shuffle(surfaceLo, Float4{}, Int4{1, 2, 3, 4});
-    }
+    if constexpr (kColor) block.iso[kIsoColor][i] = load3(b.color[s]);
+    block.iso[kIsoNormal][i] = __builtin_shuffle(surfaceLo, Float4{}, Int4{1, 2, 3, 4});
     if constexpr (kEmission) {
         const Float4 lightHi = widen4(halves(b.light[s]) + 4);
         block.iso[kIsoEmission][i] = __builtin_shuffle(lightLo, lightHi, Int4{3, 4, 5, 6});
@@ -516,8 +513,8 @@ void compositeFace(const LayersOf<V>* const layers[], int half, const LayerOpaci
 // arithmetic through the stack was most of the filter's time (perf, 2026-12-13).
 template <Groups kGroups, bool kChildDirectional>
 void filterNode(Octree& o, uint32_t brick, const Block& block) {
-    constexpr bool kLightOnly = !kGroups.geometry, kLight = kGroups.light, kEmission = kGroups.emission;
-    static_assert(!kEmission || !kLightOnly);
+    static_assert(kGroups.geometry, "the light alone: filterLightNode");
+    constexpr bool kLight = kGroups.light, kEmission = kGroups.emission;
     constexpr int isoGroups = kGroups.isoCount();
     constexpr Groups::List dirGroups = kGroups.dirList();
     const bool anisotropic = o.anisotropic;
@@ -553,11 +550,9 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
                     o.bricks.light[s].radiance = narrow3(iso[kIsoOpacityRadiance][offset], 1);
                     o.bricks.surface[s].lightDir = narrow3(iso[kIsoLightDir][offset], 0);
                 }
-                if constexpr (!kLightOnly) {
-                    o.bricks.surface[s].opacity = iso[kIsoOpacityRadiance][offset][0];
-                    if constexpr (kGroups.color) o.bricks.color[s] = narrow3(iso[kIsoColor][offset], 0);
-                    o.bricks.surface[s].normal = narrow3(iso[kIsoNormal][offset], 0);
-                }
+                o.bricks.surface[s].opacity = iso[kIsoOpacityRadiance][offset][0];
+                if constexpr (kGroups.color) o.bricks.color[s] = narrow3(iso[kIsoColor][offset], 0);
+                o.bricks.surface[s].normal = narrow3(iso[kIsoNormal][offset], 0);
                 if constexpr (kEmission) o.bricks.light[s].emission = narrow3(iso[kIsoEmission][offset], 0);
             }
     if (!anisotropic) return;
@@ -595,7 +590,7 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
         for (uint32_t i = 0; i < uint32_t(svo::kBrickSamples); ++i) {
             const size_t ds = svo::directionalIndex(brick, f, i);  // i is brickSampleOffset's order
             if constexpr (kLight) o.directional.opacityRadiance[ds].radiance = narrow3(out[0][i], 1);
-            if constexpr (!kLightOnly) o.directional.opacityRadiance[ds].opacity = opacity[i];
+            o.directional.opacityRadiance[ds].opacity = opacity[i];
             if constexpr (kColorSlot >= 0) o.directional.color[ds] = narrow3(out[kColorSlot][i], 0);
             if constexpr (kEmissionSlot >= 0) o.directional.emission[ds] = narrow3(out[kEmissionSlot][i], 0);
         }

@@ -17,10 +17,6 @@
 #include "vct/filter/mipmap.h"
 #include "vct/octree/octree.h"
 
-#if defined(__AVX__)
-#include <immintrin.h>
-#endif
-
 namespace vct {
 
 using svo::kNull;
@@ -232,9 +228,8 @@ const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
         return d;
     const uint32_t start = levelStart[size_t(leafLevel)];
     const uint32_t count = levelNodeCount(leafLevel);
-    VCT_CHECK_LT(voxels.cells.size(), size_t(1) << 28);  // leafCellRun's first index, 28 bits
     d.leafCellAt = PoolArray<uint32_t>(size_t(count) * 8);
-    d.leafCellRun = PoolArray<uint32_t>(count);
+    d.leafCellRun = PoolArray<uint64_t>(count);
     // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
                       [&](const tbb::blocked_range<uint32_t>& r) {
@@ -247,7 +242,7 @@ const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
                               size_t c = first;
                               for (; c < voxels.cells.size() && (voxels.cells[c].morton >> 3) == key; ++c)
                                   d.leafCellAt[size_t(i) * 8 + (voxels.cells[c].morton & 7u)] = uint32_t(c);
-                              d.leafCellRun[i] = uint32_t(first) << 4 | uint32_t(c - first);
+                              d.leafCellRun[i] = uint64_t(first) << 4 | uint64_t(c - first);
                           }
                       });
     d.cellCentroid = PoolArray<vec3>(voxels.cells.size());
@@ -534,19 +529,6 @@ typedef float Float4 __attribute__((vector_size(16)));
 static_assert(sizeof(CellLight) == 6 * sizeof(float), "a cell's light is read as floats 0–3 and 2–5");
 typedef int Int4 __attribute__((vector_size(16)));
 
-// Eight floats (two groups) to halves as Half(float) each: rounded to nearest even, clamped to
-// ±kHalfMax, NaN kept (core/half.h's narrow4), in one conversion with F16C.
-inline void narrow8(Float4 a, Float4 b, Half out[8]) {
-#if defined(__AVX__) && defined(__F16C__)
-    __m256 v = _mm256_set_m128(__m128(b), __m128(a));
-    // min/max return their second operand where either is NaN: the NaN passes through.
-    v = _mm256_max_ps(_mm256_set1_ps(-kHalfMax), _mm256_min_ps(_mm256_set1_ps(kHalfMax), v));
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(out), _mm256_cvtps_ph(v, _MM_FROUND_TO_NEAREST_INT));
-#else
-    for (int i = 0; i < 4; ++i) out[i] = Half(a[i]), out[4 + i] = Half(b[i]);
-#endif
-}
-
 // Without emitters (Octree::emissive) the emission stays the pool's zero, and the light pool's
 // pages untouched until injection writes the radiance: their first touch is a large part of a build.
 // kColor: the pool keeps the colour (OctreeOptions::color).
@@ -646,19 +628,18 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     const uint32_t parentStart = leaf > 0 ? o.levelStart[size_t(leaf - 1)] : 0;
     const uint32_t parents = leaf > 0 ? o.levelNodeCount(leaf - 1) : 0;
     PoolArray<uint8_t> ownState(parents);
-    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, parents, 1024),
-                      [&](const tbb::blocked_range<uint32_t>& r) {
-                          for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
-                              const uint32_t children = o.nodes[parentStart + pi].children;
-                              uint8_t any = 0;
-                              for (uint32_t k = 0; k < 8 && children != kNull; ++k) {
-                                  const uint32_t run = derived.leafCellRun[children - leafStart + k];
-                                  for (uint32_t c = run >> 4; c < (run >> 4) + (run & 15u); ++c)
-                                      any |= cellState[c];
-                              }
-                              ownState[pi] = any;
-                          }
-                      });
+    tbb::parallel_for(
+            tbb::blocked_range<uint32_t>(0, parents, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
+                for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
+                    const uint32_t children = o.nodes[parentStart + pi].children;
+                    uint8_t any = 0;
+                    for (uint32_t k = 0; k < 8 && children != kNull && any != (kLit | kDiffers); ++k) {
+                        const uint64_t run = derived.leafCellRun[children - leafStart + k];
+                        for (size_t c = run >> 4; c < (run >> 4) + (run & 15u); ++c) any |= cellState[c];
+                    }
+                    ownState[pi] = any;
+                }
+            });
     const LevelNeighborhood* hood = leaf > 0 ? &o.neighborhoods()[size_t(leaf - 1)] : nullptr;
     const auto skipParent = [&](uint32_t pi) {
         const uint32_t children = o.nodes[parentStart + pi].children;
@@ -739,8 +720,12 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                         // Narrowed once for the bricks that share it, in one conversion (lo[3]
                         // and hi[1] are both d.x, the same sums): the scalar conversions of every
                         // brick sample, with their clamps, were a large part of the write's time.
+                        const Float4 rest = __builtin_shuffle(hi, Int4{2, 3, 3, 3});
+                        float f[8];
                         Half h[8];
-                        narrow8(lo, __builtin_shuffle(hi, Int4{2, 3, 3, 3}), h);
+                        std::memcpy(f, &lo, sizeof(lo));
+                        std::memcpy(f + 4, &rest, sizeof(rest));
+                        narrow8(f, h);
                         for (int c = 0; c < 3; ++c)
                             tile.radiance[k].c[c] = h[c], tile.lightDir[k].c[c] = h[3 + c];
                         tile.done[k] = true;

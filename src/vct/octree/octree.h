@@ -109,8 +109,8 @@ struct DerivedStructure {
     PoolArray<uint32_t> leafCellAt;
     // Per leaf-level node, its cells' run in that voxelization as first index << 4 | count
     // (count ≤ 8): a tile's 8 leaves' runs are one run, so a pass over a tile's own cells reads
-    // 32 bytes here instead of leafCellAt's 256.
-    PoolArray<uint32_t> leafCellRun;
+    // 64 bytes here instead of leafCellAt's 256.
+    PoolArray<uint64_t> leafCellRun;
     PoolArray<vec3> cellCentroid;  // per cell of that voxelization (a compact copy)
 };
 
