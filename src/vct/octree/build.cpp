@@ -720,11 +720,12 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                         // Narrowed once for the bricks that share it, in one conversion (lo[3]
                         // and hi[1] are both d.x, the same sums): the scalar conversions of every
                         // brick sample, with their clamps, were a large part of the write's time.
-                        const Float4 rest = __builtin_shuffle(hi, Int4{2, 3, 3, 3});
+                        // (As one 8-float value: two 4-float stores read back as one wait.)
+                        typedef float Float8 __attribute__((vector_size(32)));
+                        const Float8 both = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 6, 7, 7, 7);
                         float f[8];
                         Half h[8];
-                        std::memcpy(f, &lo, sizeof(lo));
-                        std::memcpy(f + 4, &rest, sizeof(rest));
+                        std::memcpy(f, &both, sizeof(f));
                         narrow8(f, h);
                         for (int c = 0; c < 3; ++c)
                             tile.radiance[k].c[c] = h[c], tile.lightDir[k].c[c] = h[3 + c];
