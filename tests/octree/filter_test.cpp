@@ -63,37 +63,47 @@ TEST(OctreeFilter, InnerBricksEqualTheDensePyramid) {
 
 // Light injection: writeLeafRadiance fills the leaves' radiance and light direction with the
 // same box filter, and filtering again carries them (and the directional radiance) up the
-// levels. Same reference and tolerance as above.
+// levels. Same reference and tolerance as above. With every cell lit, and with a few lit cells
+// among dark ones, as a light leaves most of a scene: the write leaves out the tiles whose cells
+// and shell are dark (their bricks hold zeros), which must be those and only those (it fails
+// when a tile's own cells are not all read: checked with a leaf's cell run cut to one cell).
 TEST(OctreeFilter, InjectedRadianceFollowsTheSameFilters) {
-    const Voxelization v = test::makeVoxelization(32, test::randomCells(32, 15, 0.05f));
-    Octree o = test::buildTestOctree(v);
-    Rng rng(15, 4);
-    std::vector<CellLight> light(v.cells.size());
-    for (size_t i = 0; i < light.size(); ++i) {
-        const float a = v.cells[i].opacity;
-        light[i].radiance = a * 3.0f * vec3(rng.next(), rng.next(), rng.next());
-        light[i].lightDir = a * glm::normalize(vec3(rng.next() - 0.5f, rng.next() - 0.5f, rng.next() + 0.1f));
-    }
-    writeLeafRadiance(o, v, light);
-    filterOctree(o);
-    const test::DensePyramid dense = test::buildDensePyramid(v, &light);
-    for (int level = 0; level <= o.leafLevel; ++level) {
-        SCOPED_TRACE("level " + std::to_string(level));
-        const float tol = test::storedTolerance(o.leafLevel, level);
-        size_t lit = 0;
-        test::forEachBrickSample(o, level, [&](uint32_t node, uint32_t brick, uint32_t offset, ivec3 g) {
-            const Attributes got = test::brickSample(o, brick, offset);
-            ASSERT_LE(test::maxRelativeDifference(got, dense.iso[size_t(level)].at(g)), tol)
-                    << "node " << node << " offset " << offset;
-            lit += got.radiance != vec3(0.0f);
-            if (level == o.leafLevel) return;
-            for (uint32_t f = 0; f < svo::kFaces; ++f)
-                ASSERT_LE(test::maxRelativeDifference(test::directionalSample(o, brick, f, offset),
-                                                      dense.dir[size_t(level)][f].at(g)),
-                          tol)
-                        << "node " << node << " offset " << offset << " face " << f;
-        });
-        EXPECT_GT(lit, 0u);
+    for (const float litFraction : {1.0f, 0.003f}) {
+        SCOPED_TRACE("lit fraction " + std::to_string(litFraction));
+        // A few lit cells, apart, among dense ones: leaves of several cells, most tiles dark.
+        const Voxelization v =
+                test::makeVoxelization(32, test::randomCells(32, 15, litFraction < 1.0f ? 0.4f : 0.05f));
+        Octree o = test::buildTestOctree(v);
+        Rng rng(15, 4);
+        std::vector<CellLight> light(v.cells.size());
+        for (size_t i = 0; i < light.size(); ++i) {
+            const float a = v.cells[i].opacity;
+            light[i].radiance = a * 3.0f * vec3(rng.next(), rng.next(), rng.next());
+            light[i].lightDir =
+                    a * glm::normalize(vec3(rng.next() - 0.5f, rng.next() - 0.5f, rng.next() + 0.1f));
+            if (rng.next() >= litFraction) light[i] = CellLight{};
+        }
+        writeLeafRadiance(o, v, light);
+        filterOctree(o);
+        const test::DensePyramid dense = test::buildDensePyramid(v, &light);
+        for (int level = 0; level <= o.leafLevel; ++level) {
+            SCOPED_TRACE("level " + std::to_string(level));
+            const float tol = test::storedTolerance(o.leafLevel, level);
+            size_t lit = 0;
+            test::forEachBrickSample(o, level, [&](uint32_t node, uint32_t brick, uint32_t offset, ivec3 g) {
+                const Attributes got = test::brickSample(o, brick, offset);
+                ASSERT_LE(test::maxRelativeDifference(got, dense.iso[size_t(level)].at(g)), tol)
+                        << "node " << node << " offset " << offset;
+                lit += got.radiance != vec3(0.0f);
+                if (level == o.leafLevel) return;
+                for (uint32_t f = 0; f < svo::kFaces; ++f)
+                    ASSERT_LE(test::maxRelativeDifference(test::directionalSample(o, brick, f, offset),
+                                                          dense.dir[size_t(level)][f].at(g)),
+                              tol)
+                            << "node " << node << " offset " << offset << " face " << f;
+            });
+            EXPECT_GT(lit, 0u);
+        }
     }
 }
 
