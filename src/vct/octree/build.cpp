@@ -524,10 +524,11 @@ void forCornerCells(const Centroid& centroid, const std::array<uint32_t, 64>& bl
 
 namespace {
 
-// Four floats as one SSE register (GCC vector extensions), for the leaf radiance sums.
+// Four floats as one SSE register (GCC vector extensions), for the leaf radiance sums; eight, for
+// their narrowing to halves.
 typedef float Float4 __attribute__((vector_size(16)));
+typedef float Float8 __attribute__((vector_size(32)));
 static_assert(sizeof(CellLight) == 6 * sizeof(float), "a cell's light is read as floats 0–3 and 2–5");
-typedef int Int4 __attribute__((vector_size(16)));
 
 // Without emitters (Octree::emissive) the emission stays the pool's zero, and the light pool's
 // pages untouched until injection writes the radiance: their first touch is a large part of a build.
@@ -721,7 +722,6 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                         // and hi[1] are both d.x, the same sums): the scalar conversions of every
                         // brick sample, with their clamps, were a large part of the write's time.
                         // (As one 8-float value: two 4-float stores read back as one wait.)
-                        typedef float Float8 __attribute__((vector_size(32)));
                         const Float8 both = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 6, 7, 7, 7);
                         float f[8];
                         Half h[8];

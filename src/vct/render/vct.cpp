@@ -559,8 +559,8 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         }
         std::atomic<int64_t> glossyNs{0};
         const int spp = g.samplesPerPixel;
-        tbb::parallel_for(tbb::blocked_range2d<int>(0, plan.blocksY, 1, 0, plan.blocksX, 1), [&](const auto&
-                                                                                                         r) {
+        const tbb::blocked_range2d<int> blocks(0, plan.blocksY, 1, 0, plan.blocksX, 1);
+        tbb::parallel_for(blocks, [&](const auto& r) {
             int64_t localGlossy = 0, localPlan = 0;
             uint64_t localLookups = 0, localGathered = 0;
             GatherBuffers buffers;
