@@ -6,6 +6,10 @@
 
 #include <tbb/parallel_for.h>
 
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+
 #include "vct/core/check.h"
 #include "vct/core/rng.h"
 #include "vct/render/lights.h"
@@ -29,11 +33,12 @@ class CellFinder {
     CellFinder(const Voxelization& voxels, CellFinderBuffers&& buffers)
         : start_(std::move(buffers.buckets)), keys_(std::move(buffers.keys)), grid_(voxels.grid) {
         const size_t n = voxels.cells.size();
+        VCT_CHECK_LE(voxels.grid.resolution, 1024);  // the keys' comparison (lookup)
         const int bits = 3 * std::bit_width(uint32_t(std::max(voxels.grid.resolution, 1) - 1));
         const int bucketBits = std::clamp(int(std::bit_width(n / 4 + 1)), 1, std::max(bits, 1));
         shift_ = std::max(0, bits - bucketBits);
         if (buffers.valid) {  // the same cells as the last injection: 3 ms of a moving sun's frame
-            VCT_CHECK_EQ(keys_.size(), n);
+            VCT_CHECK_EQ(keys_.size(), n + kKeyPadding);
             return;
         }
         // start_[b]: the first cell whose bucket is b or later (the cells are sorted). Each entry
@@ -41,7 +46,7 @@ class CellFinder {
         // 7 ms of a moving sun's injection at R = 512).
         const size_t buckets = size_t(1) << bucketBits;
         start_.resize(buckets + 1);
-        keys_.resize(n);
+        keys_.assign(n + kKeyPadding, kPastKeys);
         const auto bucket = [&](size_t i) { return size_t(voxels.cells[i].morton >> shift_); };
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
@@ -82,10 +87,31 @@ class CellFinder {
         if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= r || c.y >= r || c.z >= r) return UINT32_MAX;
         const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
         const size_t b = key >> shift_;
-        const auto first = keys_.begin() + start_[b], last = keys_.begin() + start_[b + 1];
-        const auto it = std::lower_bound(first, last, key);
-        return (it != last && *it == key) ? uint32_t(it - keys_.begin()) : UINT32_MAX;
+        const size_t last = start_[b + 1];
+        size_t i = start_[b];
+        // The first key ≥ `key` from the bucket's first on: the keys are sorted, and those of later
+        // buckets (and the padding) are greater. Eight at a time, by one comparison: a binary
+        // search's branches, each a misprediction as often as not, were three fifths of a
+        // photon's landing (perf, 2026-12-22).
+#if defined(__AVX2__)
+        const __m256i k = _mm256_set1_epi32(int32_t(key));
+        for (;;) {
+            const __m256i eight = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(keys_.data() + i));
+            const auto less = uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(k, eight))));
+            const int count = std::countr_one(less);
+            i += size_t(count);
+            if (count < 8) break;
+        }
+#else
+        i = size_t(std::lower_bound(keys_.begin() + ptrdiff_t(i), keys_.begin() + ptrdiff_t(last), key) -
+                   keys_.begin());
+#endif
+        return (i < last && keys_[i] == key) ? uint32_t(i) : UINT32_MAX;
     }
+    // Keys are Morton codes of R ≤ 1024 (30 bits), compared as signed 32-bit integers; the keys'
+    // copy ends with kKeyPadding keys greater than all of them, for the last bucket's loads.
+    static constexpr size_t kKeyPadding = 8;
+    static constexpr uint32_t kPastKeys = 0x7FFFFFFFu;
     std::vector<uint32_t> start_, keys_;
     const VoxelGrid& grid_;
     int shift_ = 0;

@@ -358,6 +358,9 @@ Result<Octree> buildOctreeStructure(const Voxelization& voxels, const OctreeOpti
 
 namespace {
 
+// A leaf tile's 4×4×4 cells and their one-cell shell, 6×6×6 (forEachLeafBlock), x fastest.
+using TileCells = std::array<uint32_t, 216>;
+
 // A tile cell's source (forEachLeafBlock).
 struct TileSource {
     uint8_t k, child, cell;
@@ -368,31 +371,31 @@ struct TileSource {
 // slower, 2026-12-13).
 [[gnu::noinline]] void gatherTile(const Octree& o, const uint32_t* cellAt, uint32_t leafStart,
                                   const std::array<uint32_t, 27>& hood, const TileSource* source,
-                                  std::array<uint32_t, 216>& tile) {
+                                  TileCells& tile) {
+    const uint32_t* at[27];
+    for (int k = 0; k < 27; ++k) {
+        const uint32_t p = hood[size_t(k)];
+        const uint32_t first = p == kNull ? kNull : o.nodes[p].children;
+        at[k] = first == kNull ? nullptr : cellAt + size_t(first - leafStart) * 8;
+    }
     for (int i = 0; i < 216; ++i) {
         const TileSource& src = source[i];
-        const uint32_t p = hood[src.k];
-        const uint32_t first = p == kNull ? kNull : o.nodes[p].children;
-        tile[size_t(i)] =
-                first == kNull ? kNull : cellAt[size_t(first + src.child - leafStart) * 8 + src.cell];
+        const uint32_t* a = at[src.k];
+        tile[size_t(i)] = a ? a[src.child * 8u + src.cell] : kNull;
     }
 }
 
+// Whether fn takes a leaf's tile (fn(node, brick, parent, c, tile)) instead of its block.
 template <typename Fn>
-inline void callLeaf(Fn& fn, uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block,
-                     uint32_t parent, uint32_t c) {
-    if constexpr (std::is_invocable_v<Fn&, uint32_t, uint32_t, const std::array<uint32_t, 64>&, uint32_t,
-                                      uint32_t>)
-        fn(node, brick, block, parent, c);
-    else
-        fn(node, brick, block);
-}
+constexpr bool kTakesTile =
+        std::is_invocable_v<Fn&, uint32_t, uint32_t, uint32_t, uint32_t, const TileCells&>;
 
 // Calls fn(node, brick, block) for every leaf with a brick, where block holds the indices (into
 // voxels.cells, or kNull) of the 4×4×4 cells around the leaf: its own 2×2×2 and a one-cell shell
-// taken from the 26 neighbouring leaves; fn(node, brick, block, parent, c) where fn takes them
-// too (the parent's index within its level, kNull for the root leaf at R = 2, and the leaf's
-// child index c in its tile: the leaves of one parent come one after another, on one thread).
+// taken from the 26 neighbouring leaves; or, where fn takes them instead (kTakesTile),
+// fn(node, brick, parent, c, tile): the parent's index within its level (kNull for the root leaf
+// at R = 2), the leaf's child index c in its tile and the tile's cells (the leaves of one parent
+// come one after another, on one thread, with the same tile).
 // Multi-threaded over the leaves' parents: a tile's 8 leaves share a 6×6×6 block of cells, found
 // through the parent's neighbourhood (the leaf level's own, 87 MB at R = 512 on Crytek Sponza, is
 // not derived: Octree::neighborhoods). `skipParent(i)` (i: the parent's index within its level)
@@ -408,14 +411,22 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, Skip
         const svo::Node& root = o.nodes[start];
         if (root.brick == kNull) return;
         std::array<uint32_t, 64> block;
+        TileCells tile;
+        tile.fill(kNull);
         for (int i = 0; i < 64; ++i) {
             const int b[3] = {i & 3, (i >> 2) & 3, i >> 4};
             const bool inside = b[0] >= 1 && b[0] <= 2 && b[1] >= 1 && b[1] <= 2 && b[2] >= 1 && b[2] <= 2;
             block[size_t(i)] = inside ? cellAt[svo::childIndex(uint32_t(b[0] - 1), uint32_t(b[1] - 1),
                                                                uint32_t(b[2] - 1))]
                                       : kNull;
+            // The root's block cell b is tile cell q = b − 1 (its child index 0), at q + 1.
+            tile[size_t(b[0] + 6 * b[1] + 36 * b[2])] = block[size_t(i)];
         }
-        callLeaf(fn, start, root.brick, block, kNull, 0);
+        if constexpr (kTakesTile<Fn>) {
+            fn(start, root.brick, kNull, 0u, tile);
+        } else {
+            fn(start, root.brick, block);
+        }
         return;
     }
     // Tile cell coordinate q + 1 ∈ [0, 6) per axis (q ∈ [−1, 4]: the tile's 4 cells and the shell):
@@ -442,7 +453,7 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, Skip
     const uint32_t parentStart = o.levelStart[size_t(parentLevel)];
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, o.levelNodeCount(parentLevel), 32),
                       [&](const tbb::blocked_range<uint32_t>& r) {
-                          std::array<uint32_t, 216> tile;
+                          TileCells tile;
                           std::array<uint32_t, 64> block;
                           for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
                               const uint32_t children = o.nodes[parentStart + pi].children;
@@ -452,14 +463,19 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, Skip
                                   const uint32_t node = children + c;
                                   const uint32_t brick = o.nodes[node].brick;
                                   if (brick == kNull) continue;
-                                  // The leaf's block cell b is tile cell q = 2·(its bit) − 1 + b, at q + 1.
-                                  const uint32_t cx = 2 * (c & 1), cy = (c & 2), cz = (c >> 1) & 2;
-                                  for (uint32_t bz = 0; bz < 4; ++bz)
-                                      for (uint32_t by = 0; by < 4; ++by)
-                                          for (uint32_t bx = 0; bx < 4; ++bx)
-                                              block[bx + 4 * by + 16 * bz] =
-                                                      tile[(cx + bx) + 6 * (cy + by) + 36 * (cz + bz)];
-                                  callLeaf(fn, node, brick, block, pi, c);
+                                  if constexpr (kTakesTile<Fn>) {
+                                      fn(node, brick, pi, c, tile);
+                                  } else {
+                                      // The leaf's block cell b is tile cell q = 2·(its bit) − 1 + b, at q
+                                      // + 1.
+                                      const uint32_t cx = 2 * (c & 1), cy = (c & 2), cz = (c >> 1) & 2;
+                                      for (uint32_t bz = 0; bz < 4; ++bz)
+                                          for (uint32_t by = 0; by < 4; ++by)
+                                              for (uint32_t bx = 0; bx < 4; ++bx)
+                                                  block[bx + 4 * by + 16 * bz] =
+                                                          tile[(cx + bx) + 6 * (cy + by) + 36 * (cz + bz)];
+                                      fn(node, brick, block);
+                                  }
                               }
                           }
                       });
@@ -524,11 +540,9 @@ void forCornerCells(const Centroid& centroid, const std::array<uint32_t, 64>& bl
 
 namespace {
 
-// Four floats as one SSE register (GCC vector extensions), for the leaf radiance sums; eight, for
-// their narrowing to halves.
-typedef float Float4 __attribute__((vector_size(16)));
+// Eight floats as one AVX register (GCC vector extensions), for the leaf radiance sums: a row of
+// a tile's samples in its lanes.
 typedef float Float8 __attribute__((vector_size(32)));
-static_assert(sizeof(CellLight) == 6 * sizeof(float), "a cell's light is read as floats 0–3 and 2–5");
 
 // Without emitters (Octree::emissive) the emission stays the pool's zero, and the light pool's
 // pages untouched until injection writes the radiance: their first touch is a large part of a build.
@@ -593,6 +607,125 @@ void writeLeafBricks(Octree& o, const Voxelization& voxels, const std::vector<ui
                         });
 }
 
+namespace {
+
+// A leaf tile's 6×6×6 cells (TileCells) as dense rows, for its samples' sums in 8 lanes (one row
+// of 5 samples at once): per component of the light (radiance, light direction) and of the
+// centroid, cell (x, y, z) at x + 8y + 48z, zero where there is no lit cell. The lanes past a row's
+// 6 cells are zero, and 8 floats at the end take the last row's wide loads. With the cells' states
+// as bits (cell x + 6y + 36z), so that a leaf's 4×4×4 block is tested with a mask of them.
+constexpr int kDenseRow = 8, kDensePlane = 6 * kDenseRow, kDenseCells = 6 * kDensePlane + kDenseRow;
+struct DenseTile {
+    alignas(32) float light[6][kDenseCells] = {};
+    alignas(32) float centroid[3][kDenseCells] = {};
+    uint64_t lit[4], differs[4];  // the cells' states (writeLeafRadiance's kLit, kDiffers)
+    bool rowLit[36];              // per row of cells (y + 6z), whether it holds a lit cell
+};
+
+bool anyOf(const uint64_t a[4], const uint64_t b[4]) {
+    return ((a[0] & b[0]) | (a[1] & b[1]) | (a[2] & b[2]) | (a[3] & b[3])) != 0;
+}
+
+// Per child c of a tile, its leaf's 4×4×4 block of tile cells (forEachLeafBlock) as bits.
+const std::array<std::array<uint64_t, 4>, 8>& leafBlockMasks() {
+    static const std::array<std::array<uint64_t, 4>, 8> masks = [] {
+        std::array<std::array<uint64_t, 4>, 8> m{};
+        for (uint32_t c = 0; c < 8; ++c) {
+            const uint32_t ox = 2 * (c & 1), oy = c & 2, oz = (c >> 1) & 2;
+            for (uint32_t bz = 0; bz < 4; ++bz)
+                for (uint32_t by = 0; by < 4; ++by)
+                    for (uint32_t bx = 0; bx < 4; ++bx) {
+                        const uint32_t i = (ox + bx) + 6 * (oy + by) + 36 * (oz + bz);
+                        m[c][i / 64] |= uint64_t(1) << (i % 64);
+                    }
+        }
+        return m;
+    }();
+    return masks;
+}
+
+// The tile's cells' states (and their rows'): `lit` and `differs` are writeLeafRadiance's bits.
+void tileStates(const TileCells& cells, const uint8_t* cellState, uint8_t lit, uint8_t differs,
+                DenseTile& d) {
+    for (int w = 0; w < 4; ++w) d.lit[w] = d.differs[w] = 0;
+    for (int row = 0; row < 36; ++row) {
+        uint8_t any = 0;
+        for (int x = 0; x < 6; ++x) {
+            const int i = x + 6 * row;
+            const uint32_t c = cells[size_t(i)];
+            const uint8_t state = c == kNull ? 0 : cellState[c];
+            d.lit[i / 64] |= uint64_t((state & lit) != 0) << (i % 64);
+            d.differs[i / 64] |= uint64_t((state & differs) != 0) << (i % 64);
+            any |= state;
+        }
+        d.rowLit[row] = (any & lit) != 0;
+    }
+}
+
+// The lit cells' light and centroids into the dense rows (tileStates first).
+void fillDenseTile(const TileCells& cells, const std::vector<CellLight>& light, const vec3* centroids,
+                   DenseTile& d) {
+    for (auto& component : d.light) std::fill(std::begin(component), std::end(component), 0.0f);
+    for (int w = 0; w < 4; ++w)
+        for (uint64_t bits = d.lit[w]; bits != 0; bits &= bits - 1) {
+            const int i = 64 * w + std::countr_zero(bits);
+            const int at = i % 6 + kDenseRow * (i / 6 % 6) + kDensePlane * (i / 36);
+            const CellLight& l = light[cells[size_t(i)]];
+            const vec3 g = centroids[cells[size_t(i)]];
+            for (int k = 0; k < 3; ++k) {
+                d.light[k][at] = l.radiance[k];
+                d.light[3 + k][at] = l.lightDir[k];
+                d.centroid[k][at] = g[k];
+            }
+        }
+}
+
+// Eight floats from p (through a reference: a vector returned by value changes the ABI between
+// builds with and without AVX, which GCC warns of).
+void load8(const float* p, Float8& v) {
+    std::memcpy(&v, p, sizeof(v));
+}
+
+// The tile's 5×5×5 samples (k = x + 5y + 25z): the 8 cells around each (forCornerCells: the same
+// weights, products and sums in the same order; a dark or missing cell adds zeros, and a row of
+// them is left out, which keeps the sums), a row of 5 samples in the lanes of one vector, narrowed
+// to halves as the bricks store them.
+void sumDenseTile(const DenseTile& d, Half3 radiance[125], Half3 lightDir[125]) {
+    const Float8 one = {1, 1, 1, 1, 1, 1, 1, 1};
+    for (int z = 0; z < 5; ++z)
+        for (int y = 0; y < 5; ++y) {
+            Float8 sum[6] = {};
+            for (int cz = 0; cz < 2; ++cz)
+                for (int cy = 0; cy < 2; ++cy) {
+                    if (!d.rowLit[(y + cy) + 6 * (z + cz)]) continue;
+                    for (int cx = 0; cx < 2; ++cx) {
+                        const int at = cx + kDenseRow * (y + cy) + kDensePlane * (z + cz);
+                        Float8 gx, gy, gz, l;
+                        load8(d.centroid[0] + at, gx);
+                        load8(d.centroid[1] + at, gy);
+                        load8(d.centroid[2] + at, gz);
+                        const Float8 w = (cx ? one - gx : gx) * (cy ? one - gy : gy) * (cz ? one - gz : gz);
+                        for (int k = 0; k < 6; ++k) {
+                            load8(d.light[k] + at, l);
+                            sum[k] += w * l;
+                        }
+                    }
+                }
+            Half h[6][8];
+            for (int k = 0; k < 6; ++k) {
+                float f[8];
+                std::memcpy(f, &sum[k], sizeof(f));
+                narrow8(f, h[k]);
+            }
+            for (int x = 0; x < 5; ++x) {
+                const int s = x + 5 * y + 25 * z;
+                for (int k = 0; k < 3; ++k) radiance[s].c[k] = h[k][x], lightDir[s].c[k] = h[3 + k][x];
+            }
+        }
+}
+
+}  // namespace
+
 void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<CellLight>& light,
                        const std::vector<CellLight>* previous, std::vector<uint8_t>* changed) {
     VCT_CHECK_EQ(light.size(), voxels.cells.size());
@@ -601,7 +734,6 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     BrickPool& b = o.bricks;
     const DerivedStructure& derived = o.leafCells(voxels);
     const vec3* centroids = derived.cellCentroid.data();
-    const auto centroid = [centroids](uint32_t c) { return centroids[c]; };
     // Per cell, whether it has light (kLit) and whether that differs from `previous` (kDiffers),
     // as bytes: the leaves' tests of their 64 cells read the light itself, 24 (and 48) times the
     // bytes, and its cache misses were a third of the write (perf, Sponza R = 512).
@@ -663,74 +795,48 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
         }
         return true;
     };
-    // A tile's 5×5×5 distinct samples, each summed once for the leaves that share it (a face
-    // sample is a corner of two leaves' bricks, an edge one of four; the same sums in the same
-    // order, so the same bits: they are equal in every brick anyway). Per thread, for the parent
+    // A tile's 5×5×5 distinct samples, summed once for the leaves that share them (a face
+    // sample is a corner of two leaves' bricks, an edge one of four), per thread for the parent
     // whose leaves it writes (forEachLeafBlock gives a parent's leaves to one thread, in a row).
     struct TileSamples {
         uint64_t call = 0;
         uint32_t parent = kNull;
-        bool done[125];
+        bool summed = false;
+        DenseTile dense;
         Half3 radiance[125], lightDir[125];  // as the bricks store them
     };
     static std::atomic<uint64_t> calls{0};
     const uint64_t call = ++calls;
-    const auto writeLeaf = [&](uint32_t node, uint32_t brick, const std::array<uint32_t, 64>& block,
-                               uint32_t parent, uint32_t child) {
-        // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
-        // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
-        // Tested first: most leaves are dark. The cells' states are read until what decides is
-        // known (a lit leaf's first cells are mostly lit).
-        const uint8_t decisive = previous && !(changed && (*changed)[node]) ? kLit | kDiffers : kLit;
-        uint8_t state = 0;
-        for (const uint32_t c : block)
-            if (c != kNull && ((state |= cellState[c]) & decisive) == decisive) break;
-        const bool dark = !(state & kLit);
-        if (dark && !b.lit[brick]) return;
-        if (previous && !(changed && (*changed)[node]) && !(state & kDiffers)) return;
-        if (changed) (*changed)[node] = 1;
-        b.lit[brick] = !dark;
+    const auto& blockMasks = leafBlockMasks();
+    const auto writeLeaf = [&](uint32_t node, uint32_t brick, uint32_t parent, uint32_t child,
+                               const TileCells& cells) {
         static thread_local TileSamples tile;
         if (tile.call != call || tile.parent != parent) {
             tile.call = call;
             tile.parent = parent;
-            std::fill(std::begin(tile.done), std::end(tile.done), false);
+            tile.summed = false;
+            tileStates(cells, cellState.data(), kLit, kDiffers, tile.dense);
+        }
+        // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
+        // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
+        const bool dark = !anyOf(tile.dense.lit, blockMasks[child].data());
+        if (dark && !b.lit[brick]) return;
+        if (previous && !(changed && (*changed)[node]) &&
+            !anyOf(tile.dense.differs, blockMasks[child].data()))
+            return;
+        if (changed) (*changed)[node] = 1;
+        b.lit[brick] = !dark;
+        if (!tile.summed) {
+            fillDenseTile(cells, light, centroids, tile.dense);
+            sumDenseTile(tile.dense, tile.radiance, tile.lightDir);
+            tile.summed = true;
         }
         // The leaf's sample s is tile sample s + 2·(its bit) per axis.
         const uint32_t ox = 2 * (child & 1), oy = child & 2, oz = (child >> 1) & 2;
-        const char* lightBytes = reinterpret_cast<const char*>(light.data());
         for (uint32_t sz = 0; sz < 3; ++sz)
             for (uint32_t sy = 0; sy < 3; ++sy)
                 for (uint32_t sx = 0; sx < 3; ++sx) {
                     const uint32_t k = (ox + sx) + 5 * (oy + sy) + 25 * (oz + sz);
-                    if (!tile.done[k]) {
-                        // A cell's light as two overlapping groups of 4 floats, (r.x, r.y, r.z, d.x)
-                        // and (r.z, d.x, d.y, d.z): one FMA each instead of six scalar ones, the
-                        // same sums per component in the same order (the moving sun's leaf
-                        // radiance write 152–185 → 139–159 ms, six runs each, alternating,
-                        // 2026-12-13).
-                        Float4 lo = {}, hi = {};
-                        forCornerCells(centroid, block, sx, sy, sz, [&](uint32_t c, float w) {
-                            Float4 first, second;
-                            std::memcpy(&first, lightBytes + sizeof(CellLight) * c, sizeof(first));
-                            std::memcpy(&second, lightBytes + sizeof(CellLight) * c + 2 * sizeof(float),
-                                        sizeof(second));
-                            lo += w * first;
-                            hi += w * second;
-                        });
-                        // Narrowed once for the bricks that share it, in one conversion (lo[3]
-                        // and hi[1] are both d.x, the same sums): the scalar conversions of every
-                        // brick sample, with their clamps, were a large part of the write's time.
-                        // (As one 8-float value: two 4-float stores read back as one wait.)
-                        const Float8 both = __builtin_shufflevector(lo, hi, 0, 1, 2, 3, 6, 7, 7, 7);
-                        float f[8];
-                        Half h[8];
-                        std::memcpy(f, &both, sizeof(f));
-                        narrow8(f, h);
-                        for (int c = 0; c < 3; ++c)
-                            tile.radiance[k].c[c] = h[c], tile.lightDir[k].c[c] = h[3 + c];
-                        tile.done[k] = true;
-                    }
                     const size_t s = svo::brickSampleIndex(brick, svo::brickSampleOffset(sx, sy, sz));
                     b.light[s].radiance = tile.radiance[k];
                     b.surface[s].lightDir = tile.lightDir[k];
