@@ -2,6 +2,7 @@
 
 #include <array>
 #include <atomic>
+#include <bit>
 #include <cstring>
 #include <memory>
 
@@ -255,16 +256,43 @@ inline void zeroSample(int i, Block& block) {
     }
 }
 
+// Per lattice sample, the slots of its LatticeSource as a mask over the 64 children, and the slot
+// of each child there (for a sample whose first choice has no brick).
+struct LatticeCandidates {
+    uint64_t children[kBlockSamples];
+    uint8_t slot[kBlockSamples][64];
+};
+
+const LatticeCandidates& latticeCandidates() {
+    static const std::unique_ptr<LatticeCandidates> table = [] {
+        auto t = std::make_unique<LatticeCandidates>();
+        const auto& sources = latticeSources();
+        for (int i = 0; i < kBlockSamples; ++i) {
+            const LatticeSource& src = sources[size_t(i)];
+            t->children[i] = 0;
+            for (int c = 0; c < src.count; ++c) {
+                t->children[i] |= uint64_t(1) << src.node[c];
+                t->slot[i][src.node[c]] = uint8_t(c);
+            }
+        }
+        return t;
+    }();
+    return *table;
+}
+
 // The block's samples from the children's bricks, load(brick, offset, i) or zero(i) each.
-// Each lattice sample is read from the first child in its LatticeSource that has a brick. Child
-// by child: a child with a brick gives the samples it is the first choice for
-// (firstChoiceSamples), and only those of a child without one search the others. The per-sample
-// search and its attribute tests had been two fifths of a light pass's own perf samples, and a
-// test of all 343 samples' first choices a sixth of the light gather's (2026-12-13).
+// Each lattice sample is read from its first choice where that child has a brick, else from
+// another child that holds it, else it is zero. Child by child: a child with a brick gives the
+// samples it is the first choice for (firstChoiceSamples), and only those of a child without one
+// look for another holder. The per-sample search and its attribute tests had been two fifths of
+// a light pass's own perf samples, and a test of all 343 samples' first choices a sixth of the
+// light gather's (2026-12-13).
 template <typename Load, typename Zero>
 void gatherLattice(const uint32_t childBricks[64], Load&& load, Zero&& zero) {
     const auto& sources = latticeSources();
     const auto& firstChoices = firstChoiceSamples();
+    uint64_t present = 0;
+    for (int t = 0; t < 64; ++t) present |= uint64_t(childBricks[t] != kNull) << t;
     for (int t = 0; t < 64; ++t) {
         const FirstChoices& mine = firstChoices[size_t(t)];
         const uint32_t brick = childBricks[t];
@@ -272,15 +300,20 @@ void gatherLattice(const uint32_t childBricks[64], Load&& load, Zero&& zero) {
             for (int k = 0; k < mine.count; ++k) load(brick, mine.offset[k], mine.sample[k]);
             continue;
         }
+        // Any other holder gives the same bits (bricks that share a sample compute it from the
+        // same values in the same order: octree.h, and this filter), so the lowest-indexed one
+        // is taken, found by a mask (a search in the sources' order, a branch per candidate, was
+        // a third of the light pass's gather in perf samples, 2026-12-22).
+        const auto& candidates = latticeCandidates();
         for (int k = 0; k < mine.count; ++k) {
             const int i = mine.sample[k];
-            const LatticeSource& src = sources[size_t(i)];
-            int c = 1;
-            while (c < src.count && childBricks[src.node[c]] == kNull) ++c;
-            if (c < src.count)
-                load(childBricks[src.node[c]], src.offset[c], i);
-            else
+            const uint64_t holders = candidates.children[i] & present;
+            if (holders == 0) {
                 zero(i);
+                continue;
+            }
+            const int c = std::countr_zero(holders);
+            load(childBricks[c], sources[size_t(i)].offset[candidates.slot[i][c]], i);
         }
     }
 }
@@ -414,23 +447,27 @@ struct LayerOpacity {
 // `opacity`: the first layer entry's opacity, the others `stride` floats apart.
 void layerOpacity(const float* opacity, int stride, LayerOpacity& out) {
     static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[1] == 1.0f && kLayerThickness[2] == 0.5f);
-    // The 63 entries [p][v][u] in order, their square roots and scales eight at a time (scalar,
-    // this function was a quarter of a light pass's filtering samples in perf).
-    constexpr int kEntries = 7 * 3 * 3, kPadded = 64;
+    // The 63 entries [p][v][u] in order; the outer layers' 36 (even p), their square roots and
+    // scales eight at a time (scalar, this function was a quarter of a light pass's filtering
+    // samples in perf; over all 63, three eighths of its roots and divisions were not used).
+    constexpr int kEntries = 7 * 3 * 3, kOuter = 4 * 9, kPadded = 40;
     static_assert(sizeof(out.corrected) == kEntries * sizeof(float));
-    alignas(32) float a[kPadded], root[kPadded], scale[kPadded];
+    float a[kEntries];
+    alignas(32) float outer[kPadded], root[kPadded], scale[kPadded];
     for (int i = 0; i < kEntries; ++i) a[i] = std::min(opacity[i * stride], 1.0f);
-    a[kEntries] = 0.0f;
+    for (int q = 0; q < 4; ++q)
+        for (int k = 0; k < 9; ++k) outer[9 * q + k] = a[18 * q + k];
+    for (int i = kOuter; i < kPadded; ++i) outer[i] = 0.0f;
 #if defined(__AVX__)
     for (int i = 0; i < kPadded; i += 8) {
-        const __m256 r = _mm256_sqrt_ps(_mm256_sub_ps(_mm256_set1_ps(1.0f), _mm256_load_ps(a + i)));
+        const __m256 r = _mm256_sqrt_ps(_mm256_sub_ps(_mm256_set1_ps(1.0f), _mm256_load_ps(outer + i)));
         _mm256_store_ps(root + i, r);
         _mm256_store_ps(scale + i,
                         _mm256_div_ps(_mm256_set1_ps(1.0f), _mm256_add_ps(_mm256_set1_ps(1.0f), r)));
     }
 #else
     for (int i = 0; i < kPadded; ++i) {
-        root[i] = std::sqrt(1.0f - a[i]);
+        root[i] = std::sqrt(1.0f - outer[i]);
         scale[i] = 1.0f / (1.0f + root[i]);
     }
 #endif
@@ -438,13 +475,13 @@ void layerOpacity(const float* opacity, int stride, LayerOpacity& out) {
     for (int p = 0; p < 7; ++p) {
         float* corrected = &out.corrected[p][0][0];
         float* colorScale = &out.colorScale[p][0][0];
-        const int first = 9 * p;
         if (p & 1) {
-            for (int k = 0; k < 9; ++k) corrected[k] = a[first + k], colorScale[k] = 1.0f;
+            for (int k = 0; k < 9; ++k) corrected[k] = a[9 * p + k], colorScale[k] = 1.0f;
         } else {
             // α' = 1 − (1 − α)^½, a square root (powf was a tenth of a full filter's time);
             // colour scales by α'/α = 1 / (1 + √(1 − α)), which is the thickness ½ in the
             // limit α → 0 (no division by a vanishing opacity).
+            const int first = 9 * (p / 2);
             for (int k = 0; k < 9; ++k)
                 corrected[k] = 1.0f - root[first + k], colorScale[k] = scale[first + k];
         }
