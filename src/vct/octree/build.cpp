@@ -221,6 +221,17 @@ const std::vector<LevelNeighborhood>& Octree::neighborhoods() const {
     return derived->neighborhoods;
 }
 
+namespace {
+// Where DerivedStructure::leafCellAt holds the cell at local position m (its low 3 Morton bits) of
+// leaf-level node i (index within the level): in its tile of 8 leaves (i / 8), at the tile-local
+// cell x + 4y + 16z, x = 2·(i's bit 0) + (m's bit 0) and so on.
+size_t leafCellIndex(uint32_t i, uint32_t m) {
+    const uint32_t c = i & 7u;
+    const uint32_t x = 2 * (c & 1) + (m & 1), y = (c & 2) + ((m >> 1) & 1), z = ((c >> 1) & 2) + (m >> 2);
+    return size_t(i & ~7u) * 8 + x + 4 * y + 16 * z;
+}
+}  // namespace
+
 const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
     neighborhoods();
     DerivedStructure& d = *derived;
@@ -228,20 +239,20 @@ const DerivedStructure& Octree::leafCells(const Voxelization& voxels) const {
         return d;
     const uint32_t start = levelStart[size_t(leafLevel)];
     const uint32_t count = levelNodeCount(leafLevel);
-    d.leafCellAt = PoolArray<uint32_t>(size_t(count) * 8);
+    d.leafCellAt = PoolArray<uint32_t>(std::max(size_t(count) * 8, size_t(64)));
     d.leafCellRun = PoolArray<uint64_t>(count);
     // Each leaf's cells: a contiguous run of the Morton-sorted cells (at most 8).
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 1024),
                       [&](const tbb::blocked_range<uint32_t>& r) {
                           for (uint32_t i = r.begin(); i < r.end(); ++i) {
-                              std::fill_n(&d.leafCellAt[size_t(i) * 8], 8, kNull);
+                              for (uint32_t m = 0; m < 8; ++m) d.leafCellAt[leafCellIndex(i, m)] = kNull;
                               d.leafCellRun[i] = 0;
                               const uint32_t key = nodeKey[start + i];
                               if (key == kNull) continue;  // a free reserve slot
                               const size_t first = firstCell(voxels.cells, key, 3);
                               size_t c = first;
                               for (; c < voxels.cells.size() && (voxels.cells[c].morton >> 3) == key; ++c)
-                                  d.leafCellAt[size_t(i) * 8 + (voxels.cells[c].morton & 7u)] = uint32_t(c);
+                                  d.leafCellAt[leafCellIndex(i, voxels.cells[c].morton & 7u)] = uint32_t(c);
                               d.leafCellRun[i] = uint64_t(first) << 4 | uint64_t(c - first);
                           }
                       });
@@ -361,28 +372,37 @@ namespace {
 // A leaf tile's 4×4×4 cells and their one-cell shell, 6×6×6 (forEachLeafBlock), x fastest.
 using TileCells = std::array<uint32_t, 216>;
 
-// A tile cell's source (forEachLeafBlock).
-struct TileSource {
-    uint8_t k, child, cell;
-};
-
-// The cells of a leaf tile and its one-cell shell, from its parent's neighbourhood. Not inlined:
-// inlined, it left the leaf passes' own loops spilling to the stack (the radiance write was 20 %
-// slower, 2026-12-13).
+// The cells of a leaf tile and its one-cell shell, from its parent's neighbourhood, row by row:
+// a row's 4 cells of one tile are 16 contiguous bytes of leafCellAt (a cell per entry of a
+// 216-entry table, each through its own tile, had been a fifth of the radiance write's time in
+// perf samples, 2026-12-22). Not inlined: inlined, it left the leaf passes' own loops spilling to
+// the stack (the radiance write was 20 % slower, 2026-12-13).
 [[gnu::noinline]] void gatherTile(const Octree& o, const uint32_t* cellAt, uint32_t leafStart,
-                                  const std::array<uint32_t, 27>& hood, const TileSource* source,
-                                  TileCells& tile) {
+                                  const std::array<uint32_t, 27>& hood, TileCells& tile) {
     const uint32_t* at[27];
     for (int k = 0; k < 27; ++k) {
         const uint32_t p = hood[size_t(k)];
         const uint32_t first = p == kNull ? kNull : o.nodes[p].children;
         at[k] = first == kNull ? nullptr : cellAt + size_t(first - leafStart) * 8;
     }
-    for (int i = 0; i < 216; ++i) {
-        const TileSource& src = source[i];
-        const uint32_t* a = at[src.k];
-        tile[size_t(i)] = a ? a[src.child * 8u + src.cell] : kNull;
-    }
+    // Tile cell q ∈ [−1, 4] per axis (at q + 1): the neighbour tile floor(q / 4) + 1 ∈ {0, 1, 2}
+    // and the cell q mod 4 within it.
+    const auto split = [](int q, int& k, int& m) {
+        k = q < 0 ? 0 : q < 4 ? 1 : 2;
+        m = q < 0 ? 3 : q < 4 ? q : 0;
+    };
+    constexpr uint32_t kNulls[4] = {kNull, kNull, kNull, kNull};
+    for (int qz = -1; qz <= 4; ++qz)
+        for (int qy = -1; qy <= 4; ++qy) {
+            int kz, mz, ky, my;
+            split(qz, kz, mz);
+            split(qy, ky, my);
+            const int k = 3 * ky + 9 * kz, m = 4 * my + 16 * mz;
+            uint32_t* row = &tile[size_t((qy + 1) * 6 + (qz + 1) * 36)];
+            row[0] = at[k] ? at[k][m + 3] : kNull;
+            std::memcpy(row + 1, at[k + 1] ? at[k + 1] + m : kNulls, sizeof(kNulls));
+            row[5] = at[k + 2] ? at[k + 2][m] : kNull;
+        }
 }
 
 // Whether fn takes a leaf's tile (fn(node, brick, parent, c, tile)) instead of its block.
@@ -416,9 +436,10 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, Skip
         for (int i = 0; i < 64; ++i) {
             const int b[3] = {i & 3, (i >> 2) & 3, i >> 4};
             const bool inside = b[0] >= 1 && b[0] <= 2 && b[1] >= 1 && b[1] <= 2 && b[2] >= 1 && b[2] <= 2;
-            block[size_t(i)] = inside ? cellAt[svo::childIndex(uint32_t(b[0] - 1), uint32_t(b[1] - 1),
-                                                               uint32_t(b[2] - 1))]
-                                      : kNull;
+            block[size_t(i)] =
+                    inside ? cellAt[leafCellIndex(0, svo::childIndex(uint32_t(b[0] - 1), uint32_t(b[1] - 1),
+                                                                     uint32_t(b[2] - 1)))]
+                           : kNull;
             // The root's block cell b is tile cell q = b − 1 (its child index 0), at q + 1.
             tile[size_t(b[0] + 6 * b[1] + 36 * b[2])] = block[size_t(i)];
         }
@@ -429,25 +450,6 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, Skip
         }
         return;
     }
-    // Tile cell coordinate q + 1 ∈ [0, 6) per axis (q ∈ [−1, 4]: the tile's 4 cells and the shell):
-    // the parent-level neighbour (offset floor(q / 4), index k of the neighbourhood), the child
-    // leaf within its tile and the cell within that leaf.
-    static const std::array<TileSource, 216> source = [] {
-        std::array<TileSource, 216> t{};
-        for (int i = 0; i < 216; ++i) {
-            const int q[3] = {i % 6 - 1, (i / 6) % 6 - 1, i / 36 - 1};
-            int k = 0, child = 0, cell = 0;
-            for (int a = 2; a >= 0; --a) {
-                const int offset = q[a] < 0 ? -1 : q[a] / 4;
-                const int m = q[a] - 4 * offset;  // the cell within that neighbour's tile, [0, 4)
-                k = 3 * k + offset + 1;
-                child = 2 * child + m / 2;
-                cell = 2 * cell + m % 2;
-            }
-            t[size_t(i)] = {uint8_t(k), uint8_t(child), uint8_t(cell)};
-        }
-        return t;
-    }();
     const int parentLevel = leaf - 1;
     const LevelNeighborhood& hood = o.neighborhoods()[size_t(parentLevel)];
     const uint32_t parentStart = o.levelStart[size_t(parentLevel)];
@@ -458,7 +460,7 @@ void forEachLeafBlock(const Octree& o, const Voxelization& voxels, Fn&& fn, Skip
                           for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
                               const uint32_t children = o.nodes[parentStart + pi].children;
                               if (children == kNull || skipParent(pi)) continue;
-                              gatherTile(o, cellAt.data(), start, hood[pi], source.data(), tile);
+                              gatherTile(o, cellAt.data(), start, hood[pi], tile);
                               for (uint32_t c = 0; c < 8; ++c) {
                                   const uint32_t node = children + c;
                                   const uint32_t brick = o.nodes[node].brick;

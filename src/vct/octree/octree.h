@@ -99,9 +99,10 @@ struct DerivedStructure {
     // Per inner level 0..leafLevel − 1: the leaf passes find a leaf's neighbours through its
     // parent's (the leaf level's own would be 87 MB of the 113 at R = 512 on Crytek Sponza).
     std::vector<LevelNeighborhood> neighborhoods;
-    // Per leaf-level node (index i − levelStart[leafLevel]), the index of its cell at local
-    // position c = x + 2y + 4z (the low 3 Morton bits) in the voxelization they were derived for,
-    // at leafCellAt[8i + c], or kNull: 32 B per leaf, read instead of the 60-byte cells themselves.
+    // Per tile of 8 leaf-level nodes (t = (i − levelStart[leafLevel]) / 8: leaves come in tiles),
+    // the index of its cell at tile-local (x, y, z) ∈ [0, 4)³ in the voxelization they were
+    // derived for, at leafCellAt[64t + x + 4y + 16z], or kNull (so that a row of a tile's cells
+    // is 16 contiguous bytes): 32 B per leaf, read instead of the 60-byte cells themselves.
     // Both on huge pages, first touched by the parallel passes that fill them (in 4 KB pages, from
     // one thread, their 66 MB at R = 512 were a third of writeLeafBricks' time).
     const VoxelCell* cellsData = nullptr;
