@@ -337,28 +337,26 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) 
 // `light`: the pass reads the light records (a geometry pass without emitters does not).
 void prefetchBlock(const Octree& o, const uint32_t childBricks[64], bool directional, bool light) {
     const auto& firstChoices = firstChoiceSamples();
-    const auto line = [](const void* p) { return reinterpret_cast<uintptr_t>(p) >> 6; };
+    // Every line of the records [first, last] of each array (the first-choice samples of a child
+    // span 14 records at most: 4 or 5 lines of 16-byte records, 2 or 3 of 8-byte ones; one line
+    // test per record had been three fifths of the light pass's own loop in perf, 2026-12-22).
+    const auto span = [](const void* first, const void* last) {
+        const uintptr_t end = reinterpret_cast<uintptr_t>(last) >> 6;
+        for (uintptr_t l = reinterpret_cast<uintptr_t>(first) >> 6; l <= end; ++l)
+            __builtin_prefetch(reinterpret_cast<const void*>(l << 6));
+    };
     for (int t = 0; t < 64; ++t) {
         const uint32_t brick = childBricks[t];
         if (brick == kNull) continue;
         const FirstChoices& mine = firstChoices[size_t(t)];
-        uintptr_t lastSurface = 0, lastLight = 0;
-        for (int k = 0; k < mine.count; ++k) {
-            const size_t s = svo::brickSampleIndex(brick, mine.offset[k]);
-            const void* a = &o.bricks.surface[s];
-            const void* b = &o.bricks.light[s];
-            if (line(a) != lastSurface) __builtin_prefetch(a), lastSurface = line(a);
-            if (light && line(b) != lastLight) __builtin_prefetch(b), lastLight = line(b);
-        }
+        const uint32_t first = mine.offset[0], last = mine.offset[mine.count - 1];
+        const size_t s = svo::brickSampleIndex(brick, first), e = svo::brickSampleIndex(brick, last);
+        span(&o.bricks.surface[s], &o.bricks.surface[e]);
+        if (light) span(&o.bricks.light[s], &o.bricks.light[e]);
         if (!directional) continue;
-        for (uint32_t f = 0; f < svo::kFaces; ++f) {
-            uintptr_t last = 0;
-            for (int k = 0; k < mine.count; ++k) {
-                const void* a =
-                        &o.directional.opacityRadiance[svo::directionalIndex(brick, f, mine.offset[k])];
-                if (line(a) != last) __builtin_prefetch(a), last = line(a);
-            }
-        }
+        for (uint32_t f = 0; f < svo::kFaces; ++f)
+            span(&o.directional.opacityRadiance[svo::directionalIndex(brick, f, first)],
+                 &o.directional.opacityRadiance[svo::directionalIndex(brick, f, last)]);
     }
 }
 

@@ -21,44 +21,56 @@ using Splat = PhotonSplat;
 
 // Where photons land: the index in voxels.cells of the cell containing a voxel-space point, or
 // UINT32_MAX; a point within `slack` cells of a face also tries the cell across it (a hit on a cell
-// face may belong to either). The Morton-sorted cells are bucketed by their top key bits (about one
-// bucket per 4 cells), so that a lookup is a table read and a short search instead of a binary
-// search over all cells — each of its ~21 steps a cache miss at R = 512. The search runs over a
-// copy of the cells' keys, 4 bytes each, so that a bucket's keys share a cache line: over the
-// 60-byte cells each step was a cache miss of its own (the wait on them was two fifths of the
-// photons' landing in perf samples; the moving sun's injection 63.9 → 61.0 ms).
+// face may belong to either). The cells are Morton-sorted, so the cells of an aligned block of 4³
+// (a tile: 64 consecutive codes) are a run of the array: a tile's record is the run's first index
+// and a 64-bit mask of which of its cells exist, and a cell is the first plus the count of the
+// mask's bits below its own. The records are kept for the blocks of 16³ cells (64 tiles) that hold
+// cells, found through a dense table of those blocks ((R/16)³ entries: 128 KB at R = 512). A
+// lookup is one table read that the cache keeps and one record's line: a binary search over the
+// cells' keys in buckets of about 4 (two dependent cache misses, and a branch per step, each a
+// misprediction as often as not) had been three fifths of a photon's landing (perf, 2026-12-22).
 class CellFinder {
   public:
     // `buffers`: the tables of these cells where valid (InjectionCache), else memory to re-use.
     CellFinder(const Voxelization& voxels, CellFinderBuffers&& buffers)
-        : start_(std::move(buffers.buckets)), keys_(std::move(buffers.keys)), grid_(voxels.grid) {
+        : blocks_(std::move(buffers.blocks)), tiles_(std::move(buffers.tiles)), grid_(voxels.grid) {
         const size_t n = voxels.cells.size();
-        VCT_CHECK_LE(voxels.grid.resolution, 1024);  // the keys' comparison (lookup)
-        const int bits = 3 * std::bit_width(uint32_t(std::max(voxels.grid.resolution, 1) - 1));
-        const int bucketBits = std::clamp(int(std::bit_width(n / 4 + 1)), 1, std::max(bits, 1));
-        shift_ = std::max(0, bits - bucketBits);
+        const uint32_t blocksPerAxis = uint32_t(std::max(1, voxels.grid.resolution / 16));
+        const size_t blockCount = size_t(blocksPerAxis) * blocksPerAxis * blocksPerAxis;
         if (buffers.valid) {  // the same cells as the last injection: 3 ms of a moving sun's frame
-            VCT_CHECK_EQ(keys_.size(), n + kKeyPadding);
+            VCT_CHECK_EQ(blocks_.size(), blockCount);
             return;
         }
-        // start_[b]: the first cell whose bucket is b or later (the cells are sorted). Each entry
-        // is written once, by that cell, in parallel (a serial count over the 60-byte cells was
-        // 7 ms of a moving sun's injection at R = 512).
-        const size_t buckets = size_t(1) << bucketBits;
-        start_.resize(buckets + 1);
-        keys_.assign(n + kKeyPadding, kPastKeys);
-        const auto bucket = [&](size_t i) { return size_t(voxels.cells[i].morton >> shift_); };
+        const auto& cells = voxels.cells;
+        const auto startsRun = [&](size_t i, int shift) {
+            return i == 0 || (cells[i].morton >> shift) != (cells[i - 1].morton >> shift);
+        };
+        // The blocks that hold cells, numbered in key order: each marked by its first cell (one
+        // writer per entry, in parallel), then counted.
+        blocks_.assign(blockCount, 0);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i)
+                if (startsRun(i, 12)) blocks_[cells[i].morton >> 12] = 1;
+        });
+        uint32_t held = 0;
+        for (uint32_t& b : blocks_) b = b ? held++ : kNone;
+        // Each tile's record, written by its first cell from its run.
+        tiles_.assign(size_t(held) * 64 * 2, 0);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
-                keys_[i] = voxels.cells[i].morton;
-                const size_t first = i == 0 ? 0 : bucket(i - 1) + 1;
-                for (size_t b = first; b <= bucket(i); ++b) start_[b] = uint32_t(i);
+                if (!startsRun(i, 6)) continue;
+                const uint32_t key = cells[i].morton;
+                uint64_t mask = 0;
+                for (size_t j = i; j < n && (cells[j].morton >> 6) == (key >> 6); ++j)
+                    mask |= uint64_t(1) << (cells[j].morton & 63u);
+                const size_t t = 2 * (size_t(blocks_[key >> 12]) * 64 + ((key >> 6) & 63u));
+                tiles_[t] = mask;
+                tiles_[t + 1] = i;
             }
         });
-        for (size_t b = n == 0 ? 0 : bucket(n - 1) + 1; b <= buckets; ++b) start_[b] = uint32_t(n);
     }
     /// Gives back the tables, valid for these cells.
-    CellFinderBuffers release() { return CellFinderBuffers{std::move(start_), std::move(keys_), true}; }
+    CellFinderBuffers release() { return CellFinderBuffers{std::move(blocks_), std::move(tiles_), true}; }
     /// The last cell looked up and what was found there: neighbouring photons mostly land in one
     /// cell (at ½ a cell apart, 4 per cell face), which is then not searched again.
     struct Last {
@@ -82,39 +94,21 @@ class CellFinder {
     }
 
   private:
+    static constexpr uint32_t kNone = UINT32_MAX;
     uint32_t lookup(ivec3 c) const {
         const int r = grid_.resolution;
         if (c.x < 0 || c.y < 0 || c.z < 0 || c.x >= r || c.y >= r || c.z >= r) return UINT32_MAX;
         const uint32_t key = mortonEncode(uint32_t(c.x), uint32_t(c.y), uint32_t(c.z));
-        const size_t b = key >> shift_;
-        const size_t last = start_[b + 1];
-        size_t i = start_[b];
-        // The first key ≥ `key` from the bucket's first on: the keys are sorted, and those of later
-        // buckets (and the padding) are greater. Eight at a time, by one comparison: a binary
-        // search's branches, each a misprediction as often as not, were three fifths of a
-        // photon's landing (perf, 2026-12-22).
-#if defined(__AVX2__)
-        const __m256i k = _mm256_set1_epi32(int32_t(key));
-        for (;;) {
-            const __m256i eight = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(keys_.data() + i));
-            const auto less = uint32_t(_mm256_movemask_ps(_mm256_castsi256_ps(_mm256_cmpgt_epi32(k, eight))));
-            const int count = std::countr_one(less);
-            i += size_t(count);
-            if (count < 8) break;
-        }
-#else
-        i = size_t(std::lower_bound(keys_.begin() + ptrdiff_t(i), keys_.begin() + ptrdiff_t(last), key) -
-                   keys_.begin());
-#endif
-        return (i < last && keys_[i] == key) ? uint32_t(i) : UINT32_MAX;
+        const uint32_t block = blocks_[key >> 12];
+        if (block == kNone) return UINT32_MAX;
+        const size_t t = 2 * (size_t(block) * 64 + ((key >> 6) & 63u));
+        const uint64_t mask = tiles_[t], bit = uint64_t(1) << (key & 63u);
+        if (!(mask & bit)) return UINT32_MAX;
+        return uint32_t(tiles_[t + 1]) + uint32_t(std::popcount(mask & (bit - 1)));
     }
-    // Keys are Morton codes of R ≤ 1024 (30 bits), compared as signed 32-bit integers; the keys'
-    // copy ends with kKeyPadding keys greater than all of them, for the last bucket's loads.
-    static constexpr size_t kKeyPadding = 8;
-    static constexpr uint32_t kPastKeys = 0x7FFFFFFFu;
-    std::vector<uint32_t> start_, keys_;
+    std::vector<uint32_t> blocks_;
+    std::vector<uint64_t> tiles_;  // per tile: its cells' mask, its first cell
     const VoxelGrid& grid_;
-    int shift_ = 0;
 };
 
 // Where a photon along `ray` carrying `flux` lands, given what the ray hit: its splat into the

@@ -51,7 +51,8 @@ struct PhotonSplat {
 /// The cell search's tables (inject.cpp), kept between injections: while the cells are the same
 /// (`valid`), as they are; else for their memory.
 struct CellFinderBuffers {
-    std::vector<uint32_t> buckets, keys;
+    std::vector<uint32_t> blocks;  // per block of 16³ cells: its tiles' first record, or none
+    std::vector<uint64_t> tiles;   // per tile of 4³ cells of those blocks: its cells' bits, first cell
     bool valid = false;
 };
 
@@ -66,7 +67,7 @@ struct InjectionCache {
     // A buffer the next injection writes its result into (give it the last result once done with
     // it): at R = 512 hundreds of MB that would otherwise be fresh memory, page faults, each frame.
     std::vector<CellLight> spare;
-    CellFinderBuffers finder;  // the same for the cell search's tables (4 bytes per cell)
+    CellFinderBuffers finder;  // the same for the cell search's tables
     /// Forgets the photons and the cell search (for cells that changed), keeping their memory for
     /// the next injection.
     void clear() {
