@@ -91,6 +91,15 @@ Float4 widen4(const Half* h) {
     return Float4{float(h[0]), float(h[1]), float(h[2]), float(h[3])};
 #endif
 }
+// Eight consecutive halves as two groups.
+Float8 widen8(const Half* h) {
+#if defined(__F16C__) && defined(__AVX__)
+    return Float8(_mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(h))));
+#else
+    return Float8{float(h[0]), float(h[1]), float(h[2]), float(h[3]),
+                  float(h[4]), float(h[5]), float(h[6]), float(h[7])};
+#endif
+}
 template <typename Record>
 const Half* halves(const Record& r) {
     return reinterpret_cast<const Half*>(&r);
@@ -196,20 +205,21 @@ const std::array<FirstChoices, 64>& firstChoiceSamples() {
 // The bricks of child nodes 2c−1 … 2c+2 per axis (t = 0..3) of a parent c: the children of its
 // neighbourhood, kNull where there is none.
 void childBricksOf(const Octree& o, const std::array<uint32_t, 27>& hood, uint32_t childBricks[64]) {
+    // Child t of the 4×4×4 (per axis t + 1 = 2·(neighbour offset + 1) + its bit) is in the tile of
+    // neighbour (t + 1) / 2 of the 3×3×3; each neighbour's tile looked up once.
+    const svo::Node* tiles[27];
+    for (int k = 0; k < 27; ++k) {
+        const uint32_t p = hood[size_t(k)];
+        const uint32_t first = p == kNull ? kNull : o.nodes[p].children;
+        tiles[k] = first == kNull ? nullptr : &o.nodes[first];
+    }
     for (int tz = 0; tz < 4; ++tz)
         for (int ty = 0; ty < 4; ++ty)
             for (int tx = 0; tx < 4; ++tx) {
-                const ivec3 t(tx, ty, tz);
-                const ivec3 po((t.x + 1) / 2 - 1, (t.y + 1) / 2 - 1, (t.z + 1) / 2 - 1);
-                const uint32_t p = hood[size_t((po.x + 1) + 3 * (po.y + 1) + 9 * (po.z + 1))];
-                uint32_t brick = kNull;
-                if (p != kNull && o.nodes[p].children != kNull) {
-                    const uint32_t child = o.nodes[p].children + svo::childIndex(uint32_t((t.x + 1) & 1),
-                                                                                 uint32_t((t.y + 1) & 1),
-                                                                                 uint32_t((t.z + 1) & 1));
-                    brick = o.nodes[child].brick;
-                }
-                childBricks[tx + 4 * ty + 16 * tz] = brick;
+                const svo::Node* tile = tiles[(tx + 1) / 2 + 3 * ((ty + 1) / 2) + 9 * ((tz + 1) / 2)];
+                const uint32_t c = svo::childIndex(uint32_t((tx + 1) & 1), uint32_t((ty + 1) & 1),
+                                                   uint32_t((tz + 1) & 1));
+                childBricks[tx + 4 * ty + 16 * tz] = tile ? tile[c].brick : kNull;
             }
 }
 
@@ -654,12 +664,11 @@ void gatherLightBlock(const Octree& o, const uint32_t childBricks[64], LightBloc
     gatherLattice(
             childBricks,
             [&](uint32_t brick, uint32_t offset, int i) {
-                // The records' halves as in loadSample: (α, n), (l, 0); (L, e.x).
+                // The records' halves: (α, n, l, 0) and (L, e, 0, 0), each widened in one
+                // conversion, to (α, L) | (l, 0).
                 const size_t s = svo::brickSampleIndex(brick, offset);
-                const Float4 surfaceLo = widen4(halves(b.surface[s]));
-                const Float4 lightLo = widen4(halves(b.light[s]));
-                block.iso[i] = pairOf(__builtin_shuffle(surfaceLo, lightLo, Int4{0, 4, 5, 6}),
-                                      widen4(halves(b.surface[s]) + 4));
+                const Float8 surface = widen8(halves(b.surface[s])), light = widen8(halves(b.light[s]));
+                block.iso[i] = __builtin_shufflevector(surface, light, 0, 8, 9, 10, 4, 5, 6, 7);
                 if constexpr (kDirectional)
                     for (uint32_t a = 0; a < 3; ++a)
                         block.dir[a][i] = pairOf(

@@ -829,6 +829,17 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
         if (changed) (*changed)[node] = 1;
         b.lit[brick] = !dark;
         if (!tile.summed) {
+            // The tile's bricks' lines requested for the stores below while its samples are summed
+            // (requested just before each leaf's stores, they came too late to help).
+            for (uint32_t c = 0; c < 8; ++c) {
+                const uint32_t lb = o.nodes[node - child + c].brick;
+                if (lb == kNull) continue;
+                const char* lp = reinterpret_cast<const char*>(&b.light[svo::brickSampleIndex(lb, 0)]);
+                const char* sp = reinterpret_cast<const char*>(&b.surface[svo::brickSampleIndex(lb, 0)]);
+                for (int i = 0; i < 27 * 16; i += 64)
+                    __builtin_prefetch(lp + i, 1), __builtin_prefetch(sp + i, 1);
+                __builtin_prefetch(lp + 27 * 16 - 1, 1), __builtin_prefetch(sp + 27 * 16 - 1, 1);
+            }
             fillDenseTile(cells, light, centroids, tile.dense);
             sumDenseTile(tile.dense, tile.radiance, tile.lightDir);
             tile.summed = true;
