@@ -365,7 +365,7 @@ bool sameLight(const Light& a, const Light& b) {
 
 std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelization& voxels,
                                          const InjectionOptions& options, InjectionStats* statsOut,
-                                         InjectionCache* cache) {
+                                         InjectionCache* cache, std::vector<uint8_t>* litCells) {
     const Scene& scene = rays.scene();
     const VoxelGrid& g = voxels.grid;
     const float h = g.cellSize();
@@ -486,8 +486,10 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     // Σ Φ · ρ/π over the cell's photons, ρ the cell's mean albedo (its colour / opacity), divided
     // by its area: the opacities cancel.
     const float h2 = h * h;
+    if (litCells) litCells->resize(out.size());
     tbb::parallel_for(size_t(0), out.size(), [&](size_t c) {
         CellLight& l = out[c];
+        if (litCells) (*litCells)[c] = 0;
         // Most cells got no photon: they stay zero, and their 60-byte cells are not read.
         if (l.radiance == vec3(0.0f) && l.lightDir == vec3(0.0f)) return;
         const VoxelCell& cell = voxels.cells[c];
@@ -498,6 +500,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         l.radiance = cell.color * l.radiance * (kInvPi / (cell.area * h2));
         const float len = glm::length(l.lightDir);
         l.lightDir = len > 0.0f ? cell.opacity * l.lightDir / len : vec3(0.0f);
+        if (litCells) (*litCells)[c] = uint8_t(l.radiance != vec3(0.0f) || l.lightDir != vec3(0.0f));
     });
     if (cache) {
         cache->finder = cells.release();

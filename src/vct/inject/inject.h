@@ -84,9 +84,12 @@ struct InjectionCache {
 /// Direct light of every delta light of the scene, reflected by each voxel cell's surface. With
 /// `cache` (whose photons must be for these cells: clear it when they change), lights equal to
 /// the cached ones re-use their photons, and the cache is updated.
+/// With `litCells`, it is resized to one flag per cell: 1 where the result holds light (radiance
+/// or light direction not zero), else 0 (writeLeafRadiance takes them).
 std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelization& voxels,
                                          const InjectionOptions& options, InjectionStats* stats = nullptr,
-                                         InjectionCache* cache = nullptr);
+                                         InjectionCache* cache = nullptr,
+                                         std::vector<uint8_t>* litCells = nullptr);
 
 /// The same light (every field injection reads).
 bool sameLight(const Light& a, const Light& b);

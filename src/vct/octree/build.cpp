@@ -729,7 +729,8 @@ void sumDenseTile(const DenseTile& d, Half3 radiance[125], Half3 lightDir[125]) 
 }  // namespace
 
 void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<CellLight>& light,
-                       const std::vector<CellLight>* previous, std::vector<uint8_t>* changed) {
+                       const std::vector<CellLight>* previous, std::vector<uint8_t>* changed,
+                       const std::vector<uint8_t>* litCells) {
     VCT_CHECK_EQ(light.size(), voxels.cells.size());
     if (previous) VCT_CHECK_EQ(previous->size(), light.size());
     if (changed) VCT_CHECK_EQ(changed->size(), o.nodes.size());
@@ -739,18 +740,24 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     // Per cell, whether it has light (kLit) and whether that differs from `previous` (kDiffers),
     // as bytes: the leaves' tests of their 64 cells read the light itself, 24 (and 48) times the
     // bytes, and its cache misses were a third of the write (perf, Sponza R = 512).
+    // Without `previous` the states are `litCells` where given (1 = kLit): the pass over every
+    // cell's light is then not made (51 MB at R = 512 on Crytek Sponza, 2.7 ms of a moving sun).
     constexpr uint8_t kLit = 1, kDiffers = 2;
-    PoolArray<uint8_t> cellState(light.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, light.size(), 4096),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                          for (size_t c = r.begin(); c < r.end(); ++c) {
-                              const CellLight& l = light[c];
-                              const bool lit = l.radiance != vec3(0.0f) || l.lightDir != vec3(0.0f);
-                              const bool differs = previous && (l.radiance != (*previous)[c].radiance ||
-                                                                l.lightDir != (*previous)[c].lightDir);
-                              cellState[c] = uint8_t((lit ? kLit : 0) | (differs ? kDiffers : 0));
-                          }
-                      });
+    if (litCells) VCT_CHECK_EQ(litCells->size(), light.size());
+    const bool given = litCells && !previous;
+    PoolArray<uint8_t> ownStates(given ? 0 : light.size());
+    if (!given)
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, light.size(), 4096),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                              for (size_t c = r.begin(); c < r.end(); ++c) {
+                                  const CellLight& l = light[c];
+                                  const bool lit = l.radiance != vec3(0.0f) || l.lightDir != vec3(0.0f);
+                                  const bool differs = previous && (l.radiance != (*previous)[c].radiance ||
+                                                                    l.lightDir != (*previous)[c].lightDir);
+                                  ownStates[c] = uint8_t((lit ? kLit : 0) | (differs ? kDiffers : 0));
+                              }
+                          });
+    const uint8_t* cellState = given ? litCells->data() : ownStates.data();
     // A tile of leaves whose cells and shell are dark and whose bricks hold zeros keeps them, and
     // is left out before its cells are gathered (that gather, for every parent, was a third of
     // the write's perf samples; the sun lights 30 % of the tiles of Sponza at R = 512); so is one
@@ -817,7 +824,7 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
             tile.call = call;
             tile.parent = parent;
             tile.summed = false;
-            tileStates(cells, cellState.data(), kLit, kDiffers, tile.dense);
+            tileStates(cells, cellState, kLit, kDiffers, tile.dense);
         }
         // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
         // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).

@@ -206,9 +206,13 @@ struct CellLight {
 /// flagged for refilterChanged (filter/mipmap.h). Leaves already flagged in `changed` (their
 /// geometry was rewritten: octree/dynamic.h) are rewritten whatever `previous` says. Keeps
 /// BrickPool::lit: a leaf whose cells are all dark is left as it is where it holds zeros already.
+/// `litCells` (optional, one per cell): 1 where `light` holds light (radiance or light direction
+/// not zero), else 0, as injectDeltaLights gives them; without `previous`, the pass does not then
+/// find them itself.
 void writeLeafRadiance(Octree& octree, const Voxelization& voxels, const std::vector<CellLight>& light,
                        const std::vector<CellLight>* previous = nullptr,
-                       std::vector<uint8_t>* changed = nullptr);
+                       std::vector<uint8_t>* changed = nullptr,
+                       const std::vector<uint8_t>* litCells = nullptr);
 
 /// The whole static build: structure, leaf bricks, filtering of the inner levels' geometry (no
 /// light yet: FilterAttributes::Geometry).

@@ -420,8 +420,10 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         io.seed = options.seed;
         io.photonSpacing = options.cones.photonSpacing;
         // Lights that hold still keep their photons (InjectionCache) while the cells do.
-        std::vector<CellLight> light = injectDeltaLights(rays, voxels, io, nullptr, &state.injectionCache);
+        std::vector<CellLight> light =
+                injectDeltaLights(rays, voxels, io, nullptr, &state.injectionCache, &state.litCells);
         times["inject"] = msSince(t0);
+        bool litCellsHold = true;  // state.litCells are those of `light` (no light added since)
         if (lights.hasEmitters() || lights.hasEnvironment()) {
             // Emitters and sky light the static voxels the same way every frame: gathered once.
             if (state.emitterLight.empty()) {
@@ -431,6 +433,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                 times["inject_emitters_sky"] = msSince(t0);
             }
             addCellLight(state.emitterLight, light);
+            litCellsHold = false;
         }
         for (int b = 2; b <= options.bounces; ++b) {
             // The light so far must be in the octree for the next bounce's voxel gather.
@@ -439,13 +442,15 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             writeLeafRadiance(octree, voxels, light);
             filterOctree(octree, FilterAttributes::Light);
             addCellLight(voxelBounce(octree, voxels, cones, tanHalf, co, lights, false), light);
+            litCellsHold = false;
             times["bounce"] += msSince(t0);
             state.lastLight.clear();  // the octree no longer holds the last frame's light
         }
         t0 = Clock::now();
         const FilterAttributes what = geometryPending ? FilterAttributes::All : FilterAttributes::Light;
         if (state.lastLight.empty()) {
-            writeLeafRadiance(octree, voxels, light);
+            writeLeafRadiance(octree, voxels, light, nullptr, nullptr,
+                              litCellsHold ? &state.litCells : nullptr);
             filterOctree(octree, what);
             state.refilteredNodes = uint32_t(octree.nodes.size());
         } else {

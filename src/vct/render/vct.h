@@ -74,6 +74,7 @@ struct VctState {
     Octree octree;
     std::vector<CellLight> emitterLight;
     std::vector<CellLight> lastLight;
+    std::vector<uint8_t> litCells;  // the last injection's (injectDeltaLights)
     // Each light's photons, for lights that hold still; its `lights` are those lastLight was
     // injected from.
     InjectionCache injectionCache;
