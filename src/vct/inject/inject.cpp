@@ -200,9 +200,14 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
                 auto& row = rows[size_t(jr)];
                 row.reserve(photons[jr - jr0].size());  // a photon lands once at most
                 CellFinder::Last last;
-                for (const Photon& p : photons[jr - jr0])
-                    if (p.traced)
-                        landHit(cells, last, grid, p.ray, p.hit, p.flux, -glm::normalize(p.ray.dir), row);
+                // The direction towards the light, per direction (a directional light's photons
+                // share theirs: one normalisation, the same bits).
+                vec3 dir(0.0f), toLight(0.0f);
+                for (const Photon& p : photons[jr - jr0]) {
+                    if (!p.traced) continue;
+                    if (p.ray.dir != dir) dir = p.ray.dir, toLight = -glm::normalize(dir);
+                    landHit(cells, last, grid, p.ray, p.hit, p.flux, toLight, row);
+                }
             }
         }
     });

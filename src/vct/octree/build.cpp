@@ -770,18 +770,36 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     const uint32_t parentStart = leaf > 0 ? o.levelStart[size_t(leaf - 1)] : 0;
     const uint32_t parents = leaf > 0 ? o.levelNodeCount(leaf - 1) : 0;
     PoolArray<uint8_t> ownState(parents);
-    tbb::parallel_for(
-            tbb::blocked_range<uint32_t>(0, parents, 1024), [&](const tbb::blocked_range<uint32_t>& r) {
-                for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
-                    const uint32_t children = o.nodes[parentStart + pi].children;
-                    uint8_t any = 0;
-                    for (uint32_t k = 0; k < 8 && children != kNull && any != (kLit | kDiffers); ++k) {
-                        const uint64_t run = derived.leafCellRun[children - leafStart + k];
-                        for (size_t c = run >> 4; c < (run >> 4) + (run & 15u); ++c) any |= cellState[c];
-                    }
-                    ownState[pi] = any;
-                }
-            });
+    tbb::parallel_for(tbb::blocked_range<uint32_t>(0, parents, 1024),
+                      [&](const tbb::blocked_range<uint32_t>& r) {
+                          for (uint32_t pi = r.begin(); pi < r.end(); ++pi) {
+                              const uint32_t children = o.nodes[parentStart + pi].children;
+                              if (children == kNull) {
+                                  ownState[pi] = 0;
+                                  continue;
+                              }
+                              // The tile's cells (its leaves' runs follow each other: the span of their
+                              // cells), eight states at a time.
+                              size_t c = SIZE_MAX, end = 0;
+                              for (uint32_t k = 0; k < 8; ++k) {
+                                  const uint64_t run = derived.leafCellRun[children - leafStart + k];
+                                  if ((run & 15u) == 0) continue;
+                                  c = std::min(c, size_t(run >> 4));
+                                  end = std::max(end, size_t(run >> 4) + size_t(run & 15u));
+                              }
+                              uint64_t any = 0;
+                              for (; c < end && end - c >= 8; c += 8) {
+                                  uint64_t eight;
+                                  std::memcpy(&eight, cellState + c, sizeof(eight));
+                                  any |= eight;
+                              }
+                              for (; c < end; ++c) any |= cellState[c];
+                              any |= any >> 32;
+                              any |= any >> 16;
+                              any |= any >> 8;
+                              ownState[pi] = uint8_t(any);
+                          }
+                      });
     const LevelNeighborhood* hood = leaf > 0 ? &o.neighborhoods()[size_t(leaf - 1)] : nullptr;
     const auto skipParent = [&](uint32_t pi) {
         const uint32_t children = o.nodes[parentStart + pi].children;
