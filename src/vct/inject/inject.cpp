@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cstring>
 #include <limits>
 
 #include <tbb/parallel_for.h>
@@ -474,6 +475,12 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     } else {
         out.assign(voxels.cells.size(), CellLight{});
     }
+    // Per cell, whether a photon landed in it (then whether it holds light): the cells that the
+    // normalisation below visits, found eight flags at a time instead of by a pass over every
+    // cell's light (51 MB at R = 512, 2.7 ms of a moving sun's injection).
+    std::vector<uint8_t> ownFlags;
+    std::vector<uint8_t>& flags = litCells ? *litCells : ownFlags;
+    flags.assign(out.size(), 0);
     for (const std::vector<Splat>& splats : perLight) {
         // The cells of the photons 64 ahead requested early: the serial sums wait on their cells'
         // random lines (4.7–5.2 → 3.1–3.4 ms at R = 512, alternate frames of one run, 2026-12-13).
@@ -485,17 +492,17 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             const Splat& sp = splats[i];
             out[sp.cell].radiance += sp.flux;
             out[sp.cell].lightDir += luminance(sp.flux) * sp.toLight;
+            flags[sp.cell] = 1;
         }
         stats.splatted += count;
     }
     // Σ Φ · ρ/π over the cell's photons, ρ the cell's mean albedo (its colour / opacity), divided
     // by its area: the opacities cancel.
     const float h2 = h * h;
-    if (litCells) litCells->resize(out.size());
-    tbb::parallel_for(size_t(0), out.size(), [&](size_t c) {
+    const auto normalise = [&](size_t c) {
         CellLight& l = out[c];
-        if (litCells) (*litCells)[c] = 0;
-        // Most cells got no photon: they stay zero, and their 60-byte cells are not read.
+        flags[c] = 0;
+        // A cell whose photons brought nothing stays zero.
         if (l.radiance == vec3(0.0f) && l.lightDir == vec3(0.0f)) return;
         const VoxelCell& cell = voxels.cells[c];
         if (cell.area <= 0.0f) {
@@ -505,8 +512,20 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         l.radiance = cell.color * l.radiance * (kInvPi / (cell.area * h2));
         const float len = glm::length(l.lightDir);
         l.lightDir = len > 0.0f ? cell.opacity * l.lightDir / len : vec3(0.0f);
-        if (litCells) (*litCells)[c] = uint8_t(l.radiance != vec3(0.0f) || l.lightDir != vec3(0.0f));
-    });
+        flags[c] = uint8_t(l.radiance != vec3(0.0f) || l.lightDir != vec3(0.0f));
+    };
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 1 << 16),
+                      [&](const tbb::blocked_range<size_t>& r) {
+                          size_t c = r.begin();
+                          for (; c < r.end() && r.end() - c >= 8; c += 8) {
+                              uint64_t eight;
+                              std::memcpy(&eight, &flags[c], sizeof(eight));
+                              for (; eight != 0; eight &= eight - 1)
+                                  normalise(c + size_t(std::countr_zero(eight)) / 8);
+                          }
+                          for (; c < r.end(); ++c)
+                              if (flags[c]) normalise(c);
+                      });
     if (cache) {
         cache->finder = cells.release();
         cache->lights = scene.lights;
