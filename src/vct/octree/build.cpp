@@ -646,7 +646,8 @@ const std::array<std::array<uint64_t, 4>, 8>& leafBlockMasks() {
     return masks;
 }
 
-// The tile's cells' states (and their rows'): `lit` and `differs` are writeLeafRadiance's bits.
+// The tile's cells' states (and their rows'): `lit` and `differs` are writeLeafRadiance's bits
+// (differs 0: no previous light, none differ).
 void tileStates(const TileCells& cells, const uint8_t* cellState, uint8_t lit, uint8_t differs,
                 DenseTile& d) {
     for (int w = 0; w < 4; ++w) d.lit[w] = d.differs[w] = 0;
@@ -657,7 +658,7 @@ void tileStates(const TileCells& cells, const uint8_t* cellState, uint8_t lit, u
             const uint32_t c = cells[size_t(i)];
             const uint8_t state = c == kNull ? 0 : cellState[c];
             d.lit[i / 64] |= uint64_t((state & lit) != 0) << (i % 64);
-            d.differs[i / 64] |= uint64_t((state & differs) != 0) << (i % 64);
+            if (differs) d.differs[i / 64] |= uint64_t((state & differs) != 0) << (i % 64);
             any |= state;
         }
         d.rowLit[row] = (any & lit) != 0;
@@ -842,7 +843,7 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
             tile.call = call;
             tile.parent = parent;
             tile.summed = false;
-            tileStates(cells, cellState, kLit, kDiffers, tile.dense);
+            tileStates(cells, cellState, kLit, previous ? kDiffers : 0, tile.dense);
         }
         // A leaf whose cells are all dark gets zeros, and keeps them where it holds them already
         // (then nothing changed, whatever the last light: a brick holding zeros had dark cells).
