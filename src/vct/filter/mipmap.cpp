@@ -15,13 +15,6 @@
 #include "vct/core/check.h"
 #include "vct/core/half.h"
 
-// Float8 values are passed and returned by value between this file's internal functions; built
-// without AVX (VCT_X86_64_V3 off) GCC warns that the ABI of such calls differs from an AVX build's,
-// which matters only across translation units.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic ignored "-Wpsabi"
-#endif
-
 namespace vct {
 namespace {
 

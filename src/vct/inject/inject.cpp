@@ -7,10 +7,6 @@
 
 #include <tbb/parallel_for.h>
 
-#if defined(__AVX2__)
-#include <immintrin.h>
-#endif
-
 #include "vct/core/check.h"
 #include "vct/core/rng.h"
 #include "vct/render/lights.h"
