@@ -47,9 +47,9 @@ endif()
 if(VCT_X86_64_V3)
   target_compile_options(vct_options INTERFACE -march=x86-64-v3)
 elseif(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  # Without AVX, GCC notes that functions passing 32-byte vector values (the filter's and the leaf
-  # write's GCC vector extensions) have another ABI than in an AVX build; they are internal to
-  # their translation unit, and no such call crosses one.
+  # Without AVX, GCC notes that functions passing 32-byte vector values (the filter's GCC vector
+  # extensions) have another ABI than in an AVX build; they are internal to their translation
+  # unit, and no such call crosses one.
   target_compile_options(vct_options INTERFACE -Wno-psabi)
 endif()
 target_compile_options(vct_options INTERFACE $<$<CONFIG:Release>:-O3>)
