@@ -259,11 +259,11 @@ inline void zeroSample(int i, Block& block) {
     }
 }
 
-// Per lattice sample, the slots of its LatticeSource as a mask over the 64 children, and the slot
-// of each child there (for a sample whose first choice has no brick).
+// Per lattice sample, the children of its LatticeSource as a mask over the 64, and its offset in
+// each of their bricks (for a sample whose first choice has no brick).
 struct LatticeCandidates {
     uint64_t children[kBlockSamples];
-    uint8_t slot[kBlockSamples][64];
+    uint8_t offset[kBlockSamples][64];
 };
 
 const LatticeCandidates& latticeCandidates() {
@@ -275,7 +275,7 @@ const LatticeCandidates& latticeCandidates() {
             t->children[i] = 0;
             for (int c = 0; c < src.count; ++c) {
                 t->children[i] |= uint64_t(1) << src.node[c];
-                t->slot[i][src.node[c]] = uint8_t(c);
+                t->offset[i][src.node[c]] = src.offset[c];
             }
         }
         return t;
@@ -292,7 +292,6 @@ const LatticeCandidates& latticeCandidates() {
 // light gather's (2026-12-13).
 template <typename Load, typename Zero>
 void gatherLattice(const uint32_t childBricks[64], Load&& load, Zero&& zero) {
-    const auto& sources = latticeSources();
     const auto& firstChoices = firstChoiceSamples();
     uint64_t present = 0;
     for (int t = 0; t < 64; ++t) present |= uint64_t(childBricks[t] != kNull) << t;
@@ -316,7 +315,7 @@ void gatherLattice(const uint32_t childBricks[64], Load&& load, Zero&& zero) {
                 continue;
             }
             const int c = std::countr_zero(holders);
-            load(childBricks[c], sources[size_t(i)].offset[candidates.slot[i][c]], i);
+            load(childBricks[c], candidates.offset[i][c], i);
         }
     }
 }
