@@ -132,8 +132,9 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     EXPECT_TRUE(state->injectionCache.finder.valid);
     ASSERT_EQ(state->injectionCache.splats.size(), 2u);
     ASSERT_FALSE(state->injectionCache.splats[0].empty());
-    const PhotonSplat* kept = state->injectionCache.splats[0].data();
-    const std::vector<PhotonSplat> movedBefore = state->injectionCache.splats[1];
+    const PhotonSplat* kept =
+            state->injectionCache.splats[0].splats.data();  // point lights: their own splats
+    const std::vector<PhotonSplat> movedBefore = state->injectionCache.splats[1].splats;
     const auto samePhotons = [](const std::vector<PhotonSplat>& x, const std::vector<PhotonSplat>& y) {
         return x.size() == y.size() &&
                std::equal(x.begin(), x.end(), y.begin(), [](const PhotonSplat& p, const PhotonSplat& q) {
@@ -151,8 +152,8 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     const GBuffer g = renderGBuffer(rays, *cam, 1, 1);
     Result<Image> img = renderVctFrame(*state, rays, lights, g, &times);
     ASSERT_TRUE(img.ok());
-    EXPECT_EQ(state->injectionCache.splats[0].data(), kept);                  // light 0: its photons re-used
-    EXPECT_FALSE(samePhotons(state->injectionCache.splats[1], movedBefore));  // light 1: traced again
+    EXPECT_EQ(state->injectionCache.splats[0].splats.data(), kept);  // light 0: its photons re-used
+    EXPECT_FALSE(samePhotons(state->injectionCache.splats[1].splats, movedBefore));  // light 1: traced again
     EXPECT_TRUE(times.count("inject"));
     expectSameImage(*img, fromScratch(b));
 

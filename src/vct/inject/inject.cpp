@@ -108,19 +108,19 @@ class CellFinder {
     const VoxelGrid& grid_;
 };
 
-// Where a photon along `ray` carrying `flux` lands, given what the ray hit: its splat into the
-// voxel cell it hits, if any. The hit point is taken along the ray: the triangle's vertices and
-// its texture are not read (the cell's albedo reflects the light, at the reduce).
-void landHit(const CellFinder& cells, CellFinder::Last& last, const VoxelGrid& grid, const Ray& ray,
-             const Hit& hit, vec3 flux, vec3 toLight, std::vector<Splat>& out) {
-    if (!hit.valid()) return;
-    const uint32_t cell = cells.find(grid.voxelFromWorld(ray.origin + hit.t * ray.dir), last);
-    if (cell != UINT32_MAX) out.push_back(Splat{cell, flux, toLight});
+// Where a photon along `ray` lands, given what the ray hit: the voxel cell it hits, if any
+// (UINT32_MAX). The hit point is taken along the ray: the triangle's vertices and its texture are
+// not read (the cell's albedo reflects the light, at the reduce).
+uint32_t landingCell(const CellFinder& cells, CellFinder::Last& last, const VoxelGrid& grid, const Ray& ray,
+                     const Hit& hit) {
+    if (!hit.valid()) return UINT32_MAX;
+    return cells.find(grid.voxelFromWorld(ray.origin + hit.t * ray.dir), last);
 }
 
-// Appends the rows' splats to `out` in row order, the rows copied in parallel (670,633 splats of
-// 28 bytes for the moving sun at R = 512, which one thread had copied while the other waited).
-void appendRows(const std::vector<std::vector<Splat>>& rows, std::vector<Splat>& out) {
+// Appends the rows' photons to `out` in row order, the rows copied in parallel (one thread had
+// copied the moving sun's 670,633 photons at R = 512 while the other waited).
+template <typename T>
+void appendRows(const std::vector<std::vector<T>>& rows, std::vector<T>& out) {
     std::vector<size_t> offset(rows.size() + 1, out.size());
     for (size_t j = 0; j < rows.size(); ++j) offset[j + 1] = offset[j] + rows[j].size();
     out.resize(offset.back());
@@ -138,24 +138,23 @@ struct PhotonRange {
     std::vector<std::pair<int, int>> rows;
 };
 
-// One light view: photons (i, j) of a grid, each traced by `photon(i, j, rng, ray, flux)`
-// returning false for texels outside the light's support. Traced in packets of 4 × 4 neighbouring
-// photons of 4 rows (parallel rays side by side: a square packet's rays share more of their
-// traversal than a row's 16; the moving sun's injection at R = 512 40.8–42.0 → 37.9–40.2 ms,
+// A directional light's view: photons (i, j) of a grid, each traced by `photon(i, j, rng, ray)`
+// returning false for texels outside the light's support; `out` gets the cells they land in. Traced in
+// packets of 4 × 4 neighbouring photons of 4 rows (parallel rays side by side: a square packet's rays share
+// more of their traversal than a row's 16; the moving sun's injection at R = 512 40.8–42.0 → 37.9–40.2 ms,
 // 2026-12-22), landed row by row in order.
 template <typename PhotonFn>
 void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const PhotonRange& range,
-               uint64_t seed, PhotonFn&& photon, std::vector<Splat>& out, InjectionStats& stats) {
+               uint64_t seed, PhotonFn&& photon, std::vector<uint32_t>& out, InjectionStats& stats) {
     constexpr int kRows = 4, kColumns = 4;
     const int rowCount = int(range.rows.size());
-    std::vector<std::vector<Splat>> rows(static_cast<size_t>(rowCount));
+    std::vector<std::vector<uint32_t>> rows(static_cast<size_t>(rowCount));
     std::vector<uint64_t> traced(static_cast<size_t>(rowCount), 0);
     const int groups = (rowCount + kRows - 1) / kRows;
     tbb::parallel_for(tbb::blocked_range<int>(0, groups, 1), [&](const tbb::blocked_range<int>& r) {
-        // Per row of the group, its photons' rays, fluxes (none: outside the light's support) and hits.
+        // Per row of the group, its photons' rays (none: outside the light's support) and hits.
         struct Photon {
             Ray ray;
-            vec3 flux;
             bool traced;
             Hit hit;
         };
@@ -171,7 +170,7 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
                 for (int i = first; i < past; ++i) {
                     Rng rng(hashSeed(seed, uint64_t(j), uint64_t(i)), 0x1a7);
                     Photon& p = ps[size_t(i - first)];
-                    p.traced = photon(i, j, rng, p.ray, p.flux);
+                    p.traced = photon(i, j, rng, p.ray);
                     traced[size_t(jr)] += p.traced;
                 }
                 if (first < past) columns0 = std::min(columns0, first), columns1 = std::max(columns1, past);
@@ -197,13 +196,10 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
                 auto& row = rows[size_t(jr)];
                 row.reserve(photons[jr - jr0].size());  // a photon lands once at most
                 CellFinder::Last last;
-                // The direction towards the light, per direction (a directional light's photons
-                // share theirs: one normalisation, the same bits).
-                vec3 dir(0.0f), toLight(0.0f);
                 for (const Photon& p : photons[jr - jr0]) {
                     if (!p.traced) continue;
-                    if (p.ray.dir != dir) dir = p.ray.dir, toLight = -glm::normalize(dir);
-                    landHit(cells, last, grid, p.ray, p.hit, p.flux, toLight, row);
+                    const uint32_t cell = landingCell(cells, last, grid, p.ray, p.hit);
+                    if (cell != UINT32_MAX) row.push_back(cell);
                 }
             }
         }
@@ -324,8 +320,10 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                 auto flush = [&] {
                     Hit hits[16];
                     rays.intersect16(batch, count, hits);
-                    for (int k = 0; k < count; ++k)
-                        landHit(cells, last, grid, batch[k], hits[k], flux[k], -batch[k].dir, row);
+                    for (int k = 0; k < count; ++k) {
+                        const uint32_t cell = landingCell(cells, last, grid, batch[k], hits[k]);
+                        if (cell != UINT32_MAX) row.push_back(Splat{cell, flux[k], -batch[k].dir});
+                    }
                     count = 0;
                 };
                 for (int b = 0; b < m; ++b)
@@ -375,24 +373,24 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     const vec3 centre = g.origin + vec3(0.5f * g.size);
     const float radius = 0.5f * g.size * std::sqrt(3.0f);
     InjectionStats stats;
-    std::vector<std::vector<Splat>> perLight(scene.lights.size());
+    std::vector<LightPhotons> perLight(scene.lights.size());
     const bool cached = cache && cache->splats.size() == scene.lights.size();
     CellFinder cells(voxels, cache ? std::move(cache->finder) : CellFinderBuffers{});
     uint64_t keptBytes = 0;
 
     for (size_t li = 0; li < scene.lights.size(); ++li) {
         const Light& light = scene.lights[li];
-        std::vector<Splat>& splats = perLight[li];
+        LightPhotons& photons = perLight[li];
         if (cached && !cache->splats[li].empty() && sameLight(cache->lights[li], light)) {
-            splats = std::move(cache->splats[li]);  // the light holds still: its photons too
+            photons = std::move(cache->splats[li]);  // the light holds still: its photons too
             continue;
         }
         if (cached) {
             // A light that moved (or cells that changed): the old photons' memory is re-used
             // (fresh memory for millions of photons every frame cost the page faults of its
             // growth: two thirds of the Cornell box's point-light injection, 369 → 116 ms).
-            splats = std::move(cache->splats[li]);
-            splats.clear();
+            photons = std::move(cache->splats[li]);
+            photons.clear();
         }
         const uint64_t seed = hashSeed(options.seed, li);
         if (light.type == LightType::Directional) {
@@ -402,18 +400,18 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             makeBasis(d, t, b);
             const int n = std::max(1, int(std::ceil(2.0f * radius / s)));
             const float step = 2.0f * radius / float(n);
-            const vec3 flux = light.irradiance * step * step;
+            photons.flux = light.irradiance * step * step;
+            photons.toLight = -glm::normalize(d);
             const PhotonRange range = photonsOverBounds(rays.bounds(), centre, t, b, radius, step, n);
             traceView(
                     rays, cells, g, range, seed,
-                    [&](int i, int j, Rng& rng, Ray& ray, vec3& f) {
+                    [&](int i, int j, Rng& rng, Ray& ray) {
                         const float u = -radius + (float(i) + rng.next()) * step;
                         const float v = -radius + (float(j) + rng.next()) * step;
                         ray = Ray{centre - d * (2.0f * radius) + u * t + v * b, d, 0.0f, 4.0f * radius};
-                        f = flux;
                         return true;
                     },
-                    splats, stats);
+                    photons.cells, stats);
             continue;
         }
         if (maxComponent(light.intensity) <= 0.0f) continue;
@@ -447,7 +445,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
             const Face& face = faces[fi];
             const int n = std::clamp(int(std::ceil(2.0f * face.extent / angular)), 1, 4096);
             tracePerspective(rays, cells, g, light, face.forward, face.right, face.up, face.extent, n,
-                             farthest, hashSeed(seed, fi), splats, stats);
+                             farthest, hashSeed(seed, fi), photons.splats, stats);
         }
     }
 
@@ -477,20 +475,29 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     std::vector<uint8_t> ownFlags;
     std::vector<uint8_t>& flags = litCells ? *litCells : ownFlags;
     flags.assign(out.size(), 0);
-    for (const std::vector<Splat>& splats : perLight) {
+    for (const LightPhotons& photons : perLight) {
         // The cells of the photons 64 ahead requested early: the serial sums wait on their cells'
         // random lines (4.7–5.2 → 3.1–3.4 ms at R = 512, alternate frames of one run, 2026-12-13).
         // A prefetch of the cell search's first table entry, before a packet's photons land, made
         // the injection slower (58.2 → 64.4 ms): its address costs the hit point's arithmetic twice.
-        const size_t count = splats.size();
-        for (size_t i = 0; i < count; ++i) {
+        const std::vector<Splat>& splats = photons.splats;
+        for (size_t i = 0, count = splats.size(); i < count; ++i) {
             if (i + 64 < count) __builtin_prefetch(&out[splats[i + 64].cell], 1);
             const Splat& sp = splats[i];
             out[sp.cell].radiance += sp.flux;
             out[sp.cell].lightDir += luminance(sp.flux) * sp.toLight;
             flags[sp.cell] = 1;
         }
-        stats.splatted += count;
+        // The same sums for photons of one flux and direction (the same bits as their own splats).
+        const std::vector<uint32_t>& lit = photons.cells;
+        const vec3 flux = photons.flux, towards = luminance(flux) * photons.toLight;
+        for (size_t i = 0, count = lit.size(); i < count; ++i) {
+            if (i + 64 < count) __builtin_prefetch(&out[lit[i + 64]], 1);
+            out[lit[i]].radiance += flux;
+            out[lit[i]].lightDir += towards;
+            flags[lit[i]] = 1;
+        }
+        stats.splatted += photons.size();
     }
     // Σ Φ · ρ/π over the cell's photons, ρ the cell's mean albedo (its colour / opacity), divided
     // by its area: the opacities cancel.
@@ -527,7 +534,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         cache->lights = scene.lights;
         cache->splats.assign(scene.lights.size(), {});
         for (size_t li = 0; li < perLight.size(); ++li) {
-            const uint64_t bytes = perLight[li].size() * sizeof(Splat);
+            const uint64_t bytes = perLight[li].bytes();
             if (keptBytes + bytes > cache->maxBytes) continue;
             keptBytes += bytes;
             cache->splats[li] = std::move(perLight[li]);

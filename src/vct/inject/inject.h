@@ -48,6 +48,22 @@ struct PhotonSplat {
     vec3 toLight;
 };
 
+/// One light's photons that landed, in its views' row order. A directional light's photons all
+/// carry the same flux towards the same direction: only their cells are kept (4 bytes a photon
+/// instead of 28, which the moving sun's photons at R = 512 wrote, copied and read again: 19 MB).
+struct LightPhotons {
+    std::vector<PhotonSplat> splats;  // photons of their own flux (point, spot)
+    std::vector<uint32_t> cells;      // photons of `flux` towards `toLight` (directional)
+    vec3 flux{0.0f}, toLight{0.0f};
+    size_t size() const { return splats.size() + cells.size(); }
+    bool empty() const { return size() == 0; }
+    size_t bytes() const { return splats.size() * sizeof(PhotonSplat) + cells.size() * sizeof(uint32_t); }
+    void clear() {
+        splats.clear();
+        cells.clear();
+    }
+};
+
 /// The cell search's tables (inject.cpp), kept between injections: while the cells are the same
 /// (`valid`), as they are; else for their memory.
 struct CellFinderBuffers {
@@ -61,9 +77,9 @@ struct CellFinderBuffers {
 /// again; the photons of all lights are then reduced in light order as always, so the result has
 /// the same bits as injecting every light anew.
 struct InjectionCache {
-    std::vector<Light> lights;                     // as injected
-    std::vector<std::vector<PhotonSplat>> splats;  // per light (empty: not kept)
-    uint64_t maxBytes = uint64_t(1) << 30;         // photons kept at most (later lights traced anew)
+    std::vector<Light> lights;              // as injected
+    std::vector<LightPhotons> splats;       // per light (empty: not kept)
+    uint64_t maxBytes = uint64_t(1) << 30;  // photons kept at most (later lights traced anew)
     // A buffer the next injection writes its result into (give it the last result once done with
     // it): at R = 512 hundreds of MB that would otherwise be fresh memory, page faults, each frame.
     std::vector<CellLight> spare;
