@@ -67,17 +67,7 @@ std::string show(vec3 v) {
 
 // ---- Morton codes ------------------------------------------------------------------------------
 
-/// Spreads the low 10 bits of x to bits 0, 3, 6, …, 27 ("Part1By2", by halving shifts).
-uint32_t spreadBits(uint32_t x) {
-    x &= 0x000003ffu;
-    x = (x | (x << 16)) & 0x030000ffu;
-    x = (x | (x << 8)) & 0x0300f00fu;
-    x = (x | (x << 4)) & 0x030c30c3u;
-    x = (x | (x << 2)) & 0x09249249u;
-    return x;
-}
-
-/// The inverse of spreadBits: gathers bits 0, 3, 6, …, 27 into the low 10 bits.
+/// The inverse of mortonSpreadBits: gathers bits 0, 3, 6, …, 27 into the low 10 bits.
 uint32_t compactBits(uint32_t x) {
     x &= 0x09249249u;
     x = (x | (x >> 2)) & 0x030c30c3u;
@@ -824,10 +814,6 @@ Result<VoxelGrid> makeVoxelGrid(const Scene& scene, int resolution) {
         return Error{fmt::format("the voxel region (edge {} m) does not fit 32-bit floats", size)};
     }
     return grid;
-}
-
-uint32_t mortonEncode(uint32_t x, uint32_t y, uint32_t z) {
-    return spreadBits(x) | (spreadBits(y) << 1) | (spreadBits(z) << 2);
 }
 
 ivec3 mortonDecode(uint32_t code) {

@@ -37,8 +37,20 @@ inline constexpr float kVoxelRegionMargin = 1.0f / 64.0f;
 /// non-finite bounds.
 Result<VoxelGrid> makeVoxelGrid(const Scene& scene, int resolution);
 
-/// Interleaves the low 10 bits of x, y, z: bit 3i is x's bit i, 3i+1 y's, 3i+2 z's.
-uint32_t mortonEncode(uint32_t x, uint32_t y, uint32_t z);
+/// Spreads the low 10 bits of x to bits 0, 3, 6, …, 27 ("Part1By2", by halving shifts).
+inline uint32_t mortonSpreadBits(uint32_t x) {
+    x &= 0x000003ffu;
+    x = (x | (x << 16)) & 0x030000ffu;
+    x = (x | (x << 8)) & 0x0300f00fu;
+    x = (x | (x << 4)) & 0x030c30c3u;
+    x = (x | (x << 2)) & 0x09249249u;
+    return x;
+}
+/// Interleaves the low 10 bits of x, y, z: bit 3i is x's bit i, 3i+1 y's, 3i+2 z's. Inline: a
+/// photon's landing looks up its cell's code (a call had been a fifth of the landing's time).
+inline uint32_t mortonEncode(uint32_t x, uint32_t y, uint32_t z) {
+    return mortonSpreadBits(x) | (mortonSpreadBits(y) << 1) | (mortonSpreadBits(z) << 2);
+}
 ivec3 mortonDecode(uint32_t code);
 
 /// One cell of the R³ grid that some surface overlaps: its merged fragments. Colour-like values are
