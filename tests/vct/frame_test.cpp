@@ -166,6 +166,26 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     expectSameImage(*again, *img);
 }
 
+// forgetLastLight (what `vct bench` does before each frame of a moving light): the next frame
+// re-filters all its light, equal to the instant from scratch bit for bit, and its injection
+// writes into the forgotten light's memory instead of fresh memory.
+TEST(VctFrames, AForgottenLightIsRefilteredWholeInItsOwnMemory) {
+    Scene a = makeCornellBox();
+    Result<VctState> state = buildVctState(a, options());
+    ASSERT_TRUE(state.ok());
+    frame(*state, a);
+    ASSERT_FALSE(state->lastLight.empty());
+    const CellLight* old = state->lastLight.data();
+    Scene b = a;
+    b.lights[0].position += vec3(0.1f, -0.05f, 0.05f);
+    forgetLastLight(*state);
+    EXPECT_TRUE(state->lastLight.empty());
+    const Image moved = frame(*state, b);
+    EXPECT_EQ(state->refilteredNodes, uint32_t(state->octree.nodes.size()));  // the full filter
+    EXPECT_EQ(state->lastLight.data(), old);
+    expectSameImage(moved, fromScratch(b));
+}
+
 // ConeSettings::photonSpacing reaches the injection: twice the spacing lands about a quarter of the
 // photons (the light views' texels per side halve), and the indirect light stays about the same
 // (the photons' flux grows as their count falls).

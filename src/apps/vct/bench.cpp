@@ -9,7 +9,7 @@
 //                     renderVctFrame (inject, filter, [bounce], direct, gathers). A frame whose
 //                     lights and geometry hold still re-uses the last frame's light (no
 //                     injection, no filter); so that a frame costs what it costs with a moving
-//                     light, the light of the last frame (VctState::lastLight) and the lights'
+//                     light, the light of the last frame (forgetLastLight) and the lights'
 //                     photons (VctState::injectionCache) are forgotten before each frame, and the
 //                     frame injects and re-filters all the light.
 //                     --static-light keeps it: the frame of a moving camera.
@@ -109,7 +109,7 @@ int runBench(const BenchArgs& args) {
             if (animatedLights) {
                 applyLightAnimation(baseLights, float(double(k) / ra.fps), scene.lights);
             } else if (!args.staticLight) {  // as if every light had moved
-                state->lastLight.clear();
+                forgetLastLight(*state);
                 state->injectionCache.forgetLights();
             }
             FrameTimes f;

@@ -380,6 +380,13 @@ Status updateVctState(VctState& state, const Scene& now, StageTimes* timesOut) {
     return Ok{};
 }
 
+void forgetLastLight(VctState& state) {
+    if (state.lastLight.empty()) return;
+    if (state.injectionCache.spare.capacity() < state.lastLight.size())
+        state.injectionCache.spare = std::move(state.lastLight);
+    state.lastLight.clear();
+}
+
 Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightSampler& lights,
                              const GBuffer& g, StageTimes* timesOut) {
     const VctOptions& options = state.options;

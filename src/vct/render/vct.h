@@ -105,6 +105,11 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
 /// the merge) and build (the update) to `times`. Does nothing for a state without dynamic meshes.
 Status updateVctState(VctState& state, const Scene& now, StageTimes* times = nullptr);
 
+/// Forgets the light of the last frame, as if all of it had changed: the next frame writes and
+/// filters its light whole. The last light's buffer becomes the next injection's (which clears it
+/// in parallel rather than allocating and zeroing 51 MB on one thread at R = 512).
+void forgetLastLight(VctState& state);
+
 /// One frame with the state's octree: light injection, [emitter/sky gather, once], [bounces],
 /// leaf radiance of what changed + re-filter of its dependants, direct light, per-pixel cones.
 /// Adds its stage times to `times`.
