@@ -2,6 +2,7 @@
 // camera rays, without counting a bounce.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -79,7 +80,8 @@ TEST(AlphaMask, CameraRaysSeeThroughHoles) {
     EXPECT_NEAR(test::meanPixel(*img).x, 0.5f, 0.05f);
 }
 
-// The packet queries give what one ray at a time gives (exact: the same booleans and hits),
+// The packet queries give what one ray at a time gives (exact: the same booleans, hits and
+// distances),
 // through the alpha-mask callbacks too: 826 random rays between the plane and above the masked
 // occluder, in packets of every size 1..16 (8 at most for the 8-ray queries; a lane beyond the
 // count is left out). The rays cross the occluder's holes and texels alike, so both answers occur
@@ -103,8 +105,13 @@ TEST(RayPackets, EqualSingleRaysThroughAlphaMasks) {
         rays.occluded8(batch, count8, occluded);
         rays.intersect8(batch, count8, hits);
         rays.intersect16(batch, count, hits16);
+        float distances[16];
+        rays.distance16(batch, count, distances);
         for (int k = 0; k < count; ++k) {
             const Hit single = rays.intersect(batch[k]);
+            // distance16: the hit's t, +∞ for a miss.
+            EXPECT_EQ(distances[k], single.valid() ? single.t : std::numeric_limits<float>::infinity())
+                    << "distance16 packet " << packet << " lane " << k;
             const auto expectSame = [&](const Hit& h, const char* what) {
                 EXPECT_EQ(h.valid(), single.valid()) << what << " packet " << packet << " lane " << k;
                 if (single.valid() && h.valid()) {

@@ -68,16 +68,14 @@ class CellFinder {
     }
     /// Gives back the tables, valid for these cells.
     CellFinderBuffers release() { return CellFinderBuffers{std::move(blocks_), std::move(tiles_), true}; }
-    /// The last cell looked up and what was found there: neighbouring photons mostly land in one
-    /// cell (at ½ a cell apart, 4 per cell face), which is then not searched again.
-    struct Last {
-        ivec3 cell{-1};
-        uint32_t found = UINT32_MAX;
-    };
-    uint32_t find(vec3 p, Last& last, float slack = 1e-3f) const {
+    /// The cell containing voxel-space point p, or one across a face within `slack` of it, or
+    /// UINT32_MAX. Every photon looks its cell up: keeping the last cell and what it held, for
+    /// neighbouring photons that land in one cell (about half of them), cost more in mispredicted
+    /// tests than the lookups it saved (a photon's landing 9.3 → 8.5 ms of both threads' time at
+    /// R = 512, 2026-12-22).
+    uint32_t find(vec3 p, float slack = 1e-3f) const {
         const ivec3 c(glm::floor(p));
-        if (c != last.cell) last = Last{c, lookup(c)};
-        uint32_t found = last.found;
+        uint32_t found = lookup(c);
         const vec3 f = p - vec3(c);
         for (int a = 0; a < 3 && found == UINT32_MAX; ++a) {
             ivec3 d(0);
@@ -108,13 +106,12 @@ class CellFinder {
     const VoxelGrid& grid_;
 };
 
-// Where a photon along `ray` lands, given what the ray hit: the voxel cell it hits, if any
-// (UINT32_MAX). The hit point is taken along the ray: the triangle's vertices and its texture are
-// not read (the cell's albedo reflects the light, at the reduce).
-uint32_t landingCell(const CellFinder& cells, CellFinder::Last& last, const VoxelGrid& grid, const Ray& ray,
-                     const Hit& hit) {
-    if (!hit.valid()) return UINT32_MAX;
-    return cells.find(grid.voxelFromWorld(ray.origin + hit.t * ray.dir), last);
+// Where a photon along `ray` lands, given the distance to what it hit (+∞: nothing): the voxel
+// cell it hits, if any (UINT32_MAX). The hit point is taken along the ray: the triangle's vertices
+// and its texture are not read (the cell's albedo reflects the light, at the reduce).
+uint32_t landingCell(const CellFinder& cells, const VoxelGrid& grid, const Ray& ray, float distance) {
+    if (!(distance < std::numeric_limits<float>::infinity())) return UINT32_MAX;
+    return cells.find(grid.voxelFromWorld(ray.origin + distance * ray.dir));
 }
 
 // Appends the rows' photons to `out` in row order, the rows copied in parallel (one thread had
@@ -156,7 +153,7 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
         struct Photon {
             Ray ray;
             bool traced;
-            Hit hit;
+            float distance;  // to the first hit, or +∞
         };
         std::vector<Photon> photons[kRows];
         for (int group = r.begin(); group < r.end(); ++group) {
@@ -188,17 +185,16 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
                         of[count++] = &p;
                     }
                 }
-                Hit hits[16];
-                rays.intersect16(batch, count, hits);
-                for (int k = 0; k < count; ++k) of[k]->hit = hits[k];
+                float distances[16];
+                rays.distance16(batch, count, distances);
+                for (int k = 0; k < count; ++k) of[k]->distance = distances[k];
             }
             for (int jr = jr0; jr < jr1; ++jr) {
                 auto& row = rows[size_t(jr)];
                 row.reserve(photons[jr - jr0].size());  // a photon lands once at most
-                CellFinder::Last last;
                 for (const Photon& p : photons[jr - jr0]) {
                     if (!p.traced) continue;
-                    const uint32_t cell = landingCell(cells, last, grid, p.ray, p.hit);
+                    const uint32_t cell = landingCell(cells, grid, p.ray, p.distance);
                     if (cell != UINT32_MAX) row.push_back(cell);
                 }
             }
@@ -305,7 +301,6 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
     tbb::parallel_for(tbb::blocked_range<int>(0, nc, 1), [&](const tbb::blocked_range<int>& r) {
         for (int cj = r.begin(); cj < r.end(); ++cj) {
             auto& row = rows[size_t(cj)];
-            CellFinder::Last last;
             for (int ci = 0; ci < nc; ++ci) {
                 float d = centre[size_t(cj) * size_t(nc) + size_t(ci)];
                 for (int c = 0; c < 4; ++c)
@@ -318,10 +313,10 @@ void tracePerspective(const RayScene& rays, const CellFinder& cells, const Voxel
                 vec3 flux[16];
                 int count = 0;
                 auto flush = [&] {
-                    Hit hits[16];
-                    rays.intersect16(batch, count, hits);
+                    float distances[16];
+                    rays.distance16(batch, count, distances);
                     for (int k = 0; k < count; ++k) {
-                        const uint32_t cell = landingCell(cells, last, grid, batch[k], hits[k]);
+                        const uint32_t cell = landingCell(cells, grid, batch[k], distances[k]);
                         if (cell != UINT32_MAX) row.push_back(Splat{cell, flux[k], -batch[k].dir});
                     }
                     count = 0;
@@ -519,15 +514,28 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 1 << 16),
                       [&](const tbb::blocked_range<size_t>& r) {
+                          // The range's flagged cells listed first, then normalised with their
+                          // cell and light requested 32 ahead: the lines are scattered, and the
+                          // normalisation waited on them (2.9 → 2.0 ms at R = 512, 2026-12-22).
+                          std::vector<uint32_t> lit;
+                          lit.reserve(r.size() / 4);
                           size_t c = r.begin();
                           for (; c < r.end() && r.end() - c >= 8; c += 8) {
                               uint64_t eight;
                               std::memcpy(&eight, &flags[c], sizeof(eight));
                               for (; eight != 0; eight &= eight - 1)
-                                  normalise(c + size_t(std::countr_zero(eight)) / 8);
+                                  lit.push_back(uint32_t(c + size_t(std::countr_zero(eight)) / 8));
                           }
                           for (; c < r.end(); ++c)
-                              if (flags[c]) normalise(c);
+                              if (flags[c]) lit.push_back(uint32_t(c));
+                          constexpr size_t kAhead = 32;
+                          for (size_t k = 0; k < lit.size(); ++k) {
+                              if (k + kAhead < lit.size()) {
+                                  __builtin_prefetch(&voxels.cells[lit[k + kAhead]].area);
+                                  __builtin_prefetch(&out[lit[k + kAhead]], 1);
+                              }
+                              normalise(lit[k]);
+                          }
                       });
     if (cache) {
         cache->finder = cells.release();

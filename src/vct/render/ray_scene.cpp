@@ -1,6 +1,7 @@
 #include "vct/render/ray_scene.h"
 
 #include <algorithm>
+#include <limits>
 
 #include <embree3/rtcore.h>
 #include <fmt/format.h>
@@ -212,10 +213,11 @@ RTCIntersectContext coherentContext() {
     return context;
 }
 
-// rtcIntersect8 or rtcIntersect16 (RTCRayHit8, RTCRayHit16) of rays [0, count).
+// rtcIntersect8 or rtcIntersect16 (RTCRayHit8, RTCRayHit16) of rays [0, count): the hits, or
+// (hits null) each ray's distance to its first hit or +∞ in `distances`.
 template <int N, typename RayHitN, typename IntersectN>
 void intersectN(RTCScene scene, const std::vector<RayScene::Impl::Source>& sources, IntersectN intersect,
-                const Ray* rays, int count, Hit* hits) {
+                const Ray* rays, int count, Hit* hits, float* distances = nullptr) {
     if (count == 0) return;
     RTCIntersectContext context = coherentContext();
     alignas(64) int valid[N];
@@ -226,6 +228,13 @@ void intersectN(RTCScene scene, const std::vector<RayScene::Impl::Source>& sourc
         rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
     }
     intersect(valid, scene, &context, &rh);
+    if (!hits) {
+        for (int i = 0; i < count; ++i)
+            distances[i] = rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID
+                                   ? std::numeric_limits<float>::infinity()
+                                   : rh.ray.tfar[i];
+        return;
+    }
     for (int i = 0; i < count; ++i) {
         Hit& hit = hits[i];
         hit = Hit{};
@@ -252,6 +261,18 @@ void RayScene::intersect16(const Ray* rays, int count, Hit* hits) const {
         return;
     }
     intersectN<16, RTCRayHit16>(impl_->scene, impl_->sources, rtcIntersect16, rays, count, hits);
+}
+
+void RayScene::distance16(const Ray* rays, int count, float* distances) const {
+    if (!impl_->native16) {
+        intersectN<8, RTCRayHit8>(impl_->scene, impl_->sources, rtcIntersect8, rays, std::min(count, 8),
+                                  nullptr, distances);
+        intersectN<8, RTCRayHit8>(impl_->scene, impl_->sources, rtcIntersect8, rays + 8,
+                                  std::max(count - 8, 0), nullptr, distances + 8);
+        return;
+    }
+    intersectN<16, RTCRayHit16>(impl_->scene, impl_->sources, rtcIntersect16, rays, count, nullptr,
+                                distances);
 }
 
 bool RayScene::occluded(const Ray& ray) const {

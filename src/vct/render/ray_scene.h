@@ -48,6 +48,10 @@ class RayScene {
     /// The same for up to 16 rays (count ≤ 16): a light view's photons, parallel rays side by
     /// side, are traced faster in 16s (Embree's AVX-512 packets where the machine has them).
     void intersect16(const Ray* rays, int count, Hit* hits) const;
+    /// The same as intersect16, but only each ray's distance to its first hit (t), +∞ where it
+    /// hits nothing: a photon's landing needs no more, and finding a hit's triangle (the masked
+    /// and opaque triangles of a mesh are apart) is a random read per ray.
+    void distance16(const Ray* rays, int count, float* distances) const;
     /// True if anything blocks the ray within (tMin, tMax).
     bool occluded(const Ray& ray) const;
     /// The same for up to 8 rays at once (count ≤ 8), as one Embree packet: shadow rays of
