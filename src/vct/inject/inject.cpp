@@ -139,7 +139,7 @@ struct PhotonRange {
 // returning false for texels outside the light's support; `out` gets the cells they land in. Traced in
 // packets of 4 × 4 neighbouring photons of 4 rows (parallel rays side by side: a square packet's rays share
 // more of their traversal than a row's 16; the moving sun's injection at R = 512 40.8–42.0 → 37.9–40.2 ms,
-// 2026-12-22), landed row by row in order.
+// 2026-12-22), landed as each packet returns, every row's in order.
 template <typename PhotonFn>
 void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const PhotonRange& range,
                uint64_t seed, PhotonFn&& photon, std::vector<uint32_t>& out, InjectionStats& stats) {
@@ -149,11 +149,10 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
     std::vector<uint64_t> traced(static_cast<size_t>(rowCount), 0);
     const int groups = (rowCount + kRows - 1) / kRows;
     tbb::parallel_for(tbb::blocked_range<int>(0, groups, 1), [&](const tbb::blocked_range<int>& r) {
-        // Per row of the group, its photons' rays (none: outside the light's support) and hits.
+        // Per row of the group, its photons' rays (none: outside the light's support).
         struct Photon {
             Ray ray;
             bool traced;
-            float distance;  // to the first hit, or +∞
         };
         std::vector<Photon> photons[kRows];
         for (int group = r.begin(); group < r.end(); ++group) {
@@ -171,31 +170,27 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
                     traced[size_t(jr)] += p.traced;
                 }
                 if (first < past) columns0 = std::min(columns0, first), columns1 = std::max(columns1, past);
+                rows[size_t(jr)].reserve(ps.size());  // a photon lands once at most
             }
+            // Each packet's photons land as it returns, each row's in column order.
             for (int i0 = columns0; i0 < columns1; i0 += kColumns) {
                 Ray batch[16];
-                Photon* of[16];
+                std::vector<uint32_t>* rowOf[16];
                 int count = 0;
                 for (int jr = jr0; jr < jr1; ++jr) {
                     const auto [first, past] = range.rows[size_t(jr)];
                     for (int i = std::max(i0, first); i < std::min(past, i0 + kColumns); ++i) {
-                        Photon& p = photons[jr - jr0][size_t(i - first)];
+                        const Photon& p = photons[jr - jr0][size_t(i - first)];
                         if (!p.traced) continue;
                         batch[count] = p.ray;
-                        of[count++] = &p;
+                        rowOf[count++] = &rows[size_t(jr)];
                     }
                 }
                 float distances[16];
                 rays.distance16(batch, count, distances);
-                for (int k = 0; k < count; ++k) of[k]->distance = distances[k];
-            }
-            for (int jr = jr0; jr < jr1; ++jr) {
-                auto& row = rows[size_t(jr)];
-                row.reserve(photons[jr - jr0].size());  // a photon lands once at most
-                for (const Photon& p : photons[jr - jr0]) {
-                    if (!p.traced) continue;
-                    const uint32_t cell = landingCell(cells, grid, p.ray, p.distance);
-                    if (cell != UINT32_MAX) row.push_back(cell);
+                for (int k = 0; k < count; ++k) {
+                    const uint32_t cell = landingCell(cells, grid, batch[k], distances[k]);
+                    if (cell != UINT32_MAX) rowOf[k]->push_back(cell);
                 }
             }
         }
