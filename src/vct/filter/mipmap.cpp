@@ -337,7 +337,14 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) 
 // the sky at R = 256 (the changed nodes only) 19.0–19.2 → 17.8–18.2 ms (2026-12-14; a
 // temporary switch, alternating runs and frames). Bit-identical: loads only.
 // `light`: the pass reads the light records (a geometry pass without emitters does not).
-void prefetchBlock(const Octree& o, const uint32_t childBricks[64], bool directional, bool light) {
+// `recent`: the bricks requested lately (direct-mapped by brick index; kNull: none), one task's,
+// which are not requested again. Neighbouring parents share half their 64 children or more, whose
+// lines are still in the cache, and requests for them had filled the core's miss queue: the
+// moving sun's filter at R = 512 69.0–69.8 → 67.0–67.4 ms (2026-12-22; 512 bricks, against
+// 1.6 ms less with 2048, about as much with 128 or 256).
+constexpr uint32_t kRecentBricks = 512;
+void prefetchBlock(const Octree& o, const uint32_t childBricks[64], bool directional, bool light,
+                   uint32_t recent[kRecentBricks]) {
     const auto& firstChoices = firstChoiceSamples();
     // Every line of the records [first, last] of each array (the first-choice samples of a child
     // span 14 records at most: 4 or 5 lines of 16-byte records, 2 or 3 of 8-byte ones; one line
@@ -350,6 +357,9 @@ void prefetchBlock(const Octree& o, const uint32_t childBricks[64], bool directi
     for (int t = 0; t < 64; ++t) {
         const uint32_t brick = childBricks[t];
         if (brick == kNull) continue;
+        uint32_t& slot = recent[brick % kRecentBricks];
+        if (slot == brick) continue;
+        slot = brick;
         const FirstChoices& mine = firstChoices[size_t(t)];
         const uint32_t first = mine.offset[0], last = mine.offset[mine.count - 1];
         const size_t s = svo::brickSampleIndex(brick, first), e = svo::brickSampleIndex(brick, last);
@@ -806,6 +816,8 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
             return o.nodes[start + i].brick != kNull && !(changed && !(*changed)[start + i]);
         };
         uint32_t bricks[2][64];
+        uint32_t recent[kRecentBricks];
+        std::fill(recent, recent + kRecentBricks, kNull);
         int next = 0;
         uint32_t pendingBrick = kNull;  // the node filtered next, its children in bricks[1 − next]
         for (uint32_t i = r.begin(); i < r.end(); ++i) {
@@ -826,7 +838,7 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
                 if (dark && !groups.geometry && !o.bricks.lit[brick]) continue;
                 o.bricks.lit[brick] = !dark;
             }
-            prefetchBlock(o, bricks[next], childDirectional, groups.light || groups.emission);
+            prefetchBlock(o, bricks[next], childDirectional, groups.light || groups.emission, recent);
             if (pendingBrick != kNull) filter(o, pendingBrick, bricks[1 - next], *block);
             pendingBrick = brick;
             next = 1 - next;
