@@ -340,9 +340,9 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) 
 // `recent`: the bricks requested lately (direct-mapped by brick index; kNull: none), one task's,
 // which are not requested again. Neighbouring parents share half their 64 children or more, whose
 // lines are still in the cache; the requests had stalled (the instruction after one held a sixth
-// of the level loop's perf samples), and for those lines to no use: the
-// moving sun's filter at R = 512 69.0–69.8 → 67.0–67.4 ms (2026-12-22; 512 bricks, against
-// 1.6 ms less with 2048, about as much with 128 or 256).
+// of the level loop's perf samples), and for those lines to no use: the moving sun's filter at
+// R = 512 69.0–69.8 → 67.0–67.4 ms (2026-12-22; 512 bricks, against 1.6 ms less with 2048,
+// about as much with 128 or 256).
 constexpr uint32_t kRecentBricks = 512;
 void prefetchBlock(const Octree& o, const uint32_t childBricks[64], bool directional, bool light,
                    uint32_t recent[kRecentBricks]) {
