@@ -3,6 +3,7 @@
 #include <array>
 #include <atomic>
 #include <bit>
+#include <cstddef>
 #include <cstring>
 #include <memory>
 
@@ -113,12 +114,51 @@ Half3 narrow3(Float4 v, int first) {
 }
 
 // Two groups' lanes [first, first + 3) as stored halves, as narrow3 each (one conversion).
-void narrow3x2(Float8 v, int first, Half3& a, Half3& b) {
+[[maybe_unused]] void narrow3x2(Float8 v, int first, Half3& a, Half3& b) {
     float f[8];
     Half h[8];
     std::memcpy(f, &v, sizeof(f));
     narrow8(f, h);
     for (int c = 0; c < 3; ++c) a.c[c] = h[first + c], b.c[c] = h[4 + first + c];
+}
+
+// Two consecutive directional records' radiance from lanes 1–3 of each of v's groups (their
+// opacity kept), as narrow3x2 writes it: the same conversion, then one blend into the records'
+// 16 bytes and one store instead of six stores of a half each (a light pass writes 162 records
+// a node).
+inline void storeRadiancePair(Float8 v, svo::OpacityRadiance* records) {
+#if defined(__AVX__) && defined(__F16C__)
+    static_assert(sizeof(svo::OpacityRadiance) == 8 && offsetof(svo::OpacityRadiance, radiance) == 2);
+    float f[8];
+    Half h[8];
+    std::memcpy(f, &v, sizeof(f));
+    narrow8(f, h);
+    const __m128i fresh = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h));
+    const __m128i old = _mm_loadu_si128(reinterpret_cast<const __m128i*>(records));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(records), _mm_blend_epi16(old, fresh, 0xEE));
+#else
+    narrow3x2(v, 1, records[0].radiance, records[1].radiance);
+#endif
+}
+
+// A sample's radiance and light direction from lanes 0–2 of each of v's groups into its light and
+// surface records (their other halves kept), as narrow3x2 writes them: one conversion, two blends
+// and two stores.
+inline void storeRadianceLightDir(Float8 v, svo::LightRecord& light, svo::SurfaceRecord& surface) {
+#if defined(__AVX__) && defined(__F16C__)
+    static_assert(offsetof(svo::LightRecord, radiance) == 0 && offsetof(svo::SurfaceRecord, lightDir) == 8);
+    float f[8];
+    Half h[8];
+    std::memcpy(f, &v, sizeof(f));
+    narrow8(f, h);
+    const __m128i fresh = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h));
+    auto* l = reinterpret_cast<__m128i*>(&light);
+    auto* d = reinterpret_cast<__m128i*>(reinterpret_cast<char*>(&surface) + 8);
+    _mm_storel_epi64(l, _mm_blend_epi16(_mm_loadl_epi64(l), fresh, 0x07));
+    _mm_storel_epi64(d, _mm_blend_epi16(_mm_loadl_epi64(d), _mm_srli_si128(fresh, 8), 0x07));
+#else
+    narrow3x2(v, 0, light.radiance, surface.lightDir);
+#endif
 }
 
 // The 7×7×7 child-lattice block around a parent node (global child-lattice indices 4c−1 … 4c+5).
@@ -700,8 +740,8 @@ void filterLightNode(Octree& o, uint32_t brick, const LightBlock& block) {
     for (uint32_t offset = 0; offset < uint32_t(svo::kBrickSamples); ++offset) {
         const size_t s = svo::brickSampleIndex(brick, offset);
         // (α, L) | (l, 0): the radiance is lanes 1–3, the light direction 4–6.
-        narrow3x2(__builtin_shufflevector(iso[offset], iso[offset], 1, 2, 3, 0, 4, 5, 6, 7), 0,
-                  o.bricks.light[s].radiance, o.bricks.surface[s].lightDir);
+        storeRadianceLightDir(__builtin_shufflevector(iso[offset], iso[offset], 1, 2, 3, 0, 4, 5, 6, 7),
+                              o.bricks.light[s], o.bricks.surface[s]);
     }
     if (!o.anisotropic) return;
     if constexpr (!kChildDirectional) {
@@ -728,7 +768,7 @@ void filterLightNode(Octree& o, uint32_t brick, const LightBlock& block) {
         // Two samples' radiance (lanes 1–3 of each) per conversion.
         svo::OpacityRadiance* face = &o.directional.opacityRadiance[svo::directionalIndex(brick, f, 0)];
         for (uint32_t i = 0; i + 1 < uint32_t(svo::kBrickSamples); i += 2)
-            narrow3x2(pairOf(out[0][i], out[0][i + 1]), 1, face[i].radiance, face[i + 1].radiance);
+            storeRadiancePair(pairOf(out[0][i], out[0][i + 1]), &face[i]);
         face[svo::kBrickSamples - 1].radiance = narrow3(out[0][svo::kBrickSamples - 1], 1);
     }
 }
