@@ -106,8 +106,9 @@ Result<VctState> buildVctState(const Scene& scene, const VctOptions& options, St
 Status updateVctState(VctState& state, const Scene& now, StageTimes* times = nullptr);
 
 /// Forgets the light of the last frame, as if all of it had changed: the next frame writes and
-/// filters its light whole. The last light's buffer becomes the next injection's (which clears it
-/// in parallel rather than allocating and zeroing 51 MB on one thread at R = 512).
+/// filters its light whole. The last light's buffer becomes the next injection's where the spare
+/// one is smaller (that injection clears it in parallel, where it had allocated and zeroed 51 MB
+/// on one thread at R = 512).
 void forgetLastLight(VctState& state);
 
 /// One frame with the state's octree: light injection, [emitter/sky gather, once], [bounces],
