@@ -130,11 +130,11 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     ASSERT_TRUE(state.ok());
     frame(*state, a);
     EXPECT_TRUE(state->injectionCache.finder.valid);
-    ASSERT_EQ(state->injectionCache.splats.size(), 2u);
-    ASSERT_FALSE(state->injectionCache.splats[0].empty());
+    ASSERT_EQ(state->injectionCache.photons.size(), 2u);
+    ASSERT_FALSE(state->injectionCache.photons[0].empty());
     const PhotonSplat* kept =
-            state->injectionCache.splats[0].splats.data();  // point lights: their own splats
-    const std::vector<PhotonSplat> movedBefore = state->injectionCache.splats[1].splats;
+            state->injectionCache.photons[0].splats.data();  // point lights: their own splats
+    const std::vector<PhotonSplat> movedBefore = state->injectionCache.photons[1].splats;
     const auto samePhotons = [](const std::vector<PhotonSplat>& x, const std::vector<PhotonSplat>& y) {
         return x.size() == y.size() &&
                std::equal(x.begin(), x.end(), y.begin(), [](const PhotonSplat& p, const PhotonSplat& q) {
@@ -152,8 +152,8 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     const GBuffer g = renderGBuffer(rays, *cam, 1, 1);
     Result<Image> img = renderVctFrame(*state, rays, lights, g, &times);
     ASSERT_TRUE(img.ok());
-    EXPECT_EQ(state->injectionCache.splats[0].splats.data(), kept);  // light 0: its photons re-used
-    EXPECT_FALSE(samePhotons(state->injectionCache.splats[1].splats, movedBefore));  // light 1: traced again
+    EXPECT_EQ(state->injectionCache.photons[0].splats.data(), kept);  // light 0: its photons re-used
+    EXPECT_FALSE(samePhotons(state->injectionCache.photons[1].splats, movedBefore));  // light 1: traced again
     EXPECT_TRUE(times.count("inject"));
     expectSameImage(*img, fromScratch(b));
 
@@ -199,8 +199,8 @@ TEST(VctFrames, ThePhotonSpacingSetsTheLightViewsDensity) {
         Result<VctState> state = buildVctState(s, o);
         ASSERT_TRUE(state.ok());
         images[k] = frame(*state, s);
-        ASSERT_EQ(state->injectionCache.splats.size(), 1u);
-        splats[k] = state->injectionCache.splats[0].size();
+        ASSERT_EQ(state->injectionCache.photons.size(), 1u);
+        splats[k] = state->injectionCache.photons[0].size();
     }
     const double ratio = double(splats[1]) / double(splats[0]);
     std::printf("[measured] photons landed: %zu at spacing 0.5, %zu at 1 (ratio %.3f)\n", splats[0],

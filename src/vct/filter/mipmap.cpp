@@ -122,6 +122,17 @@ Half3 narrow3(Float4 v, int first) {
     for (int c = 0; c < 3; ++c) a.c[c] = h[first + c], b.c[c] = h[4 + first + c];
 }
 
+#if defined(__AVX__) && defined(__F16C__)
+// v's 8 lanes as halves (narrow8's conversion) in one register.
+inline __m128i halves8(Float8 v) {
+    float f[8];
+    Half h[8];
+    std::memcpy(f, &v, sizeof(f));
+    narrow8(f, h);
+    return _mm_loadu_si128(reinterpret_cast<const __m128i*>(h));
+}
+#endif
+
 // Two consecutive directional records' radiance from lanes 1–3 of each of v's groups (their
 // opacity kept), as narrow3x2 writes it: the same conversion, then one blend into the records'
 // 16 bytes and one store instead of six stores of a half each (a light pass writes 162 records
@@ -129,11 +140,7 @@ Half3 narrow3(Float4 v, int first) {
 inline void storeRadiancePair(Float8 v, svo::OpacityRadiance* records) {
 #if defined(__AVX__) && defined(__F16C__)
     static_assert(sizeof(svo::OpacityRadiance) == 8 && offsetof(svo::OpacityRadiance, radiance) == 2);
-    float f[8];
-    Half h[8];
-    std::memcpy(f, &v, sizeof(f));
-    narrow8(f, h);
-    const __m128i fresh = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h));
+    const __m128i fresh = halves8(v);
     const __m128i old = _mm_loadu_si128(reinterpret_cast<const __m128i*>(records));
     _mm_storeu_si128(reinterpret_cast<__m128i*>(records), _mm_blend_epi16(old, fresh, 0xEE));
 #else
@@ -147,11 +154,7 @@ inline void storeRadiancePair(Float8 v, svo::OpacityRadiance* records) {
 inline void storeRadianceLightDir(Float8 v, svo::LightRecord& light, svo::SurfaceRecord& surface) {
 #if defined(__AVX__) && defined(__F16C__)
     static_assert(offsetof(svo::LightRecord, radiance) == 0 && offsetof(svo::SurfaceRecord, lightDir) == 8);
-    float f[8];
-    Half h[8];
-    std::memcpy(f, &v, sizeof(f));
-    narrow8(f, h);
-    const __m128i fresh = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h));
+    const __m128i fresh = halves8(v);
     auto* l = reinterpret_cast<__m128i*>(&light);
     auto* d = reinterpret_cast<__m128i*>(reinterpret_cast<char*>(&surface) + 8);
     _mm_storel_epi64(l, _mm_blend_epi16(_mm_loadl_epi64(l), fresh, 0x07));

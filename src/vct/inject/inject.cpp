@@ -364,22 +364,22 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     const float radius = 0.5f * g.size * std::sqrt(3.0f);
     InjectionStats stats;
     std::vector<LightPhotons> perLight(scene.lights.size());
-    const bool cached = cache && cache->splats.size() == scene.lights.size();
+    const bool cached = cache && cache->photons.size() == scene.lights.size();
     CellFinder cells(voxels, cache ? std::move(cache->finder) : CellFinderBuffers{});
     uint64_t keptBytes = 0;
 
     for (size_t li = 0; li < scene.lights.size(); ++li) {
         const Light& light = scene.lights[li];
         LightPhotons& photons = perLight[li];
-        if (cached && !cache->splats[li].empty() && sameLight(cache->lights[li], light)) {
-            photons = std::move(cache->splats[li]);  // the light holds still: its photons too
+        if (cached && !cache->photons[li].empty() && sameLight(cache->lights[li], light)) {
+            photons = std::move(cache->photons[li]);  // the light holds still: its photons too
             continue;
         }
         if (cached) {
             // A light that moved (or cells that changed): the old photons' memory is re-used
             // (fresh memory for millions of photons every frame cost the page faults of its
             // growth: two thirds of the Cornell box's point-light injection, 369 → 116 ms).
-            photons = std::move(cache->splats[li]);
+            photons = std::move(cache->photons[li]);
             photons.clear();
         }
         const uint64_t seed = hashSeed(options.seed, li);
@@ -535,12 +535,12 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     if (cache) {
         cache->finder = cells.release();
         cache->lights = scene.lights;
-        cache->splats.assign(scene.lights.size(), {});
+        cache->photons.assign(scene.lights.size(), {});
         for (size_t li = 0; li < perLight.size(); ++li) {
             const uint64_t bytes = perLight[li].bytes();
             if (keptBytes + bytes > cache->maxBytes) continue;
             keptBytes += bytes;
-            cache->splats[li] = std::move(perLight[li]);
+            cache->photons[li] = std::move(perLight[li]);
         }
     }
     if (statsOut) *statsOut = stats;

@@ -78,7 +78,7 @@ struct CellFinderBuffers {
 /// the same bits as injecting every light anew.
 struct InjectionCache {
     std::vector<Light> lights;              // as injected
-    std::vector<LightPhotons> splats;       // per light (empty: not kept)
+    std::vector<LightPhotons> photons;      // per light (empty: not kept)
     uint64_t maxBytes = uint64_t(1) << 30;  // photons kept at most (later lights traced anew)
     // A buffer the next injection writes its result into (give it the last result once done with
     // it): at R = 512 hundreds of MB that would otherwise be fresh memory, page faults, each frame.
@@ -93,7 +93,7 @@ struct InjectionCache {
     /// Forgets the photons only, as if every light had moved (the cells are the same).
     void forgetLights() {
         lights.clear();
-        for (auto& s : splats) s.clear();
+        for (auto& p : photons) p.clear();
     }
 };
 

@@ -613,8 +613,10 @@ namespace {
 
 // A leaf tile's 6×6×6 cells (TileCells) as dense rows, for its samples' sums in 8 lanes (one row
 // of 5 samples at once): per component of the light (radiance, light direction) and of the
-// centroid, cell (x, y, z) at x + 8y + 48z, zero where there is no lit cell. The lanes past a row's
-// 6 cells are zero, and 8 floats at the end take the last row's wide loads. With the cells' states
+// centroid, cell (x, y, z) at x + 8y + 48z. The light is zero where there is no lit cell; a
+// centroid there is an earlier tile's (in [0, 1]³, or the initial zeros), a finite weight of that
+// zero light. The lanes past a row's 6 cells are zero, and 8 floats at the end take the last
+// row's wide loads. With the cells' states
 // as bits (cell x + 6y + 36z), so that a leaf's 4×4×4 block is tested with a mask of them.
 constexpr int kDenseRow = 8, kDensePlane = 6 * kDenseRow, kDenseCells = 6 * kDensePlane + kDenseRow;
 struct DenseTile {
