@@ -70,9 +70,9 @@ class CellFinder {
     CellFinderBuffers release() { return CellFinderBuffers{std::move(blocks_), std::move(tiles_), true}; }
     /// The cell containing voxel-space point p, or one across a face within `slack` of it, or
     /// UINT32_MAX. Every photon looks its cell up: keeping the last cell and what it held, for
-    /// neighbouring photons that land in one cell (about half of them), cost more in mispredicted
-    /// tests than the lookups it saved (a photon's landing 9.3 → 8.5 ms of both threads' time at
-    /// R = 512, 2026-12-22).
+    /// neighbouring photons that land in one cell (at ½ a cell apart, about every second one),
+    /// cost more in mispredicted tests than the lookups it saved (a photon's landing 9.3 → 8.5 ms
+    /// of both threads' time at R = 512, 2026-12-22).
     uint32_t find(vec3 p, float slack = 1e-3f) const {
         const ivec3 c(glm::floor(p));
         uint32_t found = lookup(c);
