@@ -138,11 +138,11 @@ const std::vector<BadFile> kBadImages = {
         {"image/truncated.exr", {"unexpected end of file"}},
         {"image/huge_window.exr", {"2000000001x2000000001 pixels"}},
         {"image/lines_past_end.exr", {"100000 scanlines do not fit"}},
-        // Found by fuzz_image: OpenEXR allocated the 1.8 GB an attribute declares before reading it.
+        // Found by fuzz_image: OpenEXR allocates an attribute's declared 1.8 GB before reading it.
         {"image/fuzz_huge_attribute.exr", {"attribute 'neOrder' declares 1879048192 bytes"}},
         {"image/fuzz_chlist_overrun.exr", {"Out of data parsing 'channels'"}},  // OpenEXR's C core says
-        // Found by fuzz_image: stb's message quoted the unknown chunk's raw bytes (now '?'), and a
-        // chunk length was reserved before it was read.
+        // Found by fuzz_image: the message shows an unknown chunk's unprintable bytes as '?' (stb's
+        // quotes them raw), and a chunk length must not be reserved before it is read.
         {"image/fuzz_empty_idat.png", {"PNG chunk '??0?' at byte 45 declares 805371904 bytes"}},
         {"image/fuzz_huge_idat.png", {"PNG chunk 'IDAT' at byte 33 declares 1346517033 bytes; 51 follow it"}},
         {"image/inverted_window.exr", {"data window"}},

@@ -13,8 +13,8 @@ namespace {
 
 // Every pixel's first N samples split evenly between the halves and the quadrants of the pixel.
 // The bounds are the R2 lattice's worst over 20,000 random shifts (halves within 1, 2 and 3 of N/2
-// for N = 4, 16 and 64, quadrants within 1, 2 and 4 of N/4); independent uniform positions, the
-// sampling before, miss them by far (halves up to 6 from N/2 at 16, 13 at 64, over 2,000 pixels).
+// for N = 4, 16 and 64, quadrants within 1, 2 and 4 of N/4); independent uniform positions miss
+// them by far (halves up to 6 from N/2 at 16, 13 at 64, over 2,000 pixels).
 TEST(PixelSamples, CoverThePixelEvenly) {
     struct Case {
         int n, half, quadrant;

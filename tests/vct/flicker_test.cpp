@@ -115,10 +115,9 @@ TEST(VctFlicker, ASubVoxelMoveChangesTheIndirectLightSmoothly) {
     }
     // Bounds from the measurement (docs/vct.md, "Temporal stability"): steps change the light by
     // 0.04–0.17 % of it, the largest where a face of the cube crosses a cell face (its cells'
-    // shared centroids jump: a cell holds one centroid for all its surfaces). Measured on this
-    // test before the remedies: with the centroid splat but leaves only where cells are, the
-    // largest step was 7.7 × the median (0.35 %); with neither and the cube on the floor, 15.7 ×.
-    // Bound: 4 × the median, and 0.5 % of the indirect light.
+    // shared centroids jump: a cell holds one centroid for all its surfaces). Without the remedies
+    // (the centroid splat, the leaves' one-cell shell) the largest step is well above 4 × the
+    // median. Bound: 4 × the median, and 0.5 % of the indirect light.
     EXPECT_LE(largest, 4.0 * median);
     EXPECT_LE(largest, 0.005);
     EXPECT_GT(total, 0.0);  // the cube's move does change the light (the test is not vacuous)

@@ -93,8 +93,7 @@ float openPlaneSelfIllumination(float rho, bool aniso, int resolution) {
 // The plane's voxels do carry ρ·L_sky (the emitter/sky gather at B ≥ 1), but no point of a plane
 // sees the plane: the cones must add nothing. Measured (what the cones add, × ρ·L_sky, the same
 // for ρ = 1 and 0.5): iso 0.0004 (R = 32), 0.0006 (R = 64); aniso 0.0022, 0.0040 — the residue of
-// the samples' clearance above the surface (cone_trace.cpp; before it, samples were lifted along
-// the normal and the cones added 0.08 (iso) and 0.34 (aniso)). Bound 0.01·ρ: the exact answer is 0,
+// the samples' clearance above the surface (cone/march.h). Bound 0.01·ρ: the exact answer is 0,
 // the margin is for the residue at other resolutions.
 TEST(VctFurnace, OpenPlaneUnderUniformSkySeesOnlyTheSky) {
     for (bool aniso : {false, true})
@@ -153,7 +152,7 @@ TEST(VctFurnace, SkyThroughTheConesMatchesTheSampledSky) {
 }
 
 TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
-    // Edge 4 m: see DirectLightInASmallBoxIsNotSelfShadowed for why not 2 m.
+    // Edge 4 m: see DirectLightOfASmallBoxIsNotSelfShadowed for why not 2 m.
     const Scene s = makeFurnaceBox(kRho, vec3(1.0f), 4.0f);
     for (bool aniso : {true, false}) {
         const vec3 m0 = meanPixel(renderVct(s, 0, 64, 64, aniso));
@@ -182,10 +181,7 @@ TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
             // diluted in empty space, reach the region's border with part of their opacity and
             // lose the rest. Measured (R = 64) fraction of the exact cone part: aniso 0.887 (B 1),
             // 0.863 (B 2); iso 0.169, 0.137 — the isotropic inner levels are nearly transparent to
-            // such walls (docs/vct.md). History: aniso 0.390, 0.323 (iso 0.011, 0.008) while
-            // samples were lifted off the surface instead of keeping clear of it (the cones took
-            // their own wall for an occluder), 0.252, 0.200 before cones took a last sample on the
-            // region's border. Bounds: the measured values ± 30%.
+            // such walls (docs/vct.md). Bounds: the measured values ± 30%.
             const float measured =
                     aniso ? (bounces == 1 ? 0.887f : 0.863f) : (bounces == 1 ? 0.169f : 0.137f);
             EXPECT_GT(coneRatio, 0.7f * measured) << "B " << bounces;
@@ -203,8 +199,8 @@ TEST(VctFurnace, BounceLightDoesNotDependOnTheWinding) {
     // normals point out instead of in) must not change the image. Direct light does not (B 0:
     // 1.5001 inwards, 1.5011 outwards, sampling noise); the cones' part must not either.
     // Measured B 1 cone part (exact 0.25): inwards 0.2218, outwards 0.2212, the icosphere of
-    // test_scenes (wound outwards) 0.1686. Before voxelBounce gathered both hemispheres: 0.1039,
-    // 0.0000 and 0.0281 (the bounce went to the outside of an outward-wound enclosure).
+    // test_scenes (wound outwards) 0.1686. voxelBounce gathers both hemispheres, so that the bounce
+    // of an outward-wound enclosure does not go to its outside.
     const Scene in = makeFurnaceBox(kRho, vec3(1.0f), 4.0f, true);
     const Scene out = makeFurnaceBox(kRho, vec3(1.0f), 4.0f, false);
     const float coneIn = meanPixel(renderVct(in, 1, 64, 64)).x - meanPixel(renderVct(in, 0, 64, 64)).x;
@@ -226,8 +222,8 @@ TEST(VctFurnace, BounceLightDoesNotDependOnTheWinding) {
 TEST(VctFurnace, DirectLightOfASmallBoxIsNotSelfShadowed) {
     // B = 0 of --mode vct is the direct light of render/direct.h: Le + ρ·Le in any closed
     // emitting box, whatever its size. 256 pixels × 64 MIS samples: 1% bound. Measured: 1.5002
-    // (edges 1 and 2 m), 1.5001 (4 m); shadow rays between facing surfaces closer than about a
-    // metre used to hit the emitter's own triangle (1.4612 at 1 m).
+    // (edges 1 and 2 m), 1.5001 (4 m). The 1 m box checks that shadow rays between facing surfaces
+    // closer than about a metre do not hit the emitter's own triangle.
     for (float size : {1.0f, 2.0f, 4.0f}) {
         const Scene s = makeFurnaceBox(kRho, vec3(1.0f), size);
         const float m = meanPixel(renderVct(s, 0, 64, 64)).x;

@@ -63,9 +63,8 @@ void addBox(Scene& s, vec3 lo, vec3 hi, uint32_t material) {
 TEST(VctAo, OpenPlaneIsUnoccluded) {
     // makeLitPlane: ±50 m, the 1° camera sees the centre; nothing but the plane itself is there,
     // so AO must be 1 up to the cones' self-occlusion (their footprint reaching the plane's voxels).
-    // Measured: aniso 0.9994 (R = 32), 0.9987 (R = 64); iso 0.9999, 0.9998 (0.85, 0.78 and 0.95,
-    // 0.94 while samples were lifted off the surface instead of keeping clear of it). Bound: 0.95,
-    // the issue's.
+    // Measured: aniso 0.9994 (R = 32), 0.9987 (R = 64); iso 0.9999, 0.9998. Bound: 0.95, the
+    // issue's.
     const Scene s = test::makeLitPlane(0.5f);
     for (bool aniso : {true, false}) {
         for (int r : {32, 64}) {
@@ -245,7 +244,7 @@ TEST(VctGlossy, MirrorFloorReflectsTheRedBoxAndARoughFloorBlursIt) {
     EXPECT_LT(ratio, 1.3f * 0.615f);
     // Blur: the rough lobe spreads the box over its neighbours, in the reference and in vct.
     // Measured contrast mirror: reference 0.955, vct 0.773; rough (exponent 10): 0.360, 0.394
-    // (0.606 without the glossy cone's lateral taps near the floor, cone_trace.h).
+    // (the glossy cone's lateral taps near the floor, cone_trace.h, blur vct's as the lobe does).
     EXPECT_LT(cRefRough, cRefMirror);
     EXPECT_LT(cVctRough, cVctMirror);
     EXPECT_GT(cVctMirror, 0.5f);  // the mirror image is sharp in vct too
@@ -276,8 +275,8 @@ TEST(VctGlossy, GlossyReflectionFollowsTheViewAngle) {
     }
     std::printf("[measured] glossy reflection vct/reference: camera 0.6 m %.3f, 2 m %.3f\n",
                 double(ratios[0]), double(ratios[1]));
-    // Measured 0.610 (camera 0.6 m) and 0.629 (2 m): the same fraction at both view angles now that
-    // the glossy term carries the cosine (it was 1.628 and 0.928 without it). Bounds ± 20%.
+    // Measured 0.610 (camera 0.6 m) and 0.629 (2 m): the same fraction at both view angles, as the
+    // glossy term carries the cosine. Bounds ± 20%.
     EXPECT_NEAR(ratios[0], 0.609f, 0.12f);
     EXPECT_NEAR(ratios[1], 0.627f, 0.13f);
     // The same fraction at both view angles (20 %: the two regions differ in size and voxels).
@@ -370,11 +369,7 @@ TEST(VctCornell, EnergyOfImageAndIndirectLightAgainstTheReference) {
                 aniso ? "aniso" : "iso", whole, indirect, m->maeRel, m->ssim);
         // Measured (64×64, R = 64): aniso energy 0.9749, indirect 0.9166 (mae_rel 0.140, SSIM 0.751);
         // iso energy 0.8163, indirect 0.3795 (mae_rel 0.197, SSIM 0.739) (isotropic inner levels
-        // are nearly transparent to the box's one-voxel walls). History (aniso): 0.8925 / 0.6375
-        // (mae_rel 0.127, SSIM 0.820) while samples were lifted off the surface (their own surface
-        // occluded the cones; less noise, as the start was not jittered); 0.8651 / 0.5448 before
-        // cones took a last sample on the region's border; 0.9654 / 0.8843 while anisotropic
-        // lookups let cones see the unlit side of walls (a bug, fixed). Bounds: measured ± 30%.
+        // are nearly transparent to the box's one-voxel walls). Bounds: measured ± 30%.
         const double wholeMeasured = aniso ? 0.9749 : 0.8163, indirectMeasured = aniso ? 0.9166 : 0.3795;
         EXPECT_GT(whole, 0.7 * wholeMeasured);
         EXPECT_LT(whole, 1.3 * wholeMeasured);
@@ -465,9 +460,8 @@ TEST(VctLeaking, SealedRoomStaysDark) {
             // Measured mean (max) leak, relative to the outside: thick walls aniso 0.0133 (0.0658),
             // iso 0.0056 (0.0334); thin roof aniso 0.0146 (0.0892), iso 0.0071 (0.0891). The wide
             // cones' coarse samples average the lit outer faces with the dark inner ones, where the
-            // normals of opposite walls cancel and the lit-side test fades out. (Aniso 0.0973 and
-            // 0.1438 while samples were lifted off the surface rather than kept clear of it: they
-            // were coarser near the walls.) Bound: measured + 30%.
+            // normals of opposite walls cancel and the lit-side test fades out. Bound: measured
+            // + 30%.
             const float measured =
                     c.roof < c.thick ? (aniso ? 0.0146f : 0.0071f) : (aniso ? 0.0133f : 0.0056f);
             EXPECT_LT(leak, 1.3f * measured) << c.name << (aniso ? " aniso" : " iso");

@@ -162,10 +162,10 @@ TEST(Injection, LitPlaneMeanIsEtimesRhoOverPiAtEveryResolution) {
 // A photon reflects its cell's mean albedo (the voxelization's colour / opacity), not the texel it
 // hits (inject.h). The plane gets a checker texture whose squares (1.4 cells) do not line up with
 // the cells, so most cells hold two albedos and their photons hit both in proportions that vary
-// with the jitter: with the texel's albedo per photon, a cell's radiance / its albedo differed from
-// the untextured plane's by up to 144 % (measured before the change). Against the same plane untextured (the
-// same cells, photons and seeds, so the same flux per cell), each cell's radiance / its albedo must agree to
-// float rounding (1e-5: a few roundings of sums of ≤ 16 photons).
+// with the jitter: with the texel's albedo per photon, a cell's radiance / its albedo would differ
+// from the untextured plane's by far. Against the same plane untextured (the same cells, photons
+// and seeds, so the same flux per cell), each cell's radiance / its albedo must agree to float
+// rounding (1e-5: a few roundings of sums of ≤ 16 photons).
 TEST(Injection, PhotonsReflectTheirCellsMeanAlbedo) {
     constexpr int kSquares = 16, kR = 32;
     std::vector<uint8_t> checker(kSquares * kSquares * 4);
@@ -315,7 +315,7 @@ TEST(Injection, ReflectedPowerIsRhoTimesIncidentPower) {
 // plane's shadow (its area is the plane's 1.96 m² × |d.y|), and not many more: the margins of a
 // photon or two around the shadow's outline that the bounds' rounding needs are a fifth of it at
 // this size (measured 2,062 photons for 1,738 over the plane; the shadow's bounding rectangle in
-// the light's basis took 3,355, and the whole grid is 12,321). What these photons deposit is
+// the light's basis holds 3,355, and the whole grid is 12,321). What these photons deposit is
 // checked against the closed forms above (a cut-off part of the plane would fail them).
 TEST(Injection, TheSunTracesOnlyThePhotonsOverTheGeometry) {
     constexpr int kR = 32;

@@ -1,12 +1,8 @@
 // Many cones at once (paper §5.2's march, as cone_trace.h): the diffuse gather's cones, which all
-// leave surfaces, with one aperture and one set of options. On the AVX-512 path sixteen cones
-// march in lock-step, a SIMD lane each, on the AVX2 path eight: the march's arithmetic (positions,
-// the surface clearance, the sample level's log2, the opacity correction's power, the lit-side
-// test and the front-to-back compositing) runs for the lanes' cones in one instruction stream, and
-// a lane whose cone ends takes the next cone of the batch, so that the lanes stay full while cones
-// of different lengths finish. The lookups' descents are vector too (a gather per level for all
-// lanes); only the brick sums of the lanes that found a brick run per lane, in ConeSampler's AVX2
-// kernel (coneSampleFromBricks). The scalar path is traceCone for each cone: the reference.
+// leave surfaces, with one aperture and one set of options, marched in SIMD lanes (sixteen on the
+// AVX-512 path, eight on the AVX2 path; a lane whose cone ends takes the next cone of the batch).
+// The scalar path is traceCone for each cone: the reference, which the lanes match within the
+// tolerances of tests/octree/cone_batch_test.cpp. How the lanes march: docs/vct.md.
 //
 // Space: voxel coordinates of the R³ grid (cells), as cone_trace.h.
 #pragma once

@@ -3,13 +3,13 @@
 // region, after defining there `V`: the vector operations of that set (V::kLanes lanes; V::F
 // floats, V::I 32-bit integers, V::M lane masks). It includes nothing itself.
 //
-// Why lanes per cone: a lookup's time had been a few hundred instructions in one chain from the
-// sample's position (docs/PERFORMANCE.md), and most of them — the position, the clearance above
-// the surface, log2 of the spacing, the opacity correction's power, the lit-side test, the
-// compositing and the octree descent — are the same for every cone: the lanes' cones take them
-// in one instruction stream. Only the brick sums stay per lane, in ConeSampler's AVX2 kernel
-// (coneSampleFromBricks), which already packs a record's halves into a register; most lookups
-// (60 % on Crytek Sponza) find no brick and skip them.
+// Why lanes per cone: a scalar lookup's time is a few hundred instructions in one chain from the
+// sample's position, and most of them — the position, the clearance above the surface, log2 of
+// the spacing, the opacity correction's power, the lit-side test, the compositing and the octree
+// descent — are the same for every cone: the lanes' cones take them in one instruction stream.
+// Only the brick sums stay per lane, in ConeSampler's AVX2 kernel (coneSampleFromBricks), which
+// already packs a record's halves into a register; most lookups (60 % on Crytek Sponza) find no
+// brick and skip them.
 
 using F = V::F;
 using I = V::I;
@@ -155,10 +155,10 @@ inline void addMasked(float* acc, F value, M mask) {
 // l1 (l1 = l0 + 1 where the lookup blends two levels, else l0), kNull where there is none, for
 // all lanes at once: each lane starts at depth min(l0, top.depth) with one gather from the top
 // levels' table, then descends with one gather per level (at most leafLevel − top.depth + 1).
-// The gathers are a chain of dependent loads: the table cut it from up to 10 to up to 5.
+// The gathers are a chain of dependent loads: the table cuts it from up to 10 to up to 5.
 // (ConeSampler instead re-uses each cone's last path; lanes taking turns in one scalar sampler
-// scramble its branches' history, which made the lookups a quarter slower than the march's
-// arithmetic saved.)
+// would scramble its branches' history, which slows the lookups by more than the march's
+// arithmetic saves.)
 inline void descendLanes(const Octree& o, const TopNodes& top, I cx, I cy, I cz, I l0, I l1, M blended,
                          M sampling, I& brick0, I& brick1) {
     const int* nodes = reinterpret_cast<const int*>(o.nodes.data());  // svo::Node: children, brick

@@ -82,7 +82,7 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
             // Opacity is per sample spacing of its level.
             const float a = std::min(s.opacity, 1.0f);
             // Away from the surface the spacing is the diameter and the exponent the step factor,
-            // ½ by default: a square root, not a powf (a tenth of the gather's time).
+            // ½ by default: a square root, not a powf (which shows in the gather's time).
             const float ratio = step / spacing;
             const float corrected = 1.0f - (ratio == 0.5f ? std::sqrt(1.0f - a) : std::pow(1.0f - a, ratio));
             const float weight = transmittance * corrected / s.opacity;  // un-premultiplies

@@ -16,15 +16,13 @@ namespace vct {
 // lattice values that each filter the cells within one spacing of them, so it takes in geometry up
 // to about 2h away, and the leaf box filter adds a cell: a surface's own voxels (one cell thick)
 // enter a sample whose centre is less than ≈ 1 + 3h above the surface's tangent plane. The ring
-// cones of the diffuse set are tangent to that plane, so at their own level they always see the
-// surface they leave (an open plane lit itself by 8 % (iso) and 34 % (aniso) of its radiance, its
-// AO was 0.78). Samples therefore use the spacing min(d, (height − kConeSurfaceReach) / kConeClearance):
-// near the surface a finer level than the cone's diameter, i.e. the cone's cross-section is
-// represented by its part away from the surface. Measured (tests/vct/furnace_test.cpp, R = 32,
-// 64): clearance 2 leaves 2 % (iso) / 10 % (aniso) self-lighting, 3 leaves < 0.5 %; the Cornell
-// box's indirect energy rises from 0.64 to 0.92 of the reference, as the cones stop mistaking
-// their own surface for an occluder. This replaced a lift of the sample centres along the normal,
-// which bent the cones towards it.
+// cones of the diffuse set are tangent to that plane, so at their own level they would always see
+// the surface they leave (an open plane would light and occlude itself). Samples therefore use the
+// spacing min(d, (height − kConeSurfaceReach) / kConeClearance): near the surface a finer level
+// than the cone's diameter, i.e. the cone's cross-section is represented by its part away from the
+// surface, and the cones do not mistake their own surface for an occluder. Clearance 3 keeps a
+// plane's self-lighting below 0.5 %, 2 does not (tests/vct/furnace_test.cpp). Lifting the sample
+// centres along the normal instead would bend the cones towards it.
 constexpr float kConeClearance = 3.0f;
 constexpr float kConeSurfaceReach = 1.0f;  // cells: the surface's own voxels and the leaf box filter
 

@@ -1,6 +1,6 @@
 // IEEE 754 binary16 ("half") storage for the octree's voxel attributes (octree/layout.h): the
 // format of a GPU's RGBA16F textures, half the bytes of a float — half the pools' memory, and of
-// the first touch that dominated building them (docs/PERFORMANCE.md).
+// their first touch, a large part of building them.
 //
 // Only storage: values are converted to float to be computed with. Conversion rounds to nearest
 // even; values beyond the largest half (±65504, infinities included) are clamped to it rather

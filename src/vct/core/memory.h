@@ -1,6 +1,6 @@
 // Large flat arrays backed by transparent huge pages. On the virtual machines this project runs
-// on, first touching memory in 4 KB pages costs about 3 ms per MB — longer than writing it — and
-// the octree's pools are hundreds of MB; 2 MB pages cut the page faults 512-fold.
+// on, first touching memory in 4 KB pages costs longer than writing it, and the octree's pools are
+// hundreds of MB; 2 MB pages cut the page faults 512-fold.
 #pragma once
 
 #include <algorithm>

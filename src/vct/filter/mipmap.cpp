@@ -330,9 +330,8 @@ const LatticeCandidates& latticeCandidates() {
 // Each lattice sample is read from its first choice where that child has a brick, else from
 // another child that holds it, else it is zero. Child by child: a child with a brick gives the
 // samples it is the first choice for (firstChoiceSamples), and only those of a child without one
-// look for another holder. The per-sample search and its attribute tests had been two fifths of
-// a light pass's own perf samples, and a test of all 343 samples' first choices a sixth of the
-// light gather's (2026-12-13).
+// look for another holder: a search per sample with its attribute tests, or a test of all 343
+// samples' first choices, would be a large part of a light pass.
 template <typename Load, typename Zero>
 void gatherLattice(const uint32_t childBricks[64], Load&& load, Zero&& zero) {
     const auto& firstChoices = firstChoiceSamples();
@@ -347,8 +346,8 @@ void gatherLattice(const uint32_t childBricks[64], Load&& load, Zero&& zero) {
         }
         // Any other holder gives the same bits (bricks that share a sample compute it from the
         // same values in the same order: octree.h, and this filter), so the lowest-indexed one
-        // is taken, found by a mask (a search in the sources' order, a branch per candidate, was
-        // a third of the light pass's gather in perf samples, 2026-12-22).
+        // is taken, found by a mask (a search in the sources' order, a branch per candidate, would
+        // be a large part of the light pass's gather).
         const auto& candidates = latticeCandidates();
         for (int k = 0; k < mine.count; ++k) {
             const int i = mine.sample[k];
@@ -375,24 +374,19 @@ void gatherBlock(const Octree& o, const uint32_t childBricks[64], Block& block) 
 
 // Requests the cache lines that gatherBlock will read of the children with a brick (their
 // first-choice samples, each line once), a node before its gather, so that they arrive while the
-// node before it is filtered: Filter/128 12.3–12.7 → 11.1–11.5 ms, FilterLight/128 9.1–9.6 →
-// 8.0–8.5, the moving sun's inner light levels at R = 512 65–78 → 62–72 ms and a sun moving over
-// the sky at R = 256 (the changed nodes only) 19.0–19.2 → 17.8–18.2 ms (2026-12-14; a
-// temporary switch, alternating runs and frames). Bit-identical: loads only.
+// node before it is filtered. Bit-identical: loads only.
 // `light`: the pass reads the light records (a geometry pass without emitters does not).
 // `recent`: the bricks requested lately (direct-mapped by brick index; kNull: none), one task's,
 // which are not requested again. Neighbouring parents share half their 64 children or more, whose
-// lines are still in the cache; the requests had stalled (the instruction after one held a sixth
-// of the level loop's perf samples), and for those lines to no use: the moving sun's filter at
-// R = 512 69.0–69.8 → 67.0–67.4 ms (2026-12-22; 512 bricks, against 1.6 ms less with 2048,
-// about as much with 128 or 256).
+// lines are still in the cache: requesting them again stalls the level loop, for no use. 512
+// bricks: measured better than 2048, about as good as 128 or 256.
 constexpr uint32_t kRecentBricks = 512;
 void prefetchBlock(const Octree& o, const uint32_t childBricks[64], bool directional, bool light,
                    uint32_t recent[kRecentBricks]) {
     const auto& firstChoices = firstChoiceSamples();
     // Every line of the records [first, last] of each array (the first-choice samples of a child
     // span 14 records at most: 4 or 5 lines of 16-byte records, 2 or 3 of 8-byte ones; one line
-    // test per record had been three fifths of the light pass's own loop in perf, 2026-12-22).
+    // test per record would be most of the light pass's own loop).
     const auto span = [](const void* first, const void* last) {
         const uintptr_t end = reinterpret_cast<uintptr_t>(last) >> 6;
         for (uintptr_t l = reinterpret_cast<uintptr_t>(first) >> 6; l <= end; ++l)
@@ -502,8 +496,8 @@ struct LayerOpacity {
 void layerOpacity(const float* opacity, int stride, LayerOpacity& out) {
     static_assert(kLayerThickness[0] == 0.5f && kLayerThickness[1] == 1.0f && kLayerThickness[2] == 0.5f);
     // The 63 entries [p][v][u] in order; the outer layers' 36 (even p), their square roots and
-    // scales eight at a time (scalar, this function was a quarter of a light pass's filtering
-    // samples in perf; over all 63, three eighths of its roots and divisions were not used).
+    // scales eight at a time (scalar, this function would be a large part of a light pass's
+    // filtering; over all 63, the middle layers' roots and divisions would go unused).
     constexpr int kEntries = 7 * 3 * 3, kOuter = 4 * 9, kPadded = 40;
     static_assert(sizeof(out.corrected) == kEntries * sizeof(float));
     float a[kEntries];
@@ -532,7 +526,7 @@ void layerOpacity(const float* opacity, int stride, LayerOpacity& out) {
         if (p & 1) {
             for (int k = 0; k < 9; ++k) corrected[k] = a[9 * p + k], colorScale[k] = 1.0f;
         } else {
-            // α' = 1 − (1 − α)^½, a square root (powf was a tenth of a full filter's time);
+            // α' = 1 − (1 − α)^½, a square root (powf would show in a full filter's time);
             // colour scales by α'/α = 1 / (1 + √(1 − α)), which is the thickness ½ in the
             // limit α → 0 (no division by a vanishing opacity).
             const int first = 9 * (p / 2);
@@ -554,8 +548,8 @@ inline Float4 groupOf(const Float8& v, int half) {
 
 // Composites one face's layers front to back into its 27 directional samples (mipmap.h), from
 // group `half` of the layers' values. Templated on the face, so that the axis's index arithmetic
-// is constant: with a run-time face, its sample index went through the stack, the composite's
-// hottest instructions (perf, 2026-12-13).
+// is constant: with a run-time face, its sample index would go through the stack, in the
+// composite's hottest instructions.
 template <int kGroups, uint32_t kFace, typename V, bool kOpacity>
 void compositeFace(const LayersOf<V>* const layers[], int half, const LayerOpacity& lo, Float4 out[][27],
                    float opacity[27]) {
@@ -600,8 +594,8 @@ void compositeFace(const LayersOf<V>* const layers[], int half, const LayerOpaci
 // the isotropic values; the directional layers are two of them, shared between axes: the block
 // filtered along x gives the y and z layers and the isotropic sums). Templated on the attributes
 // and on whether the children are directional, so that the group loops have constant trip
-// counts. Replaced a direct 27-tap sum per sample with run-time axis indexing, whose index
-// arithmetic through the stack was most of the filter's time (perf, 2026-12-13).
+// counts. Not a direct 27-tap sum per sample with run-time axis indexing: its index arithmetic
+// through the stack would be most of the filter's time.
 template <Groups kGroups, bool kChildDirectional>
 void filterNode(Octree& o, uint32_t brick, const Block& block) {
     static_assert(kGroups.geometry, "the light alone: filterLightNode");
@@ -692,8 +686,7 @@ void filterNode(Octree& o, uint32_t brick, const Block& block) {
 // side in one AVX register, filtered at once with the same sums per lane as one group at a time:
 // the isotropic opacity + radiance with the light direction, and per axis its two faces'
 // opacity + radiance (they are filtered along the same axes). Half the tents' instructions of
-// the groups one by one: FilterLight/128 8.6–9.0 → 7.9–8.2 ms, level 6 of the moving sun at
-// R = 512 15.0 → 13.5 ms (2026-12-22).
+// the groups one by one.
 struct LightBlock {
     Float8 iso[kBlockSamples];     // (α, L) | (l, 0)
     Float8 dir[3][kBlockSamples];  // axis a: face 2a's (α, L) | face 2a + 1's
@@ -851,9 +844,9 @@ void filterLevel(Octree& o, int level, const LevelNeighborhood& hood, FilterAttr
     };
     tbb::parallel_for(tbb::blocked_range<uint32_t>(0, count, 16), [&](const tbb::blocked_range<uint32_t>& r) {
         // One scratch (the blocks) per thread, kept: a new 126 KB block per task
-        // (value-initialised) was a page fault and a clearing of fresh pages each time — the
-        // kernel's page clearing under this function was a sixth of a static build (perf,
-        // 2026-12-13). Every entry that a filter reads is written by its gather first.
+        // (value-initialised) would be a page fault and a clearing of fresh pages each time, a
+        // large part of a static build. Every entry that a filter reads is written by its gather
+        // first.
         static thread_local std::unique_ptr<Scratch> block;
         if (!block) block.reset(new Scratch);
         const auto filtered = [&](uint32_t i) {

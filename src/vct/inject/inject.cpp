@@ -23,9 +23,9 @@ using Splat = PhotonSplat;
 // and a 64-bit mask of which of its cells exist, and a cell is the first plus the count of the
 // mask's bits below its own. The records are kept for the blocks of 16³ cells (64 tiles) that hold
 // cells, found through a dense table of those blocks ((R/16)³ entries: 128 KB at R = 512). A
-// lookup is one table read that the cache keeps and one record's line: a binary search over the
-// cells' keys in buckets of about 4 (two dependent cache misses, and a branch per step, each a
-// misprediction as often as not) had been three fifths of a photon's landing (perf, 2026-12-22).
+// lookup is one table read that the cache keeps and one record's line, where a binary search over
+// the cells' keys in buckets of about 4 would be two dependent cache misses and a branch per step,
+// each a misprediction as often as not (most of a photon's landing).
 class CellFinder {
   public:
     // `buffers`: the tables of these cells where valid (InjectionCache), else memory to re-use.
@@ -34,7 +34,7 @@ class CellFinder {
         const size_t n = voxels.cells.size();
         const uint32_t blocksPerAxis = uint32_t(std::max(1, voxels.grid.resolution / 16));
         const size_t blockCount = size_t(blocksPerAxis) * blocksPerAxis * blocksPerAxis;
-        if (buffers.valid) {  // the same cells as the last injection: 3 ms of a moving sun's frame
+        if (buffers.valid) {  // the same cells as the last injection: the tables are not rebuilt
             VCT_CHECK_EQ(blocks_.size(), blockCount);
             return;
         }
@@ -71,8 +71,7 @@ class CellFinder {
     /// The cell containing voxel-space point p, or one across a face within `slack` of it, or
     /// UINT32_MAX. Every photon looks its cell up: keeping the last cell and what it held, for
     /// neighbouring photons that land in one cell (at ½ a cell apart, about every second one),
-    /// cost more in mispredicted tests than the lookups it saved (a photon's landing 9.3 → 8.5 ms
-    /// of both threads' time at R = 512, 2026-12-22).
+    /// costs more in mispredicted tests than the lookups it saves (measured slower).
     uint32_t find(vec3 p, float slack = 1e-3f) const {
         const ivec3 c(glm::floor(p));
         uint32_t found = lookup(c);
@@ -114,8 +113,8 @@ uint32_t landingCell(const CellFinder& cells, const VoxelGrid& grid, const Ray& 
     return cells.find(grid.voxelFromWorld(ray.origin + distance * ray.dir));
 }
 
-// Appends the rows' photons to `out` in row order, the rows copied in parallel (one thread had
-// copied the moving sun's 670,633 photons at R = 512 while the other waited).
+// Appends the rows' photons to `out` in row order, the rows copied in parallel (a moving sun's
+// photons are hundreds of thousands: copied by one thread, the others would wait).
 template <typename T>
 void appendRows(const std::vector<std::vector<T>>& rows, std::vector<T>& out) {
     std::vector<size_t> offset(rows.size() + 1, out.size());
@@ -138,8 +137,7 @@ struct PhotonRange {
 // A directional light's view: photons (i, j) of a grid, each traced by `photon(i, j, rng, ray)`
 // returning false for texels outside the light's support; `out` gets the cells they land in. Traced in
 // packets of 4 × 4 neighbouring photons of 4 rows (parallel rays side by side: a square packet's rays share
-// more of their traversal than a row's 16; the moving sun's injection at R = 512 40.8–42.0 → 37.9–40.2 ms,
-// 2026-12-22), landed as each packet returns, every row's in order.
+// more of their traversal than a row's 16), landed as each packet returns, every row's in order.
 template <typename PhotonFn>
 void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& grid, const PhotonRange& range,
                uint64_t seed, PhotonFn&& photon, std::vector<uint32_t>& out, InjectionStats& stats) {
@@ -206,9 +204,8 @@ void traceView(const RayScene& rays, const CellFinder& cells, const VoxelGrid& g
 // (the shadow of a box is the convex hull of its 8 corners' shadows, so the band's part of it is
 // spanned by the parts of the segments between corners that cross the band). Sponza at R = 512: a
 // third of the grid over the shadow's bounding rectangle, and about 70 % of that over the shadow;
-// the rays of the 30 % missed the geometry's bounds, cheaply (the moving sun's injection
-// 54.7 → 53.1 ms, alternate frames of one run, 2026-12-13). They are the same photons, with the
-// same seeds, in the same order, so the result keeps its bits.
+// the rays of the other 30 % would only miss the geometry's bounds, cheaply. They are the same
+// photons, with the same seeds, in the same order, so the result keeps its bits.
 PhotonRange photonsOverBounds(const Bounds& bounds, vec3 centre, vec3 t, vec3 b, float radius, float step,
                               int n) {
     if (!(bounds.min.x <= bounds.max.x)) return PhotonRange{};  // no geometry
@@ -377,8 +374,8 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         }
         if (cached) {
             // A light that moved (or cells that changed): the old photons' memory is re-used
-            // (fresh memory for millions of photons every frame cost the page faults of its
-            // growth: two thirds of the Cornell box's point-light injection, 369 → 116 ms).
+            // (fresh memory for millions of photons every frame would cost the page faults of its
+            // growth: most of the Cornell box's point-light injection).
             photons = std::move(cache->photons[li]);
             photons.clear();
         }
@@ -450,7 +447,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
         adviseHugePages(out.data(), out.capacity() * sizeof(CellLight));
     }
     if (out.size() == voxels.cells.size()) {
-        // The last frame's buffer: cleared in parallel (serially, 2 ms of a moving sun's frame).
+        // The last frame's buffer: cleared in parallel (51 MB at R = 512 on Crytek Sponza).
         tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 1 << 16),
                           [&](const tbb::blocked_range<size_t>& r) {
                               std::fill(out.begin() + ptrdiff_t(r.begin()), out.begin() + ptrdiff_t(r.end()),
@@ -461,15 +458,15 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
     }
     // Per cell, whether a photon landed in it (then whether it holds light): the cells that the
     // normalisation below visits, found eight flags at a time instead of by a pass over every
-    // cell's light (51 MB at R = 512, 2.7 ms of a moving sun's injection).
+    // cell's light (51 MB at R = 512 on Crytek Sponza).
     std::vector<uint8_t> ownFlags;
     std::vector<uint8_t>& flags = litCells ? *litCells : ownFlags;
     flags.assign(out.size(), 0);
     for (const LightPhotons& photons : perLight) {
-        // The cells of the photons 64 ahead requested early: the serial sums wait on their cells'
-        // random lines (4.7–5.2 → 3.1–3.4 ms at R = 512, alternate frames of one run, 2026-12-13).
-        // A prefetch of the cell search's first table entry, before a packet's photons land, made
-        // the injection slower (58.2 → 64.4 ms): its address costs the hit point's arithmetic twice.
+        // The cells of the photons 64 ahead requested early: the serial sums would wait on their
+        // cells' random lines. No prefetch of the cell search's first table entry before a
+        // packet's photons land: its address costs the hit point's arithmetic twice (measured
+        // slower).
         const std::vector<Splat>& splats = photons.splats;
         for (size_t i = 0, count = splats.size(); i < count; ++i) {
             if (i + 64 < count) __builtin_prefetch(&out[splats[i + 64].cell], 1);
@@ -511,7 +508,7 @@ std::vector<CellLight> injectDeltaLights(const RayScene& rays, const Voxelizatio
                       [&](const tbb::blocked_range<size_t>& r) {
                           // The range's flagged cells listed first, then normalised with their
                           // cell and light requested 32 ahead: the lines are scattered, and the
-                          // normalisation waited on them (2.9 → 2.0 ms at R = 512, 2026-12-22).
+                          // normalisation would wait on them.
                           std::vector<uint32_t> lit;
                           lit.reserve(r.size() / 4);
                           size_t c = r.begin();

@@ -1,26 +1,15 @@
 // Light injection (paper §5.1): the scene is rendered from each delta light — directional:
 // orthographic over the voxel region; spot: perspective over its cone; point: six cube faces —
 // and every light-view texel that sees a surface is a photon, splatted into the voxel cell it hits.
-//
-// Resolution: photons are at most `photonSpacing` cells apart where they land (default ½ cell,
-// about four photons per cell face turned towards the light), so no lit leaf is missed.
+// Photons are at most `photonSpacing` cells apart where they land, so no lit leaf is missed.
 //
 // Energy: a photon carries flux Φ (directional: E⊥·s², s the photon spacing in metres; spot and
-// point: I(ω)·ΔΩ of its texel) and lands on a patch of area a = Φ-footprint/cosθ, so its
-// contribution to outgoing radiance × area is L·a = ρ·Φ/π, whatever the incidence. A cell's
-// radiance is Σ ρΦ/π over its photons divided by the cell's *whole* surface area (from the
-// voxelization): the mean over all its surface, shadowed parts counting as zero. A uniformly lit
-// plane stores E·ρ/π on average whatever the voxel size or light-view resolution; a cell half in
-// shadow half of it. Per cell, the count of photons varies by the light-view sampling (stratified
-// jitter keeps it unbiased). ρ is the cell's mean albedo (the voxelization's colour / opacity), as
-// in the paper's implementations (light colour × voxel albedo): a photon reads neither the
-// triangle nor its texture, which were 43 of the 103 ms of a moving sun's injection. What this
-// leaves out is how albedo and light vary together inside one cell (a texture's bright spot in the
-// shadow).
-//
-// The light direction (towards the light, mean weighted by the photons' luminance) is stored with
-// the radiance so that cones can tell the lit side of a thin wall from the unlit one
-// (cone/cone_trace.h).
+// point: I(ω)·ΔΩ of its texel). A cell's radiance is Σ ρΦ/π over its photons (ρ the cell's mean
+// albedo, its colour / opacity) divided by the cell's *whole* surface area: the mean outgoing
+// radiance over all its surface, shadowed parts counting as zero, so a uniformly lit plane stores
+// E·ρ/π on average whatever the voxel size. The light direction (towards the light, weighted by
+// the photons' luminance) is stored with it for the cones' lit side (cone/cone_trace.h). The
+// derivation, and what the cell's mean albedo leaves out: docs/vct.md.
 #pragma once
 
 #include <cstdint>
@@ -50,7 +39,7 @@ struct PhotonSplat {
 
 /// One light's photons that landed, in its views' row order. A directional light's photons all
 /// carry the same flux towards the same direction: only their cells are kept (4 bytes a photon
-/// instead of 28, which the moving sun's photons at R = 512 wrote, copied and read again: 19 MB).
+/// instead of 28: for the moving sun at R = 512, 19 MB less to write, copy and read again).
 struct LightPhotons {
     std::vector<PhotonSplat> splats;  // photons of their own flux (point, spot)
     std::vector<uint32_t> cells;      // photons of `flux` towards `toLight` (directional)

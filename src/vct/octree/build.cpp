@@ -374,9 +374,8 @@ using TileCells = std::array<uint32_t, 216>;
 
 // The cells of a leaf tile and its one-cell shell, from its parent's neighbourhood, row by row:
 // a row's 4 cells of one tile are 16 contiguous bytes of leafCellAt (a cell per entry of a
-// 216-entry table, each through its own tile, had been a fifth of the radiance write's time in
-// perf samples, 2026-12-22). Not inlined: inlined, it left the leaf passes' own loops spilling to
-// the stack (the radiance write was 20 % slower, 2026-12-13).
+// 216-entry table, each through its own tile, would be a large part of the radiance write). Not
+// inlined: inlined, it makes the leaf passes' own loops spill to the stack.
 [[gnu::noinline]] void gatherTile(const Octree& o, const uint32_t* cellAt, uint32_t leafStart,
                                   const std::array<uint32_t, 27>& hood, TileCells& tile) {
     const uint32_t* at[27];
@@ -741,10 +740,10 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
     const DerivedStructure& derived = o.leafCells(voxels);
     const vec3* centroids = derived.cellCentroid.data();
     // Per cell, whether it has light (kLit) and whether that differs from `previous` (kDiffers),
-    // as bytes: the leaves' tests of their 64 cells read the light itself, 24 (and 48) times the
-    // bytes, and its cache misses were a third of the write (perf, Sponza R = 512).
+    // as bytes: the leaves' tests of their 64 cells would otherwise read the light itself, 24 (and
+    // 48) times the bytes, whose cache misses would be a large part of the write.
     // Without `previous` the states are `litCells` where given (1 = kLit): the pass over every
-    // cell's light is then not made (51 MB at R = 512 on Crytek Sponza, 2.7 ms of a moving sun).
+    // cell's light is then not made (51 MB at R = 512 on Crytek Sponza).
     constexpr uint8_t kLit = 1, kDiffers = 2;
     if (litCells) VCT_CHECK_EQ(litCells->size(), light.size());
     const bool given = litCells && !previous;
@@ -762,8 +761,8 @@ void writeLeafRadiance(Octree& o, const Voxelization& voxels, const std::vector<
                           });
     const uint8_t* cellState = given ? litCells->data() : ownStates.data();
     // A tile of leaves whose cells and shell are dark and whose bricks hold zeros keeps them, and
-    // is left out before its cells are gathered (that gather, for every parent, was a third of
-    // the write's perf samples; the sun lights 30 % of the tiles of Sponza at R = 512); so is one
+    // is left out before its cells are gathered (that gather, for every parent, would be a large
+    // part of the write; the sun lights 30 % of the tiles of Sponza at R = 512); so is one
     // whose cells and shell hold the last light, no leaf flagged (a sun moving over a static sky:
     // every cell is lit, and the tiles whose light holds are the most). Per parent, its own 4×4×4
     // cells' states ORed: its 8 leaves' cells are their runs (leafCellRun). A tile's

@@ -59,8 +59,8 @@ inline constexpr int kFaces = 6;
 /// SurfaceRecord; an isotropic lookup (the leaves, isotropic octrees) also a LightRecord; colour
 /// (its own array of Half3, kept only where asked for: OctreeOptions::color) only the filter and
 /// the voxel view. A lookup's pair of x-neighbours
-/// is then 2 records of 16 bytes, two loads, where one array per attribute took 6 (the lookups'
-/// instructions are their time: docs/PERFORMANCE.md). Unused halves are zero.
+/// is then 2 records of 16 bytes, two loads, where one array per attribute would take 6 (the
+/// lookups' instructions are their time). Unused halves are zero.
 struct SurfaceRecord {
     Half opacity;
     Half3 normal;    // opacity × averaged unit normal

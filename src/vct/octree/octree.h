@@ -42,9 +42,8 @@ struct OctreeOptions {
     // The colour (opacity × albedo) per sample and, on anisotropic inner levels, per direction
     // (layout.h). Only the voxel view reads it: the cones read the injected radiance, which has the
     // albedo in it, and further bounces take it from the voxel cells. Without it (the default)
-    // neither colour array exists, the leaves and the filter neither compute nor write it — at
-    // R = 512 on Crytek Sponza 93 MB that a build no longer touches (docs/PERFORMANCE.md) — and a
-    // lookup's colour is zero.
+    // neither colour array exists, the leaves and the filter neither compute nor write it (93 MB
+    // at R = 512 on Crytek Sponza), and a lookup's colour is zero.
     bool color = false;
 };
 
@@ -104,7 +103,7 @@ struct DerivedStructure {
     // derived for, at leafCellAt[64t + x + 4y + 16z], or kNull (so that a row of a tile's cells
     // is 16 contiguous bytes): 32 B per leaf, read instead of the 60-byte cells themselves.
     // Both on huge pages, first touched by the parallel passes that fill them (in 4 KB pages, from
-    // one thread, their 66 MB at R = 512 were a third of writeLeafBricks' time).
+    // one thread, their 66 MB at R = 512 would be a large part of writeLeafBricks' time).
     const VoxelCell* cellsData = nullptr;
     size_t cellsSize = 0;
     PoolArray<uint32_t> leafCellAt;
@@ -171,8 +170,8 @@ struct Octree {
 /// into the leaf makes its brick, face samples included, appear at once — a jump of the light
 /// (tests/vct/flicker_test.cpp). The shell costs 1.6× the octree memory (Sponza, R = 256), so
 /// only octrees with dynamic geometry take it (docs/vct.md, "Temporal stability"). (An inner
-/// node's tent also reaches half a child into its neighbours; bricks for those too cost 1.9× and
-/// did not change the measured flicker.) `cellMortons`: sorted.
+/// node's tent also reaches half a child into its neighbours; bricks for those too would cost
+/// 1.9× and do not change the measured flicker.) `cellMortons`: sorted.
 std::vector<std::vector<uint32_t>> dataNodeKeys(const std::vector<uint32_t>& cellMortons, int resolution,
                                                 bool shell);
 

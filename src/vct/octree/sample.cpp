@@ -203,7 +203,7 @@ ConeSample coneBrickScalar(const Octree& o, uint32_t brick, const Corner& c, con
 // (a ×4, b ×4); a row of Half3 (directional emission) is 6 consecutive halves, read with one
 // masked load (the mask keeps the load inside the row, so it never reads past a pool's end),
 // weighted by (a ×3, b ×3, 0, 0). Rows are summed in two pairs: one chain of 8 dependent FMAs
-// had been the lookup's latency.
+// would be the lookup's latency.
 constexpr uint32_t kRowOffset[4] = {svo::brickSampleOffset(0, 0, 0), svo::brickSampleOffset(0, 1, 0),
                                     svo::brickSampleOffset(0, 0, 1), svo::brickSampleOffset(0, 1, 1)};
 

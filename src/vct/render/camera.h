@@ -35,9 +35,9 @@ Result<CameraFrame> makeCameraFrame(const Camera& camera, int width, int height)
 /// Where sample s of pixel (x, y) lies within it, in [0, 1)²: the R2 sequence (the rank-1
 /// lattice of the plastic number, s·(1/φ₂, 1/φ₂²) mod 1) shifted by a random offset per pixel
 /// (a Cranley–Patterson rotation; deterministic for the seed). Any first N samples of it cover the
-/// pixel evenly, as independent uniform positions do not: on Sponza (320×180, 4 samples per pixel,
-/// against the path tracer's 1024) the cone tracer's mean relative error 0.0931 → 0.0814. The
-/// G-buffer's samples and the path tracer's passes both use it.
+/// pixel evenly, as independent uniform positions do not, which lowers the error of a few samples
+/// per pixel against the path tracer's many. The G-buffer's samples and the path tracer's passes
+/// both use it.
 vec2 pixelJitter(uint64_t seed, int x, int y, uint64_t s);
 
 }  // namespace vct

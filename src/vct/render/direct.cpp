@@ -123,9 +123,8 @@ namespace {
 
 // directFromDeltaLights of the G-buffer samples [first, first + count) of a row, into `out`: the
 // same sums in the same order (per sample, light by light), with the shadow rays of a light
-// traced 16 samples at a time as one packet (the sun's shadow rays are parallel: Sponza's direct
-// stage 17.2 → 12.2 ms at 640×360 and 64.9 → 41.5 ms at 1280×720 with packets of 8 against one
-// ray at a time, with byte-identical images, 2026-12-13).
+// traced 16 samples at a time as one packet (the sun's shadow rays are parallel, and a packet of
+// them traces much faster than its rays one at a time; the image is byte-identical).
 void deltaLightsOfRow(const RayScene& rays, const LightSampler& lights, const GSample* first, int count,
                       vec3* out) {
     std::fill_n(out, count, vec3(0.0f));

@@ -2,12 +2,10 @@
 // of its samples gather diffuse light at full resolution, which take it upsampled from the
 // low-resolution gather (render/upsample.h) and from which of its samples, which of the pixel's
 // samples share one surface's light, and which trace a glossy cone. All of it follows from the
-// G-buffer and the voxel grid, none of it from the light, so the frames of a still camera over
-// still geometry, whose G-buffer is kept (GBuffer::holds), keep it too: their camera gather is the
-// cones and a weighted sum per pixel, and reads no diffuse sample of the G-buffer (at 8 samples
-// per pixel 52 MB per frame at 320×180); only the glossy samples are read again, for their cones.
-// The frame keeps it in the interactive setting (a gather at a lower resolution); at full
-// resolution its 40 bytes per sample would buy little (render/vct.cpp).
+// G-buffer and the voxel grid, none of it from the light, so a frame whose G-buffer is kept
+// (GBuffer::holds) may keep its plan too: its camera gather is then the cones and a weighted sum
+// per pixel, reading no diffuse sample of the G-buffer. The frame keeps it in the interactive
+// setting only (a gather at a lower resolution: render/vct.cpp).
 //
 // Space: points in voxel units (cells). The image is planned in blocks of kPlanBlock² pixels, the
 // batches of the full-resolution gather (neighbouring samples' cones share bricks).

@@ -72,8 +72,8 @@ void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesP
     static std::atomic<uint64_t> generations{0};
     g.generation = ++generations;
     // ~100 B per sample, 100 MB at 720p: on huge pages (core/memory.h), as its first touch in 4 KB
-    // pages cost a fifth of the stage; and kept from frame to frame by the frame loops, as even
-    // in huge pages the first touch of a new buffer was an eighth of it (perf, 2026-12-13).
+    // pages would be a large part of the stage; and kept from frame to frame by the frame loops,
+    // as even in huge pages the first touch of a new buffer shows in the stage's time.
     const size_t sampleCount = size_t(g.width) * size_t(g.height) * size_t(g.samplesPerPixel);
     if (g.samples.capacity() < sampleCount) {
         g.samples = {};

@@ -1,5 +1,5 @@
 // The G-buffer: what the primary rays see, per pixel and per anti-aliasing sample. It is the
-// input of every shading pass (direct light now, cone-traced indirect light later).
+// input of every shading pass (direct light, cone-traced indirect light).
 #pragma once
 
 #include <algorithm>

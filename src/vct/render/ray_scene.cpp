@@ -15,9 +15,8 @@ struct RayScene::Impl {
     RTCScene scene = nullptr;
     // Per Embree geometry: its mesh, and the mesh's triangle of each of its primitives (empty: the
     // same index). A mesh whose materials are partly alpha-masked is two geometries, the masked
-    // triangles and the others, so that only hits on the masked ones call the alpha test: Crytek
-    // Sponza is one mesh of 24 materials, whose shadow rays took 8 % less time for it, its photons
-    // 11 % and its primary rays 5 % (2026-12-22, docs/PERFORMANCE.md).
+    // triangles and the others, so that only hits on the masked ones call the alpha test (Crytek
+    // Sponza is one mesh of 24 materials: its shadow rays, photons and primary rays all gain).
     struct Source {
         uint32_t mesh = UINT32_MAX;
         std::vector<uint32_t> triangles;

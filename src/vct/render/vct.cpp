@@ -30,8 +30,8 @@ double msSince(Clock::time_point t) {
 // Offset of a cone origin from the surface along its normal, in cells. A surface's own voxels
 // spread a cell on each side of it (corner samples box-filter the cells), more where a slanted
 // surface is voxelized as a staircase; measured on the Cornell box against the path tracer, the
-// indirect error falls from 1 to 2 cells (mae_rel 0.70 → 0.63) and little after, while a larger
-// offset lets cones start beyond thin walls.
+// indirect error falls from 1 to 2 cells and little after, while a larger offset lets cones start
+// beyond thin walls.
 constexpr float kConeOriginOffset = 2.0f;
 
 struct GatherResult {
@@ -52,7 +52,7 @@ struct GatherBuffers {
 // (points[i], normals[i]). The cones of all of them are traced together (cone_batch.h: a SIMD lane
 // per cone), so that a batch of a few hundred cones keeps the lanes full; cone-major, so that
 // neighbouring lanes hold one cone direction of neighbouring samples, which read the same bricks
-// (2 % faster than sample-major, docs/PERFORMANCE.md).
+// (measured faster than sample-major).
 void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, std::span<const vec3> points,
                    std::span<const vec3> normals, float tanHalf, const ConeOptions& co,
                    const LightSampler* sky, GatherBuffers& buffers, std::span<GatherResult> out) {
@@ -178,10 +178,9 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
 }
 
 // light += added, per cell: the added light's side joins the lit side, weighted by the radiance
-// each brings. In parallel: a sky lights most cells, and serially this was 2 % of a moving sun's
-// frame over a static sky at R = 256 (perf, 2026-12-13). The added light direction is opacity ×
-// the unit side (voxelBounce), so the cell's opacity is its length, not read from the cell's
-// 60-byte record (2.41 → 2.27 ms at R = 256, alternate frames of one run, 2026-12-14).
+// each brings. In parallel: a sky lights most cells. The added light direction is opacity × the
+// unit side (voxelBounce), so the cell's opacity is its length, not read from the cell's 60-byte
+// record (measured faster).
 void addCellLight(const std::vector<CellLight>& added, std::vector<CellLight>& light) {
     VCT_CHECK_EQ(added.size(), light.size());
     tbb::parallel_for(
@@ -499,8 +498,9 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                 .haveOctree = haveOctree};
         // The plan is kept in the interactive setting only: at full resolution every diffuse
         // sample is a gather of its own, whose cones cost far more than reading the sample (a kept
-        // plan took 2 % off that gather on Sponza for 40 bytes a sample: 104 MB more at 1280×720
-        // with 4 samples per pixel, 2026-12-22). There each block is planned into scratch memory.
+        // plan would save little of that gather for 40 bytes a surface sample, about 100 MB on
+        // Sponza at 1280×720 with 4 samples per pixel). There each block is planned into scratch
+        // memory.
         const bool keep = scale > 1;
         const bool replan = !keep || !plan.holds(key);
         if (replan) {

@@ -107,8 +107,8 @@ Status updateVctState(VctState& state, const Scene& now, StageTimes* times = nul
 
 /// Forgets the light of the last frame, as if all of it had changed: the next frame writes and
 /// filters its light whole. The last light's buffer becomes the next injection's where the spare
-/// one is smaller (that injection clears it in parallel, where it had allocated and zeroed 51 MB
-/// on one thread at R = 512).
+/// one is smaller (that injection clears it in parallel rather than allocating and zeroing a new
+/// one on one thread).
 void forgetLastLight(VctState& state);
 
 /// One frame with the state's octree: light injection, [emitter/sky gather, once], [bounces],

@@ -29,7 +29,7 @@ class TextureCache {
     explicit TextureCache(Scene& scene) : scene_(scene) {}
     /// Decodes the listed files that are not loaded yet, in parallel, for the get() calls that
     /// follow; those then give the same indices and warnings, in the same order, as without.
-    /// (Crytek Sponza's 86 textures were half of its load time, decoded one after another.)
+    /// (Decoded one after another, a heavily textured scene's images dominate its load time.)
     void prefetch(const std::vector<Key>& files);
     int get(const std::string& path, bool srgb);
     /// For embedded images (glTF buffers / data URIs): 8-bit pixels already decoded.

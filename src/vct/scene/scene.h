@@ -132,7 +132,7 @@ struct ConeSettings {
     // Light injection: cells between neighbouring photons of a light view (inject.h). ½ puts
     // about four photons on a cell facing the light; 1, a quarter of the photons, costs no
     // accuracy against the path tracer but makes a moving light's indirect light flicker more
-    // (docs/PERFORMANCE.md, "Photon spacing").
+    // (docs/vct.md).
     float photonSpacing = 0.5f;
     // The sky's light on surfaces from the cones' unoccluded part (1 − opacity) × sky, as the
     // diffuse and glossy cones already see it, instead of sampled with shadow rays by the direct

@@ -73,8 +73,8 @@ Texture::Level downsample(const Texture::Level& src, bool srgb) {
 
 // A texel index (an integer-valued float) wrapped into [0, size), in floating point so that huge
 // UVs do not overflow the integer conversion; exact below 2^24 (integers there are exact floats,
-// and a misrounded quotient is corrected by one period). fmod and a modulo per texel had been a
-// third of a textured sample's time.
+// and a misrounded quotient is corrected by one period). Not fmod and a modulo per texel: they
+// would be a large part of a textured sample's time.
 int wrapTexel(float x, int size) {
     const float s = float(size);
     float w = x - s * std::floor(x * (1.0f / s));

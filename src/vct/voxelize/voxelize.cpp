@@ -296,7 +296,7 @@ bool isConstantHole(const Material& mat, const Mesh& mesh) {
 /// to one cell: the level of detail is computed as in surface.cpp from the triangle's texels per
 /// unit area (a cell's footprint on the surface is its edge h, without the viewing-angle term of a
 /// camera ray) and rounded, so that one bilinear lookup is made instead of two (trilinear): the
-/// texture lookups were half of the voxelizer's time.
+/// texture lookups are a large part of the voxelizer's time.
 class TriangleShader {
   public:
     /// `q`: the triangle's vertices in voxel coordinates relative to some origin, the one of the
@@ -464,9 +464,9 @@ class CellArena {
     }
 
   private:
-    // 4 MB: more than a full brick (32³ cells of 60 bytes, 1.9 MB). Whole huge pages: with the
-    // bytes of a whole number of cells (4 bytes short of 4 MB) the second huge page was not
-    // advised, and its 512 first touches in 4 KB pages were the voxelization's 15,000 page faults.
+    // 4 MB: more than a full brick (32³ cells of 60 bytes, 1.9 MB). Whole huge pages: the bytes of
+    // a whole number of cells (4 bytes short of 4 MB) would leave the second huge page unadvised,
+    // first touched in 4 KB pages, and those page faults would be most of the voxelization's.
     static constexpr size_t kChunkBytes = 2 * kHugePageBytes;
     static constexpr size_t kChunkCells = kChunkBytes / sizeof(VoxelCell);
     std::vector<VoxelCell*> chunks_;

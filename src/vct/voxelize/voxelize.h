@@ -47,7 +47,7 @@ inline uint32_t mortonSpreadBits(uint32_t x) {
     return x;
 }
 /// Interleaves the low 10 bits of x, y, z: bit 3i is x's bit i, 3i+1 y's, 3i+2 z's. Inline: a
-/// photon's landing looks up its cell's code (a call had been a fifth of the landing's time).
+/// photon's landing looks up its cell's code (as a call, a large part of the landing's time).
 inline uint32_t mortonEncode(uint32_t x, uint32_t y, uint32_t z) {
     return mortonSpreadBits(x) | (mortonSpreadBits(y) << 1) | (mortonSpreadBits(z) << 2);
 }
