@@ -44,7 +44,7 @@ inline constexpr size_t brickSampleIndex(uint32_t brick, uint32_t offset) {
     return size_t(brick) * kBrickSamples + offset;
 }
 
-/// The six face directions, in the order of the neighbour links and the anisotropic values.
+/// The six face directions, in the order of the anisotropic values.
 enum Face : uint32_t { kNegX = 0, kPosX = 1, kNegY = 2, kPosY = 3, kNegZ = 4, kPosZ = 5 };
 inline constexpr int kFaces = 6;
 

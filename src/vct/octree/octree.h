@@ -7,10 +7,10 @@
 // brick's samples are one cell apart, at cell corners.
 //
 // Leaf samples: a sample at a cell corner is shared by up to 8 cells (and up to 8 leaves); its
-// value is the mean of those 8 cells' (premultiplied) values, empty cells counting as zero — a box
-// filter of the cells onto the corner lattice. Every brick holding a sample computes it from the
-// same cells in the same order, so shared samples are equal bit for bit (the border transfer of
-// the paper is built into the gather; see docs/octree.md).
+// value is the trilinear splat of those cells' (premultiplied) values at their surface centroids,
+// empty cells counting as zero (a centred centroid gives each corner 1/8: the box filter). Every
+// brick holding a sample computes it from the same cells in the same order, so shared samples are
+// equal bit for bit (the border transfer of the paper is built into the gather; docs/octree.md).
 #pragma once
 
 #include <array>

@@ -5,7 +5,7 @@
 // overlap by the separating-axis theorem (Akenine-Möller 2001) with half-open cells, and the
 // fragment's coverage is the area of the triangle clipped to the cell (Sutherland–Hodgman).
 // Fragments of one cell are merged (area-weighted means, premultiplied by opacity) into the
-// VoxelCell that the octree (§4.2) is built from.
+// VoxelCell that the octree (§4.1) is built from.
 //
 // Parallelism and determinism: the grid is cut into bricks of 32³ cells, and an aligned brick is
 // a contiguous range of Morton codes. Triangles are binned to the bricks they touch; each brick
