@@ -32,3 +32,9 @@ add_subdirectory(cli)
 add_subdirectory(octree)
 add_subdirectory(vct)
 add_subdirectory(reliability)
+
+# The layering rules of src/ (which folder may include which): the table and its check are
+# tests/layering/check_layering.cmake (plain CMake); docs/architecture.md shows the same table.
+add_test(NAME Layering.IncludesFollowTheTable
+         COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR}/src -P ${CMAKE_CURRENT_SOURCE_DIR}/layering/check_layering.cmake)
+set_tests_properties(Layering.IncludesFollowTheTable PROPERTIES LABELS unit)
