@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes a UV sphere of about N triangles as OBJ: the moving object of bench/measure-dynamic.sh.
+"""Writes a UV sphere of about N triangles as OBJ: the moving object of bench/measure.py's `dynamic` section.
 
 Usage: bench/make-sphere.py TRIANGLES OUT.obj   (unit radius, centred on the origin)
 """
