@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Before/after figures of docs/PERFORMANCE.md ("Speedups"): the same vct bench runs and Google
+# Before/after figures of a change, for its commit message: the same vct bench runs and Google
 # Benchmark stages with two builds, one after the other (run it on a quiet machine: every figure is
 # a wall-clock median on all cores). Needs ../shared/scenes for the Sponza rows (skips them without).
 # Usage: [ROUNDS=N] bench/measure-speedups.sh OLD_BUILD_DIR NEW_BUILD_DIR
