@@ -20,13 +20,13 @@ constexpr float kSecondarySpread = 0.02f;
 constexpr int kRouletteStart = 3;
 }  // namespace
 
-vec3 tracePath(const RayScene& rays, const LightSampler& lights, const Ray& primary, float pixelSpread,
+vec3 tracePath(const RayScene& rays, const LightSampler& lights, const Ray& primary, float spread,
                int bounces, Rng& rng, uint64_t& rayCount) {
     Ray ray = primary;
     Hit hit = rays.intersect(ray);
     ++rayCount;
     if (!hit.valid()) return lights.environment(ray.dir);
-    SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, hit.t * pixelSpread);
+    SurfacePoint sp = makeSurfacePoint(rays, hit, ray.dir, hit.t * spread);
     vec3 radiance = sp.emission;
     vec3 throughput(1.0f);
     for (int depth = 0;; ++depth) {
@@ -63,6 +63,8 @@ PathTracerResult renderReference(const RayScene& rays, const LightSampler& light
     auto elapsed = [&] {
         return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
+    // Each pass's path through its own part of the pixel (the same spread as the G-buffer's samples).
+    const float spread = camera.sampleSpread(options.spp);
     int done = 0;
     double lastReport = 0.0;
     for (int pass = 0; pass < options.spp; ++pass) {
@@ -75,8 +77,7 @@ PathTracerResult renderReference(const RayScene& rays, const LightSampler& light
                     // that both renderers integrate the pixel alike.
                     const vec2 j = pixelJitter(options.seed, x, y, uint64_t(pass));
                     const Ray ray = camera.ray(float(x) + j.x, float(y) + j.y);
-                    const vec3 l =
-                            tracePath(rays, lights, ray, camera.pixelSpread, options.bounces, rng, local);
+                    const vec3 l = tracePath(rays, lights, ray, spread, options.bounces, rng, local);
                     sum[size_t(y) * size_t(w) + size_t(x)] += glm::dvec3(l);
                 }
             }

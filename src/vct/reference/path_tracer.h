@@ -34,9 +34,10 @@ struct PathTracerResult {
 PathTracerResult renderReference(const RayScene& rays, const LightSampler& lights, const CameraFrame& camera,
                                  const PathTracerOptions& options);
 
-/// One path through image position (px, py); exposed for tests. `rayCount` is incremented by
-/// the rays traced.
-vec3 tracePath(const RayScene& rays, const LightSampler& lights, const Ray& primary, float pixelSpread,
+/// One path from the primary ray; exposed for tests. `spread` (rad): the primary ray cone's
+/// spread for texture mip levels (CameraFrame::sampleSpread). `rayCount` is incremented by the
+/// rays traced.
+vec3 tracePath(const RayScene& rays, const LightSampler& lights, const Ray& primary, float spread,
                int bounces, Rng& rng, uint64_t& rayCount);
 
 }  // namespace vct

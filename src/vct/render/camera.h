@@ -2,6 +2,9 @@
 // continuous, (0,0) the top-left corner of the top-left pixel, (w,h) the bottom-right corner.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
+
 #include "vct/core/result.h"
 #include "vct/render/ray_scene.h"
 #include "vct/scene/scene.h"
@@ -20,6 +23,14 @@ struct CameraFrame {
     float pixelSpread = 0.0f;
 
     friend bool operator==(const CameraFrame&, const CameraFrame&) = default;
+
+    /// The ray-cone spread of one of a pixel's `samplesPerPixel` samples (pixelJitter spreads them
+    /// evenly over it): its share of the pixel, pixelSpread / √samples, so that many samples
+    /// integrate the full-resolution texture over the pixel instead of converging to the pixel
+    /// footprint's (blurrier) mip level.
+    float sampleSpread(int samplesPerPixel) const {
+        return pixelSpread / std::sqrt(float(std::max(1, samplesPerPixel)));
+    }
 
     Ray ray(float px, float py) const {
         const float aspect = float(width) / float(height);

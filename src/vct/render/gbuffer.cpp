@@ -88,6 +88,7 @@ void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesP
         Ray batch[kPacket];
         GSample* out[kPacket];
         int count = 0;
+        const float spread = camera.sampleSpread(g.samplesPerPixel);
         auto flush = [&] {
             Hit hits[kPacket];
             rays.intersect16(batch, count, hits);
@@ -100,7 +101,7 @@ void renderGBuffer(const RayScene& rays, const CameraFrame& camera, int samplesP
                     continue;
                 }
                 gs.depth = hits[k].t;
-                gs.surface = makeSurfacePoint(rays, hits[k], batch[k].dir, hits[k].t * camera.pixelSpread);
+                gs.surface = makeSurfacePoint(rays, hits[k], batch[k].dir, hits[k].t * spread);
             }
             count = 0;
         };
