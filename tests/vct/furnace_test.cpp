@@ -152,43 +152,34 @@ TEST(VctFurnace, SkyThroughTheConesMatchesTheSampledSky) {
 }
 
 TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
-    // Edge 4 m: see DirectLightOfASmallBoxIsNotSelfShadowed for why not 2 m.
+    // Edge 4 m: see DirectLightOfASmallBoxIsNotSelfShadowed.
     const Scene s = makeFurnaceBox(kRho, vec3(1.0f), 4.0f);
     for (bool aniso : {true, false}) {
         const vec3 m0 = meanPixel(renderVct(s, 0, 64, 64, aniso));
-        // B = 0 (no cones): Le seen + ρ·Le from the emitters sampled with MIS; 256 pixels × 64
-        // samples; measured 1.5001.
+        // B = 0 (no cones): Le seen + ρ·Le from the emitters sampled with MIS, exact but for the
+        // sampling noise of 256 pixels × 64 samples (under 0.1 %).
         EXPECT_NEAR(m0.x, 1.0f + kRho, (1.0f + kRho) * 0.01f) << "B 0";
-        float previous = 0.0f;
-        for (int bounces : {1, 2}) {
+        float previous = m0.x;
+        for (int bounces : {1, 2, 3}) {
             const Image img = renderVct(s, bounces, 64, 64, aniso);
             float expected = 0.0f, conePart = 0.0f;
             for (int k = 0; k <= bounces + 1; ++k) expected += std::pow(kRho, float(k));
             for (int k = 2; k <= bounces + 1; ++k) conePart += std::pow(kRho, float(k));
-            const vec3 m = meanPixel(img);
-            const float coneRatio = (m.x - m0.x) / conePart;
-            std::printf(
-                    "[measured] furnace box %s B%d: %.4f expected %.4f (%+.4f); cone part %.4f expected %.4f "
-                    "(ratio %.3f)\n",
-                    aniso ? "aniso" : "iso", bounces, double(m.x), double(expected),
-                    double(m.x / expected - 1.0f), double(m.x - m0.x), double(conePart), double(coneRatio));
-            // The cones never add energy that is not there: the total stays ≤ the exact (+1% noise).
-            EXPECT_LT(m.x, expected * 1.01f) << "B " << bounces;
-            // The analytic value Le·Σ_{k≤B+1} ρ^k: measured −1.6 % (B 1) and −2.7 % (B 2) anisotropic,
-            // −11.9 % and −17.3 % isotropic (the part the cones miss, below). Tolerance: 4 % and 20 %.
-            EXPECT_NEAR(m.x, expected, (aniso ? 0.04f : 0.2f) * expected) << "B " << bounces;
-            // The walls are one voxel thick: the wide diffuse cones see them at coarse levels
-            // diluted in empty space, reach the region's border with part of their opacity and
-            // lose the rest. Measured (R = 64) fraction of the exact cone part: aniso 0.887 (B 1),
-            // 0.863 (B 2); iso 0.169, 0.137 — the isotropic inner levels are nearly transparent to
-            // such walls (docs/vct.md). Bounds: the measured values ± 30%.
-            const float measured =
-                    aniso ? (bounces == 1 ? 0.887f : 0.863f) : (bounces == 1 ? 0.169f : 0.137f);
-            EXPECT_GT(coneRatio, 0.7f * measured) << "B " << bounces;
-            EXPECT_LT(coneRatio, 1.3f * measured) << "B " << bounces;
+            const float m = meanPixel(img).x;
+            // The cones never add light that is not there: the total stays under the exact value
+            // (1 % for the direct part's noise), and so does each bounce's share, Le·ρ^(B+1).
+            EXPECT_LT(m, expected * 1.01f) << "B " << bounces;
+            EXPECT_LT(m - previous, std::pow(kRho, float(bounces + 1)) * 1.02f + 0.01f) << "B " << bounces;
+            // What the cones deliver of the exact cone part, at least: the one-voxel walls are seen
+            // at coarse levels diluted in empty space, and the isotropic levels are nearly
+            // transparent to them (docs/vct.md). Floors under what they deliver now (anisotropic
+            // 0.86–0.89, isotropic 0.13–0.17 at B ≤ 2), so that a loss fails: the quality issue's
+            // target is 0.90.
+            const float coneRatio = (m - m0.x) / conePart;
+            EXPECT_GT(coneRatio, aniso ? 0.80f : 0.10f) << "B " << bounces;
             // More bounces, more light.
-            EXPECT_GE(m.x, previous - 1e-4f) << "B " << bounces;
-            previous = m.x;
+            EXPECT_GE(m, previous - 1e-4f) << "B " << bounces;
+            previous = m;
             if (HasFailure()) test::writeFailureImage("vct_furnace_box.exr", img);
         }
     }

@@ -441,13 +441,16 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             addCellLight(state.emitterLight, light);
             litCellsHold = false;
         }
+        // Each further bounce gathers the light of the bounce before it (the first: all of
+        // `light`), which must be in the octree for the voxel gather; `light` sums them.
+        std::vector<CellLight> previous;
         for (int b = 2; b <= options.bounces; ++b) {
-            // The light so far must be in the octree for the next bounce's voxel gather.
             filterGeometry();
             t0 = Clock::now();
-            writeLeafRadiance(octree, voxels, light);
+            writeLeafRadiance(octree, voxels, b == 2 ? light : previous);
             filterOctree(octree, FilterAttributes::Light);
-            addCellLight(voxelBounce(octree, voxels, cones, tanHalf, co, lights, false), light);
+            previous = voxelBounce(octree, voxels, cones, tanHalf, co, lights, false);
+            addCellLight(previous, light);
             litCellsHold = false;
             times["bounce"] += msSince(t0);
             state.lastLight.clear();  // the octree no longer holds the last frame's light
