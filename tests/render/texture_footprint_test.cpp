@@ -51,39 +51,30 @@ float worstEdgePixel(const Image& img) {
     return worst;
 }
 
-// With the pixel's own footprint (level 2, a texel per pixel, bilinear) the pixel beside an edge
-// takes 1/8 of the other side and more with the trilinear blend; with a 256th of the pixel per
-// sample (level 0, a quarter-pixel texel) 1/64. 0.05 lies between, with room for the samples'
-// noise (256 stratified positions over the pixel: under 0.01).
-TEST(TextureFootprint, ManyPathsPerPixelResolveTheTextureInsideThePixel) {
-    const Scene s = quadrantScene();
-    RenderOptions o;
-    o.mode = RenderMode::Reference;
+// Renders the quadrant plane and checks the pixels beside its edges. With the pixel's own
+// footprint (level 2, a texel per pixel, bilinear) the pixel beside an edge takes 1/8 of the other
+// side and more with the trilinear blend; with a 64th of the pixel per sample or less (level 0, a
+// quarter-pixel texel) about 1/64. 0.05 lies between, with room for the samples' noise (64 or more
+// stratified positions over the pixel: under 0.01).
+void expectEdgesResolved(RenderOptions o, const char* name) {
     o.width = o.height = kImage;
-    o.spp = 256;
-    o.bounces = 0;
-    Result<Image> img = renderImage(s, o);
+    Result<Image> img = renderImage(quadrantScene(), o);
     ASSERT_TRUE(img.ok()) << img.error().message;
     const float worst = worstEdgePixel(*img);
-    if (worst > 0.05f) test::writeFailureImage("texture_footprint_reference", *img);
+    if (worst > 0.05f) test::writeFailureImage(name, *img);
     EXPECT_LE(worst, 0.05f);
     // Half the image is white: the mean does not depend on the filtering (within the noise).
     EXPECT_NEAR(test::meanPixel(*img).x, 0.5f, 0.01f);
 }
 
+TEST(TextureFootprint, ManyPathsPerPixelResolveTheTextureInsideThePixel) {
+    expectEdgesResolved({.mode = RenderMode::Reference, .bounces = 0, .spp = 256},
+                        "texture_footprint_reference");
+}
+
 // The G-buffer's samples (--aa N, here 64: an eighth of the pixel each, still level 0) alike.
 TEST(TextureFootprint, ManyPrimarySamplesResolveTheTextureInsideThePixel) {
-    const Scene s = quadrantScene();
-    RenderOptions o;
-    o.mode = RenderMode::Direct;
-    o.width = o.height = kImage;
-    o.aa = 64;
-    Result<Image> img = renderImage(s, o);
-    ASSERT_TRUE(img.ok()) << img.error().message;
-    const float worst = worstEdgePixel(*img);
-    if (worst > 0.05f) test::writeFailureImage("texture_footprint_direct", *img);
-    EXPECT_LE(worst, 0.05f);
-    EXPECT_NEAR(test::meanPixel(*img).x, 0.5f, 0.01f);
+    expectEdgesResolved({.mode = RenderMode::Direct, .aa = 64}, "texture_footprint_direct");
 }
 
 }  // namespace
