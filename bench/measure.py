@@ -331,10 +331,21 @@ class Measure:
                 rows.append(f"| {m.group(1)} | {float(cells[0]):,.0f} | {float(cells[1]):,.0f} | {cells[2]} | "
                             f"{float(cells[3]):,.0f} | {float(cells[4]):,.0f} |")
         version = next((l for l in r.stdout.splitlines() if l.startswith("machine:")), "").rsplit(",", 1)[-1].strip()
+        # The same scene in both: the direct light (no bounce) of the sun and sky, converged in each.
+        small = ["--width", "320", "--height", "180"]
+        cy, pt = os.path.join(self.tmp, "cycles.exr"), os.path.join(self.tmp, "pt.exr")
+        run(["blender", "-b", "--factory-startup", "--python", "bench/cycles_scene.py", "--", "bench/sponza-sun.json",
+             "--out", cy, "--spp", "256", "--bounces", "0"] + small)
+        run([self.vct, "render", "bench/sponza-sun.json", "--mode", "reference", "--spp", "256", "--bounces", "0", "-o",
+             pt] + small)
+        agree = json.loads(run([self.vct, "compare", pt, cy]).stdout)
         return (["`VCT_ARGS=\"--sky-light cones\" bench/cycles-compare.sh build/release/src/apps/vct` "
                  f"(bench/sponza-glossy.json, 1280×720, R = 512, 1 bounce; {version}, Cycles on the CPU, no denoising, "
                  "no adaptive sampling; vct's setup, untimed per frame: voxelize, build, the sky's voxel light):", ""]
-                + rows)
+                + rows + ["", "The same scene in both: `vct render bench/sponza-sun.json --mode reference --spp 256 --bounces 0 "
+                          "--width 320 --height 180` against `blender -b --factory-startup --python bench/cycles_scene.py -- "
+                          "bench/sponza-sun.json --spp 256 --bounces 0 --width 320 --height 180`: energy "
+                          f"{agree['energy_ratio']:.3f} of Cycles', per-pixel relative MAE {agree['mae_rel']:.3f}."])
 
 
 SECTIONS = ["sun", "interactive", "build", "frame720", "equal", "dynamic", "octree", "gather", "reference", "cycles"]
