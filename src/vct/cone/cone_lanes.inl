@@ -49,7 +49,7 @@ void startLane(LaneState& s, int lane, std::span<const ConeQuery> queries, size_
     while (next < queries.size()) {
         const size_t i = next++;
         const ConeQuery& q = queries[i];
-        const float t0 = coneStartJitter(q.origin);
+        const float t0 = q.surface.start;
         if (!(t0 < maxDistance)) {
             results[i] = ConeResult{};
             continue;

@@ -43,7 +43,7 @@ ConeResult traceCone(const Octree& o, vec3 origin, vec3 dir, float tanHalfAngle,
     const float leaf = float(o.leafLevel);
     float transmittance = 1.0f;
     bool last = false;
-    const float t0 = surface ? coneStartJitter(origin) : 0.0f;
+    const float t0 = surface ? surface->start : 0.0f;
     ConeSampler sampler(o);
     const vec3* lookDir = options.anisotropic ? &dir : nullptr;
     for (float t = t0; t < maxDistance && transmittance > 0.01f && !last;) {

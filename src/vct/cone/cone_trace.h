@@ -14,6 +14,9 @@
 // towards 1 when the averaged normal is short (spread normals: no side to tell).
 #pragma once
 
+#include <cmath>
+#include <cstdint>
+
 #include "vct/octree/octree.h"
 
 namespace vct {
@@ -41,12 +44,37 @@ struct ConeResult {
 /// it use a level finer than the cone's diameter, so that their footprint stays clear of the
 /// surface's tangent plane (≈ 1 + 3 spacings above it): wide cones leaving a plane never see the
 /// plane's own voxels (a plane cannot light or occlude itself; measured in
-/// tests/vct/furnace_test.cpp). With a surface, the march also starts at a pseudo-random distance
-/// in [0, 1) cell (a hash of the origin) that turns the finer samples' aliasing into noise.
+/// tests/vct/furnace_test.cpp). With a surface, the march also starts `start` cells along the
+/// cone, in [0, 1), which spreads the finer samples' aliasing (chosen from ids: interleavedConeStart,
+/// hashedConeStart below).
 struct ConeSurface {
     vec3 point{0.0f};
     vec3 normal{0.0f};
+    float start = 0.0f;
 };
+
+// Where a cone that leaves a surface takes its first sample: a fraction of a cell in [0, 1), so
+// that the finer samples near surfaces, which would alias into bands parallel to nearby walls
+// (visible in --mode ao), are spread over the cell. The caller picks it from integer ids
+// (ConeSurface::start), never from float bits, so that any backend finds the same march.
+//
+// A pixel's cones start at its place in a 4×4 ordered-dither (Bayer) pattern, shifted per sample
+// of the pixel: every 4×4 window of the image holds the 16 starts, so that the indirect light's
+// filter (render/indirect_filter.h), whose window weighs each of the pattern's phases equally,
+// averages the march over all of them, and neighbouring pixels differ as much as they can.
+inline float interleavedConeStart(uint32_t x, uint32_t y, uint32_t sample) {
+    static constexpr uint8_t kBayer[4][4] = {{0, 8, 2, 10}, {12, 4, 14, 6}, {3, 11, 1, 9}, {15, 7, 13, 5}};
+    const float f = (float(kBayer[y & 3u][x & 3u]) + 0.5f) * (1.0f / 16.0f) + float(sample) * 0.6180340f;
+    return f - std::floor(f);
+}
+
+// A start for the cones of an id (a voxel cell's): a hash of it, uniform in [0, 1).
+inline float hashedConeStart(uint64_t id) {
+    uint64_t h = (id + 0x9E3779B97F4A7C15ull) * 0xBF58476D1CE4E5B9ull;
+    h = (h ^ (h >> 31)) * 0x94D049BB133111EBull;
+    h ^= h >> 29;
+    return float(h >> 40) * (1.0f / 16777216.0f);
+}
 
 /// `origin` must already be offset from the surface it leaves; `dir` is unit; the cone's diameter
 /// at distance t is max(1, 2·t·tanHalfAngle) cells.

@@ -1,9 +1,8 @@
 // What the cone marches of cone_trace.cpp and cone_batch.cpp share: the surface clearance of the
-// samples near the surface a cone leaves, the start jitter and the march's length. Internal to
+// samples near the surface a cone leaves and the march's length. Internal to
 // vct/cone.
 #pragma once
 
-#include <bit>
 #include <cmath>
 #include <cstdint>
 
@@ -25,20 +24,6 @@ namespace vct {
 // centres along the normal instead would bend the cones towards it.
 constexpr float kConeClearance = 3.0f;
 constexpr float kConeSurfaceReach = 1.0f;  // cells: the surface's own voxels and the leaf box filter
-
-// A pseudo-random fraction of a cell from the origin's bits: the first sample's distance is
-// jittered by up to one cell, so that the finer samples near surfaces, which would alias into
-// bands parallel to nearby walls (visible in --mode ao), give fine noise instead. Deterministic:
-// the same origin always gives the same march (no frame history).
-inline float coneStartJitter(vec3 origin) {
-    uint32_t h = std::bit_cast<uint32_t>(origin.x) * 0x9E3779B1u;
-    h = (h ^ std::bit_cast<uint32_t>(origin.y)) * 0x85EBCA77u;
-    h = (h ^ std::bit_cast<uint32_t>(origin.z)) * 0xC2B2AE3Du;
-    h ^= h >> 16;
-    h *= 0x7FEB352Du;
-    h ^= h >> 15;
-    return float(h >> 8) * (1.0f / 16777216.0f);
-}
 
 // Where a march ends, in cells: ConeOptions::maxDistance, or the region's diagonal.
 inline float coneMaxDistance(const Octree& octree, const ConeOptions& options) {

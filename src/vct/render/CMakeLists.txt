@@ -7,5 +7,6 @@ target_sources(vct_lib PRIVATE
   voxel_view.cpp
   vct.cpp
   upsample.cpp
+  indirect_filter.cpp
   gather_plan.cpp
   renderer.cpp)

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "vct/cone/cone_trace.h"
+
 namespace vct {
 namespace {
 
@@ -30,6 +32,8 @@ void BlockPlan::clear() {
     taps.clear();
     points.clear();
     normals.clear();
+    starts.clear();
+    pointSamples.clear();
     glossy.clear();
     open.clear();
 }
@@ -106,6 +110,8 @@ void planBlock(const GBuffer& g, const VoxelGrid& grid, const LowResGather& low,
                 out.groups.push_back({weight, kGatheredSource | uint32_t(out.points.size())});
                 out.points.push_back(p);
                 out.normals.push_back(sp.n);
+                out.starts.push_back(interleavedConeStart(uint32_t(x), uint32_t(y), uint32_t(s)));
+                out.pointSamples.push_back(pixel * uint32_t(spp) + uint32_t(s));
             }
             out.open[pixel] = open;
         }

@@ -47,9 +47,11 @@ struct BlockPlan {
     std::vector<uint32_t> pixelGroups;  // per pixel of the block (row-major) its first group, then the end
     std::vector<PlanGroup> groups;
     std::vector<UpsampleTaps> taps;
-    std::vector<vec3> points, normals;  // the block's full-resolution gathers: points, unit normals
-    std::vector<uint32_t> glossy;       // samples with a specular lobe: (pixel in block)·spp + s, ascending
-    std::vector<uint32_t> open;         // per pixel: samples that gather nothing (--mode ao counts them open)
+    std::vector<vec3> points, normals;   // the block's full-resolution gathers: points, unit normals,
+    std::vector<float> starts;           // their cones' first sample (interleavedConeStart, cone_trace.h)
+    std::vector<uint32_t> pointSamples;  // their samples: (pixel in block)·spp + s
+    std::vector<uint32_t> glossy;        // samples with a specular lobe: (pixel in block)·spp + s, ascending
+    std::vector<uint32_t> open;  // per pixel: samples that gather nothing (--mode ao counts them open)
 
     void clear();
 };
@@ -59,6 +61,10 @@ struct GatherPlan {
     LowResGather low;   // scale > 1: the low-resolution samples' positions and normals (values: per frame)
     int blocksX = 0, blocksY = 0;
     std::vector<BlockPlan> blocks;  // row-major
+    // Per frame, with scale 1: each G-buffer sample's gathered value, whether it has one, and the
+    // value filtered (render/indirect_filter.h); kept for their memory.
+    std::vector<vec3> indirect, filtered;
+    std::vector<uint8_t> indirectValid;
 
     bool holds(const GatherPlanKey& k) const { return k.gbuffer != 0 && k == key; }
 };

@@ -5,15 +5,6 @@
 #include <cmath>
 
 namespace vct {
-namespace {
-
-// A low-resolution sample counts for a full-resolution point within this distance of its tangent
-// plane (cells): the cone gather changes over a cell or two, a different surface is further away.
-constexpr float kPlaneCells = 1.0f;
-// Normals must agree: weight cos^8 (0.5 at 24°), zero beyond 60°.
-constexpr float kMinCos = 0.5f;
-
-}  // namespace
 
 void LowResGather::resize(int fullWidth, int fullHeight, int s) {
     scale = s;
@@ -41,13 +32,9 @@ UpsampleTaps upsampleTaps(const LowResGather& low, int x, int y, vec3 p, vec3 n)
             const uint32_t i = uint32_t(Y) * uint32_t(low.width) + uint32_t(X);
             const LowResSample& ls = low.samples[i];
             if (!ls.valid) continue;
-            const float c = glm::dot(n, ls.normal);
-            if (c < kMinCos) continue;
-            const float plane = glm::dot(ls.normal, p - ls.position) / kPlaneCells;
-            const float c2 = c * c, c4 = c2 * c2;
-            const float w =
-                    (dx ? tx : 1.0f - tx) * (dy ? ty : 1.0f - ty) * c4 * c4 * std::exp(-plane * plane) +
-                    1e-6f;
+            const float affinity = surfaceAffinity(p, n, ls.position, ls.normal);
+            if (affinity == 0.0f) continue;
+            const float w = (dx ? tx : 1.0f - tx) * (dy ? ty : 1.0f - ty) * affinity + 1e-6f;
             out.index[used] = i;
             out.weight[used++] = w;
             out.total += w;

@@ -16,6 +16,22 @@
 
 namespace vct {
 
+/// How much a sample at q (unit normal m) counts for a point p (unit normal n) as a sample of the
+/// same surface, positions in voxel units: cos⁸ of the angle between the normals (0.5 at 24°), zero
+/// beyond 60°, times a bell of p's distance d in cells from q's tangent plane (the cone gather
+/// changes over a cell or two; another surface is further away): 1 / (1 + x + x²/2 + x³/6), x = d²,
+/// the Taylor form of exp(d²) inverted (exp(−d²) within 0.01 for d ≤ 1; 0.042 for 0.018 at d = 2), as it is
+/// evaluated 25 times per pixel by the filter. The upsampling's and the indirect filter's weight
+/// (render/indirect_filter.h).
+inline float surfaceAffinity(vec3 p, vec3 n, vec3 q, vec3 m) {
+    const float c = glm::dot(n, m);
+    if (c < 0.5f) return 0.0f;
+    const float d = glm::dot(m, p - q);
+    const float x = d * d;
+    const float c2 = c * c, c4 = c2 * c2;
+    return c4 * c4 / (1.0f + x * (1.0f + x * (0.5f + x * (1.0f / 6.0f))));
+}
+
 /// One low-resolution pixel's gather and where it was taken.
 struct LowResSample {
     vec3 position{0.0f};  // voxel units

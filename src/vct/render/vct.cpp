@@ -16,6 +16,7 @@
 #include "vct/filter/mipmap.h"
 #include "vct/inject/inject.h"
 #include "vct/render/direct.h"
+#include "vct/render/indirect_filter.h"
 #include "vct/render/upsample.h"
 
 namespace vct {
@@ -49,14 +50,16 @@ struct GatherBuffers {
 };
 
 // Cosine-weighted diffuse gathers at voxel-space points with unit normals: out[i] for
-// (points[i], normals[i]). The cones of all of them are traced together (cone_batch.h: a SIMD lane
-// per cone), so that a batch of a few hundred cones keeps the lanes full; cone-major, so that
-// neighbouring lanes hold one cone direction of neighbouring samples, which read the same bricks
-// (measured faster than sample-major).
+// (points[i], normals[i]), its cones starting starts[i] cells out (cone/march.h). The cones of all of them
+// are traced together (cone_batch.h: a SIMD lane per cone), so that a batch of a few hundred cones keeps the
+// lanes full; cone-major, so that neighbouring lanes hold one cone direction of neighbouring samples, which
+// read the same bricks (measured faster than sample-major).
 void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, std::span<const vec3> points,
-                   std::span<const vec3> normals, float tanHalf, const ConeOptions& co,
-                   const LightSampler* sky, GatherBuffers& buffers, std::span<GatherResult> out) {
+                   std::span<const vec3> normals, std::span<const float> starts, float tanHalf,
+                   const ConeOptions& co, const LightSampler* sky, GatherBuffers& buffers,
+                   std::span<GatherResult> out) {
     VCT_CHECK_EQ(points.size(), normals.size());
+    VCT_CHECK_EQ(points.size(), starts.size());
     VCT_CHECK_EQ(points.size(), out.size());
     const size_t perSample = cones.dirs.size();
     buffers.queries.resize(points.size() * perSample);
@@ -69,7 +72,7 @@ void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, s
             ConeQuery& q = buffers.queries[k * points.size() + i];
             q.origin = points[i] + n * kConeOriginOffset;
             q.dir = glm::normalize(cones.dirs[k].x * t + cones.dirs[k].y * b + cones.dirs[k].z * n);
-            q.surface = ConeSurface{points[i], n};
+            q.surface = ConeSurface{points[i], n, starts[i]};
         }
     }
     traceCones(o, top, buffers.queries, tanHalf, co, buffers.results);
@@ -92,15 +95,15 @@ void gatherDiffuse(const Octree& o, const TopNodes& top, const ConeSet& cones, s
 }
 
 // The glossy light of a G-buffer sample: one cone along the mirror direction (its aperture from
-// the Phong exponent), the sky beyond its opacity with `sky`, times the specular colour. Adds the
-// cone's octree lookups to `lookups`.
-vec3 glossyLight(const Octree& octree, const VoxelGrid& grid, const GSample& gs, const ConeOptions& co,
-                 const LightSampler* sky, uint64_t& lookups) {
+// the Phong exponent) from `start` cells out, the sky beyond its opacity with `sky`, times the
+// specular colour. Adds the cone's octree lookups to `lookups`.
+vec3 glossyLight(const Octree& octree, const VoxelGrid& grid, const GSample& gs, float start,
+                 const ConeOptions& co, const LightSampler* sky, uint64_t& lookups) {
     const SurfacePoint& sp = gs.surface;
     const vec3 p = grid.voxelFromWorld(sp.position);
     const vec3 wo = -gs.viewDir;
     const vec3 refl = glm::normalize(2.0f * glm::dot(wo, sp.n) * sp.n - wo);
-    const ConeSurface surface{p, sp.n};
+    const ConeSurface surface{p, sp.n, start};
     const ConeResult cr = traceCone(octree, p + sp.n * kConeOriginOffset, refl,
                                     glossyConeTanHalf(sp.exponent), co, &surface);
     lookups += cr.samples;
@@ -144,6 +147,7 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
                           // Both sides of every cell of the range in one batch of cones.
                           std::vector<size_t> gathered;
                           std::vector<vec3> points, normals;
+                          std::vector<float> starts;
                           for (size_t c = r.begin(); c < r.end(); ++c) {
                               const VoxelCell& cell = voxels.cells[c];
                               if (cell.opacity <= 0.0f || maxComponent(cell.color) <= 0.0f) continue;
@@ -155,11 +159,12 @@ std::vector<CellLight> voxelBounce(const Octree& o, const Voxelization& voxels, 
                               for (const vec3 sideNormal : {n, -n}) {
                                   points.push_back(p);
                                   normals.push_back(sideNormal);
+                                  starts.push_back(hashedConeStart(2 * uint64_t(c) + (starts.size() & 1)));
                               }
                           }
                           std::vector<GatherResult> sides(points.size());
                           GatherBuffers buffers;
-                          gatherDiffuse(o, top, cones, points, normals, tanHalf, co,
+                          gatherDiffuse(o, top, cones, points, normals, starts, tanHalf, co,
                                         emitters ? &lights : nullptr, buffers, sides);
                           for (size_t i = 0; i < gathered.size(); ++i) {
                               vec3 best(0.0f), bestSide = normals[2 * i];
@@ -519,9 +524,10 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         // Diffuse gathers at points in one batch of cones; the sky a point sees through the cones
         // is its light too.
         auto gatherPoints = [&](std::span<const vec3> points, std::span<const vec3> normals,
-                                GatherBuffers& buffers, std::vector<GatherResult>& out) {
+                                std::span<const float> starts, GatherBuffers& buffers,
+                                std::vector<GatherResult>& out) {
             out.resize(points.size());
-            gatherDiffuse(octree, top, cones, points, normals, tanHalf, co, coneSky, buffers, out);
+            gatherDiffuse(octree, top, cones, points, normals, starts, tanHalf, co, coneSky, buffers, out);
             for (GatherResult& gr : out) gr.radiance += gr.sky;
         };
         // Planning time, summed over threads (a frame of a moving camera plans in the gather's
@@ -542,6 +548,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                         GatherBuffers buffers;
                         std::vector<uint32_t> slots;
                         std::vector<vec3> points, normals;
+                        std::vector<float> starts;
                         std::vector<GatherResult> out;
                         forEachBlock(r, [&](int x0, int x1, int y0, int y1) {
                             if (replan)
@@ -550,6 +557,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                             slots.clear();
                             points.clear();
                             normals.clear();
+                            starts.clear();
                             for (int Y = y0; Y < y1; ++Y)
                                 for (int X = x0; X < x1; ++X) {
                                     const uint32_t i = uint32_t(Y) * uint32_t(low.width) + uint32_t(X);
@@ -558,8 +566,9 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                     slots.push_back(i);
                                     points.push_back(ls.position);
                                     normals.push_back(ls.normal);
+                                    starts.push_back(interleavedConeStart(uint32_t(X), uint32_t(Y), 0));
                                 }
-                            gatherPoints(points, normals, buffers, out);
+                            gatherPoints(points, normals, starts, buffers, out);
                             for (size_t k = 0; k < out.size(); ++k) {
                                 low.samples[slots[k]].value = out[k].radiance;
                                 low.samples[slots[k]].extra = out[k].occlusion;
@@ -574,6 +583,14 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         }
         std::atomic<int64_t> glossyNs{0};
         const int spp = g.samplesPerPixel;
+        // At full resolution every diffuse sample gathers, and its value is filtered with its
+        // neighbours' before it is weighted (render/indirect_filter.h).
+        const bool filterGathers = scale == 1;
+        if (filterGathers) {
+            plan.indirect.resize(g.samples.size());
+            plan.filtered.resize(g.samples.size());
+            plan.indirectValid.assign(g.samples.size(), 0);
+        }
         const tbb::blocked_range2d<int> blocks(0, plan.blocksY, 1, 0, plan.blocksX, 1);
         tbb::parallel_for(blocks, [&](const auto& r) {
             int64_t localGlossy = 0, localPlan = 0;
@@ -589,7 +606,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                             keep ? plan.blocks[size_t(by) * size_t(plan.blocksX) + size_t(bx)] : scratch;
                     if (replan)
                         timed(localPlan, [&] { planBlock(g, state.grid, low, key, x0, x1, y0, y1, bp); });
-                    gatherPoints(bp.points, bp.normals, buffers, light);
+                    gatherPoints(bp.points, bp.normals, bp.starts, buffers, light);
                     localGathered += light.size();
                     for (const GatherResult& gr : light) localLookups += gr.lookups;
                     size_t nextGlossy = 0;
@@ -598,13 +615,22 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                         for (int x = x0; x < x1; ++x, ++pixel) {
                             vec3 sum = options.aoOnly ? vec3(float(bp.open[pixel])) : vec3(0.0f);
                             for (uint32_t k = bp.pixelGroups[pixel]; k < bp.pixelGroups[pixel + 1]; ++k) {
-                                const Upsampled l = groupLight(bp.groups[k], bp, light, low);
+                                const PlanGroup& group = bp.groups[k];
+                                const Upsampled l = groupLight(group, bp, light, low);
                                 const float ao = std::clamp(1.0f - l.extra, 0.0f, 1.0f);
-                                const vec3 w = bp.groups[k].weight;
-                                sum += options.aoOnly
-                                               ? w * ao
-                                               : w * l.value *
-                                                         (1.0f + options.cones.aoStrength * (ao - 1.0f));
+                                const vec3 v =
+                                        options.aoOnly
+                                                ? vec3(ao)
+                                                : l.value * (1.0f + options.cones.aoStrength * (ao - 1.0f));
+                                if (filterGathers) {  // a gather: one sample's, weighted after the filter
+                                    const uint32_t ps = bp.pointSamples[group.source & ~kGatheredSource];
+                                    const size_t i = (size_t(y) * size_t(g.width) + size_t(x)) * size_t(spp) +
+                                                     size_t(ps % uint32_t(spp));
+                                    plan.indirect[i] = v;
+                                    plan.indirectValid[i] = 1;
+                                    continue;
+                                }
+                                sum += group.weight * v;
                             }
                             const auto glossyHere = [&] {
                                 return nextGlossy < bp.glossy.size() &&
@@ -612,11 +638,15 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                             };
                             if (glossyHere())
                                 timed(localGlossy, [&] {
-                                    for (; glossyHere(); ++nextGlossy)
-                                        sum += glossyLight(
-                                                octree, state.grid,
-                                                g.at(x, y, int(bp.glossy[nextGlossy] % uint32_t(spp))),
-                                                glossyOptions, coneSky, localLookups);
+                                    for (; glossyHere(); ++nextGlossy) {
+                                        const uint32_t s = bp.glossy[nextGlossy] % uint32_t(spp);
+                                        const uint64_t id = (uint64_t(y) * uint64_t(g.width) + uint64_t(x)) *
+                                                                    uint64_t(spp) +
+                                                            s;
+                                        sum += glossyLight(octree, state.grid, g.at(x, y, int(s)),
+                                                           hashedConeStart(id), glossyOptions, coneSky,
+                                                           localLookups);
+                                    }
                                 });
                             image.at(x, y) += sum / float(spp);
                         }
@@ -626,9 +656,29 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
             lookups += localLookups;
             gathered += localGathered;
         });
+        double filterMs = 0.0;
+        if (filterGathers) {
+            const auto tf = Clock::now();
+            filterIndirect(g, state.grid, plan.indirect, plan.indirectValid, plan.filtered);
+            tbb::parallel_for(tbb::blocked_range<int>(0, g.height, 8), [&](const tbb::blocked_range<int>& r) {
+                for (int y = r.begin(); y < r.end(); ++y)
+                    for (int x = 0; x < g.width; ++x) {
+                        vec3 sum(0.0f);
+                        for (int s = 0; s < spp; ++s) {
+                            const size_t i =
+                                    (size_t(y) * size_t(g.width) + size_t(x)) * size_t(spp) + size_t(s);
+                            if (!plan.indirectValid[i]) continue;
+                            const vec3 w = options.aoOnly ? vec3(1.0f) : g.samples[i].surface.albedo;
+                            sum += w * plan.filtered[i];
+                        }
+                        image.at(x, y) += sum / float(spp);
+                    }
+            });
+            filterMs = msSince(tf);
+        }
         state.coneLookups = lookups.load();
         state.gatheredSamples = gathered.load();
-        const double total = msSince(t0);
+        const double total = msSince(t0) - filterMs;
         // Glossy and planning times are summed over threads; each is reported as its share of the
         // gather's wall time.
         const double threads = double(std::max(1, tbb::this_task_arena::max_concurrency()));
@@ -636,6 +686,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         const double planMs = double(planNs.load()) * 1e-6 / threads;
         times[options.aoOnly ? "ao" : "gather_diffuse"] = total - glossyMs - planMs;
         if (!options.aoOnly) times["gather_glossy"] = glossyMs;
+        if (filterGathers) times["gather_filter"] = filterMs;
         if (replan) times["gather_plan"] = planMs;
     }
     addStageTimes(times, timesOut);

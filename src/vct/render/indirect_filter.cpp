@@ -1,0 +1,71 @@
+// The diffuse indirect light's filter (render/indirect_filter.h).
+#include "vct/render/indirect_filter.h"
+
+#include <algorithm>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "vct/core/check.h"
+#include "vct/render/upsample.h"
+
+namespace vct {
+namespace {
+
+constexpr int kRadius = 2;
+// Per axis: the pattern's period is 4, so the two ends of a 5-wide window share a phase and weigh
+// half each.
+constexpr float kTap[2 * kRadius + 1] = {0.5f, 1.0f, 1.0f, 1.0f, 0.5f};
+
+}  // namespace
+
+void filterIndirect(const GBuffer& g, const VoxelGrid& grid, std::span<const vec3> value,
+                    std::span<const uint8_t> valid, std::span<vec3> out) {
+    const size_t n = g.samples.size();
+    VCT_CHECK_EQ(value.size(), n);
+    VCT_CHECK_EQ(valid.size(), n);
+    VCT_CHECK_EQ(out.size(), n);
+    const int spp = g.samplesPerPixel;
+    const size_t row = size_t(g.width) * size_t(spp);
+    // The samples' positions (voxel units) and normals, compact: each is read by 25 neighbours.
+    std::vector<vec3> position, normal;
+    position.resize(n);
+    normal.resize(n);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i)
+            if (valid[i]) {
+                position[i] = grid.voxelFromWorld(g.samples[i].surface.position);
+                normal[i] = g.samples[i].surface.n;
+            }
+    });
+    tbb::parallel_for(tbb::blocked_range<int>(0, g.height, 8), [&](const tbb::blocked_range<int>& r) {
+        for (int y = r.begin(); y < r.end(); ++y) {
+            const int v0 = std::max(0, y - kRadius), v1 = std::min(g.height - 1, y + kRadius);
+            for (int x = 0; x < g.width; ++x) {
+                const int u0 = std::max(0, x - kRadius), u1 = std::min(g.width - 1, x + kRadius);
+                for (int s = 0; s < spp; ++s) {
+                    const size_t i = size_t(y) * row + size_t(x) * size_t(spp) + size_t(s);
+                    if (!valid[i]) continue;
+                    const vec3 p = position[i], pn = normal[i];
+                    vec3 sum(0.0f);
+                    float total = 0.0f;
+                    for (int v = v0; v <= v1; ++v) {
+                        const float wy = kTap[v - y + kRadius];
+                        for (int u = u0; u <= u1; ++u) {
+                            const size_t j = size_t(v) * row + size_t(u) * size_t(spp) + size_t(s);
+                            if (!valid[j]) continue;
+                            const float w = wy * kTap[u - x + kRadius] *
+                                            surfaceAffinity(p, pn, position[j], normal[j]);
+                            sum += w * value[j];
+                            total += w;
+                        }
+                    }
+                    out[i] = sum / total;  // the sample itself has affinity 1: total ≥ ¼
+                }
+            }
+        }
+    });
+}
+
+}  // namespace vct
