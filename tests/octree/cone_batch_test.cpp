@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <utility>
 #include <vector>
 
@@ -52,10 +51,10 @@ float largestDifference(const ConeResult& a, const ConeResult& b) {
 // factors ½ and 0.7), a maximum distance that ends cones early, both filterings, and batches of
 // 1, 7, 17 and 1003 cones (lanes left empty, a group partly filled, lanes refilled). Tolerance 1e-5 relative
 // to max(1, |value|) for all but 1 % of the cones: the lanes' log2 and power are polynomials a few ulps from
-// log2f and powf, and a march adds ~10–40 lookups (measured: at most 3.6e-7); the 1 % are cones where a
+// log2f and powf, and a march adds ~10–40 lookups (at most 3.6e-7 today); the 1 % are cones where a
 // rounding difference could move the transmittance across the march's 0.01 cut-off, one sample more or less,
 // whose difference is then at most that sample's share (< 0.01 of the cone's value, the second bound; none
-// measured).
+// today).
 void expectLanesEqualTraceCone(SimdPath path) {
     // R = 32: the top levels' table holds every level; R = 128: the descent goes on below it.
     for (const auto& [resolution, anisotropic] :
@@ -78,7 +77,6 @@ void expectLanesEqualTraceCone(SimdPath path) {
                         std::vector<ConeResult> lanes(count);
                         traceCones(o, top, q, tanHalf, co, lanes, path);
                         size_t off = 0, lit = 0;
-                        float largest = 0.0f;
                         for (size_t i = 0; i < count; ++i) {
                             const ConeResult want =
                                     traceCone(o, q[i].origin, q[i].dir, tanHalf, co, &q[i].surface);
@@ -87,18 +85,11 @@ void expectLanesEqualTraceCone(SimdPath path) {
                             ASSERT_LE(std::abs(int(lanes[i].samples) - int(want.samples)), 1) << "cone " << i;
                             off += d > 1e-5f;
                             lit += want.radiance.x > 0.0f;
-                            largest = std::max(largest, lanes[i].samples == want.samples ? d : 0.0f);
                         }
                         if (count > 100) {
                             EXPECT_GT(lit, count / 4) << "too few cones see light to compare";
-                            std::printf(
-                                    "[measured] %s R %d %s tan %.3f step %.1f max %.0f: largest difference "
-                                    "%.3g, "
-                                    "%zu of %zu cones beyond 1e-5\n",
-                                    simdPathName(path), resolution, anisotropic ? "aniso" : "iso", tanHalf,
-                                    stepFactor, maxDistance, largest, off, count);
                         }
-                        EXPECT_LE(off, count / 100);
+                        EXPECT_LE(off, count / 100) << "cones beyond 1e-5, of " << count;
                     }
                 }
             }

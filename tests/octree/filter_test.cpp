@@ -3,7 +3,6 @@
 // docs/octree.md, "Anisotropic values").
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <unordered_set>
 
@@ -462,14 +461,10 @@ TEST(OctreeFilter, RefilteringTheChangedNodesEqualsFilteringEverything) {
         for (int level = 0; level <= o.leafLevel; ++level)
             for (uint32_t n = o.levelStart[size_t(level)]; n < o.levelStart[size_t(level) + 1]; ++n)
                 if (o.nodes[n].brick != kNull) (level == o.leafLevel ? leafBricks : innerBricks) += 1;
-        std::printf(
-                "[measured] light changed in %zu cells: %u of %u leaves rewritten, %u of %u inner nodes "
-                "re-filtered\n",
-                changedCells, leaves, leafBricks, inner, innerBricks);
         // The changed corner holds 1/64 of the region; with the one-leaf shell of the leaf box
         // filter and the neighbours of every ancestor, well under half of the tree is touched.
-        EXPECT_LT(leaves, leafBricks / 4);
-        EXPECT_LT(inner, innerBricks / 2);
+        EXPECT_LT(leaves, leafBricks / 4) << "leaves rewritten, of " << leafBricks;
+        EXPECT_LT(inner, innerBricks / 2) << "inner nodes re-filtered, of " << innerBricks;
         EXPECT_GT(leaves, 0u);
         // Nothing changed: nothing to do.
         std::fill(changed.begin(), changed.end(), 0);

@@ -5,7 +5,6 @@
 // never a hang. Skips itself when the package is not installed (scripts/install-deps.sh installs it).
 #include <algorithm>
 #include <cctype>
-#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <map>
@@ -57,10 +56,8 @@ TEST(AssimpCorpus, EveryObjAndGltfLoadsOrIsRejectedWithoutCrashOrHang) {
             EXPECT_NE(r.err.find(file.filename().string()), std::string::npos) << r.err;
         }
     }
-    std::printf("assimp-testmodels: %zu files tried (%s)", files.size(), dir.c_str());
-    for (const auto& [code, count] : byExit) std::printf(", exit %d: %d", code, count);
-    std::printf("\n");
     RecordProperty("files", int(files.size()));
+    for (const auto& [code, count] : byExit) RecordProperty("exit_" + std::to_string(code), count);
 }
 
 }  // namespace

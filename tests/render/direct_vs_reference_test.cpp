@@ -1,6 +1,5 @@
 // `--mode direct` and the reference path tracer at --bounces 0 estimate the same integral; they
 // must agree within noise on the Cornell box, with a point light and with an area light + sky.
-#include <cstdio>
 
 #include <gtest/gtest.h>
 
@@ -67,7 +66,6 @@ TEST(DirectVsReference, CornellBoxAreaLightAndSky) {
     // beside the two-sided light quad is very noisy in both); 25% margin.
     const Image r2 = render(s, RenderMode::Reference, 256, 1, 32, 8);
     const double noise = compareImages(r2, r)->maeRel;
-    std::printf("[measured] direct against the reference %.4f, two references %.4f\n", m->maeRel, noise);
     EXPECT_LT(m->maeRel, 1.25 * noise) << "noise floor " << noise;
     if (HasFailure()) {
         test::writeFailureImage("direct_vs_reference_area_direct.exr", d);

@@ -4,12 +4,11 @@
 // changes the cells' values by a sub-voxel amount; no frame history is used, so a frame still
 // equals that instant rendered alone (frame_test.cpp).
 //
-// Measured: the indirect light (vct − direct) at the pixels that never see the object, frame to
-// frame. Set VCT_FLICKER_CSV=FILE to write the curve (bench/flicker-curve.py draws it).
+// What is compared: the indirect light (vct − direct) at the pixels that never see the object, frame
+// to frame. Set VCT_FLICKER_CSV=FILE to write the curve (bench/flicker-curve.py draws it).
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <optional>
@@ -103,11 +102,6 @@ TEST(VctFlicker, ASubVoxelMoveChangesTheIndirectLightSmoothly) {
     std::vector<double> sorted = change;
     std::sort(sorted.begin(), sorted.end());
     const double median = sorted[sorted.size() / 2], largest = sorted.back();
-    std::printf(
-            "[measured] flicker: per 0.1-voxel step, mean |Δ indirect| / mean indirect: median %.5f, max "
-            "%.5f; "
-            "whole 3-voxel move %.5f; %zu pixels that never see the cube\n",
-            median, largest, total, count);
     if (const char* csv = std::getenv("VCT_FLICKER_CSV")) {
         std::ofstream out(csv);
         out << "step,relative_change\n";

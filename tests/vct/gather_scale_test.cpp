@@ -4,8 +4,6 @@
 // direct), where the upsampling acts.
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include "vct/image/metrics.h"
 #include "vct/render/renderer.h"
 #include "vct/scene/load.h"
@@ -35,22 +33,18 @@ TEST(GatherScale, HalfAndQuarterResolutionGathersStayCloseToFullResolution) {
         Result<ImageMetrics> m = compareImages(part, full);
         Result<ImageMetrics> b = compareImages(boxDownsample(part, 4), boxDownsample(full, 4));
         ASSERT_TRUE(m.ok() && b.ok());
-        std::printf(
-                "[measured] gather scale %d vs full resolution, indirect: energy %.4f, mae_rel per pixel "
-                "%.4f, "
-                "on 4x4 blocks %.4f\n",
-                scale, m->energyRatio, m->maeRel, b->maeRel);
-        // Energy: the upsampling is a normalized weighted mean of gathered values (measured 1.001
-        // and 1.031).
-        EXPECT_NEAR(m->energyRatio, 1.0, 0.06);
+        // Energy: the upsampling is a normalized weighted mean of gathered values, so it keeps the
+        // full-resolution gather's (1.0015 and 1.031 today); 6 %, on either side an error.
+        EXPECT_NEAR(m->energyRatio, 1.0, 0.06) << "scale " << scale;
         pixel[scale] = m->maeRel;
         block[scale] = b->maeRel;
-        EXPECT_GT(m->maeRel, 0.0);  // the low-resolution gather is not the full one
+        EXPECT_GT(m->maeRel, 0.0);  // the scale takes effect: the low-resolution gather is not the full one
     }
-    // Measured: per pixel 0.108 (½) and 0.153 (¼), most of it the full-resolution gather's own
-    // noise (the cones' start jitter differs from pixel to pixel, a low-resolution sample carries
-    // one value over its block); on 4×4 blocks, where that noise averages out, 0.058 and 0.099.
-    // Bounds with margin; a coarser gather is not better.
+    // Today per pixel 0.108 (½) and 0.153 (¼), most of it the full-resolution gather's own noise
+    // (the cones' start jitter differs from pixel to pixel, a low-resolution sample carries one value
+    // over its block); on 4×4 blocks, where that noise averages out, 0.058 and 0.099. Bounds: today's
+    // + about a quarter (the jitter's share moves with any change to the cones); a coarser gather is
+    // not better.
     EXPECT_LT(pixel[2], 0.14);
     EXPECT_LT(pixel[4], 0.20);
     EXPECT_LT(block[2], 0.08);
@@ -69,12 +63,8 @@ TEST(GatherScale, SamplesOfAPixelShareTheUpsampledLightAndStayCloseToFullResolut
     Result<ImageMetrics> m = compareImages(half, full);
     Result<ImageMetrics> b = compareImages(boxDownsample(half, 4), boxDownsample(full, 4));
     ASSERT_TRUE(m.ok() && b.ok());
-    std::printf(
-            "[measured] gather scale 2 vs full resolution at 4 samples per pixel, indirect: energy %.4f, "
-            "mae_rel per pixel %.4f, on 4x4 blocks %.4f\n",
-            m->energyRatio, m->maeRel, b->maeRel);
-    // The bounds of one sample per pixel (above). Measured: 0.095 per pixel (a pixel's samples
-    // average some of the full-resolution gathers' noise) and 0.060 on blocks, as with one sample.
+    // The bounds of one sample per pixel (above). Today 0.095 per pixel (a pixel's samples average
+    // some of the full-resolution gathers' noise) and 0.060 on blocks, as with one sample.
     EXPECT_NEAR(m->energyRatio, 1.0, 0.06);
     EXPECT_GT(m->maeRel, 0.0);
     EXPECT_LT(m->maeRel, 0.14);

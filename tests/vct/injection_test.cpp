@@ -12,7 +12,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 
 #include "support/test_scenes.h"
 #include "vct/inject/inject.h"
@@ -150,11 +149,8 @@ TEST(Injection, LitPlaneMeanIsEtimesRhoOverPiAtEveryResolution) {
             EXPECT_NEAR(sums.area * h * h, planeArea, planeArea * 1e-4) << lightName(light) << " R " << r;
             const double tol = countTolerance(in.stats.splatted, e.weightSpread);
             const double err = sums.mean() / expected - 1.0;
-            std::printf(
-                    "[measured] %s R=%d: mean %.5f expected %.5f rel.err %+.2e (tol %.1e, %llu photons)\n",
-                    lightName(light), r, sums.mean(), expected, err, tol,
-                    static_cast<unsigned long long>(in.stats.splatted));
-            EXPECT_NEAR(err, 0.0, tol) << lightName(light) << " R " << r;
+            EXPECT_NEAR(err, 0.0, tol)
+                    << lightName(light) << " R " << r << ", " << in.stats.splatted << " photons";
         }
     }
 }
@@ -195,8 +191,6 @@ TEST(Injection, PhotonsReflectTheirCellsMeanAlbedo) {
         // Neither square's albedo (40/255 and 230/255) alone.
         mixed += std::abs(rhoB - 40.0f / 255.0f) > 0.02f && std::abs(rhoB - 230.0f / 255.0f) > 0.02f;
     }
-    std::printf("[measured] %d lit cells, %d of two albedos, worst relative difference %.2e\n", lit, mixed,
-                worst);
     EXPECT_GT(lit, 400);
     EXPECT_GT(mixed, lit / 3) << "the texture should give most cells two albedos";
     EXPECT_LT(worst, 1e-5);
@@ -214,8 +208,6 @@ TEST(Injection, LitPlaneMeanDoesNotDependOnTheLightViewResolution) {
             const Injected in = inject(s, r, spacing);
             means.push_back(layerSums(in).mean());
             tols.push_back(countTolerance(in.stats.splatted, e.weightSpread));
-            std::printf("[measured] %s R=%d spacing %.2f: rel.err %+.2e (tol %.1e)\n", lightName(light), r,
-                        double(spacing), means.back() / expected - 1.0, tols.back());
             EXPECT_NEAR(means.back() / expected, 1.0, tols.back())
                     << lightName(light) << " spacing " << spacing;
         }
@@ -271,8 +263,6 @@ TEST(Injection, CellsCutByAShadowEdgeStoreHalf) {
     const double tol = 4.0 * 0.5 * std::sqrt(nRandom / 4.0) / nLit;
     const double cutRatio = cutSum / cutCells / lit;
     const double litRatio = litSum / litCells / lit;
-    std::printf("[measured] shadow edge: cut cells %.4f of lit (tol ±%.3f), lit cells %.4f, dark max %.2e\n",
-                cutRatio, tol, litRatio, darkMax);
     EXPECT_NEAR(cutRatio, 0.5, tol);
     // The fully lit cells: the same statistics, bounded by counting two random borders per cell
     // (more than there are: only the lit block's outline is random for the block's total).
@@ -304,7 +294,6 @@ TEST(Injection, ReflectedPowerIsRhoTimesIncidentPower) {
         const double h = 2.0 / kR;
         const double reflected = layerSums(in).radianceArea * h * h * double(kPi);
         const double ratio = reflected / (double(kRho) * incident);
-        std::printf("[measured] %s: reflected / (rho x incident) = %.5f\n", lightName(light), ratio);
         // "A few %": 2% (the count statistics above give < 0.5% at R = 64).
         EXPECT_NEAR(ratio, 1.0, 0.02) << lightName(light);
     }
@@ -314,8 +303,8 @@ TEST(Injection, ReflectedPowerIsRhoTimesIncidentPower) {
 // over the geometry's shadow are traced (inject.cpp): at least every photon of a texel over the
 // plane's shadow (its area is the plane's 1.96 m² × |d.y|), and not many more: the margins of a
 // photon or two around the shadow's outline that the bounds' rounding needs are a fifth of it at
-// this size (measured 2,062 photons for 1,738 over the plane; the shadow's bounding rectangle in
-// the light's basis holds 3,355, and the whole grid is 12,321). What these photons deposit is
+// this size (2,062 photons today for 1,738 over the plane; the shadow's bounding rectangle in the
+// light's basis holds 3,355, and the whole grid is 12,321). What these photons deposit is
 // checked against the closed forms above (a cut-off part of the plane would fail them).
 TEST(Injection, TheSunTracesOnlyThePhotonsOverTheGeometry) {
     constexpr int kR = 32;
@@ -325,8 +314,6 @@ TEST(Injection, TheSunTracesOnlyThePhotonsOverTheGeometry) {
     const double n = std::ceil(2.0 * radius / spacing), step = 2.0 * radius / n;
     const double grid = n * n;
     const double overPlane = 4.0 * double(kHalf) * double(kHalf) * double(-kSunDir.y) / (step * step);
-    std::printf("[measured] photons traced %llu, over the plane %.0f, grid %.0f\n",
-                static_cast<unsigned long long>(in.stats.photons), overPlane, grid);
     EXPECT_GE(double(in.stats.photons), overPlane);
     EXPECT_LT(double(in.stats.photons), 1.35 * overPlane);
     EXPECT_LT(double(in.stats.photons), 0.5 * grid);

@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
 #include "vct/core/simd.h"
 #include "vct/render/renderer.h"
@@ -33,7 +32,7 @@ Image render(const Scene& s, SimdPath path, bool anisotropic, int bounces) {
 // ulps per lookup, tests/octree/sample_test.cpp; the diffuse cones' lanes, cone/cone_batch.h, use
 // log2 and power polynomials a few ulps from libm's); a march adds ~50 lookups and a pixel 6
 // cones, and a rounding difference can move the opacity cut-off of a march by one sample.
-// Measured: largest difference 2.7e-6 of the mean.
+// Today the largest difference is 2.7e-6 of the mean.
 void expectFramesEqualToScalar(SimdPath path) {
     Scene s = makeCornellBox();
     for (Material& m : s.materials) m.specular = vec3(0.3f), m.exponent = 40.0f;  // glossy cones too
@@ -49,9 +48,8 @@ void expectFramesEqualToScalar(SimdPath path) {
             for (size_t i = 0; i < a.pixels.size(); ++i)
                 for (int c = 0; c < 3; ++c)
                     largest = std::max(largest, double(std::abs(a.pixels[i][c] - b.pixels[i][c])));
-            std::printf("[measured] %s, B=%d: largest pixel difference scalar vs %s %.3g of the mean\n",
-                        anisotropic ? "aniso" : "iso", bounces, simdPathName(path), largest / mean);
-            EXPECT_LE(largest, 1e-4 * mean);
+            EXPECT_LE(largest, 1e-4 * mean) << (anisotropic ? "aniso" : "iso") << ", B " << bounces
+                                            << ": largest pixel difference scalar vs " << simdPathName(path);
         }
     }
 }

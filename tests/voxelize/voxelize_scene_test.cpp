@@ -1,10 +1,9 @@
 // The voxelizer on Crytek Sponza from ../shared/scenes (skipped, with a message, when absent):
-// loaded once, in metres (scale 0.01) through a scene JSON, then voxelized at R = 512. Prints the
-// time of voxelize() alone and the fragment and cell counts; checks their plausibility and that
-// a second run is bit-identical.
+// loaded once, in metres (scale 0.01) through a scene JSON, then voxelized at R = 512. Records the
+// time of voxelize() alone and the fragment and cell counts as test properties (the XML report);
+// checks their plausibility and that a second run is bit-identical.
 #include <algorithm>
 #include <chrono>
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -37,7 +36,6 @@ TEST(VoxelizeScenes, CrytekSponzaAt512) {
         const double seconds =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         best = std::min(best, seconds);
-        std::printf("voxelize run %d: %.3f s\n", run, seconds);
         if (run == 0) {
             first = std::move(v);
         } else {
@@ -46,14 +44,6 @@ TEST(VoxelizeScenes, CrytekSponzaAt512) {
             EXPECT_EQ(std::memcmp(v.cells.data(), first.cells.data(), v.cells.size() * sizeof(VoxelCell)), 0);
         }
     }
-    double opacity = 0.0;
-    for (const VoxelCell& c : first.cells) opacity += c.opacity;
-    std::printf(
-            "Crytek Sponza, R = 512, h = %.4f m: %zu triangles, %llu fragments, %zu cells, mean opacity "
-            "%.3f, "
-            "best %.3f s\n",
-            double(grid->cellSize()), scene->triangleCount(), (unsigned long long)first.fragments,
-            first.cells.size(), opacity / double(first.cells.size()), best);
     RecordProperty("voxelize_seconds", std::to_string(best));
     RecordProperty("fragments", std::to_string(first.fragments));
     RecordProperty("cells", std::to_string(first.cells.size()));

@@ -12,7 +12,6 @@
 #include <array>
 #include <bit>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <map>
 #include <random>
@@ -313,12 +312,9 @@ void compareWithReference(const std::vector<Triangle>& triangles, int r) {
     EXPECT_EQ(mismatch.count, 0) << mismatch.first;
     // The comparison means something only if the triangles really produce fragments and the
     // awkward cases (zero-area contacts, triangles on max faces) really occur.
-    EXPECT_GT(contacts[Contact::Fragment], triangles.size());
-    EXPECT_GT(contacts[Contact::Touching], triangles.size() / 10);
-    EXPECT_GT(contacts[Contact::OnMaxFace], triangles.size() / 100);
-    std::printf("[measured] %zu triangles: %zu fragments, %zu zero-area contacts, %zu on a max face\n",
-                triangles.size(), contacts[Contact::Fragment], contacts[Contact::Touching],
-                contacts[Contact::OnMaxFace]);
+    EXPECT_GT(contacts[Contact::Fragment], triangles.size()) << triangles.size() << " triangles";
+    EXPECT_GT(contacts[Contact::Touching], triangles.size() / 10) << triangles.size() << " triangles";
+    EXPECT_GT(contacts[Contact::OnMaxFace], triangles.size() / 100) << triangles.size() << " triangles";
 }
 
 // ---- Morton codes ------------------------------------------------------------------------------
