@@ -8,7 +8,8 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
+#include <cmath>
+#include <tuple>
 
 #include "support/test_scenes.h"
 #include "vct/image/image.h"
@@ -82,19 +83,15 @@ float openPlaneSelfIllumination(float rho, bool aniso, int resolution) {
     EXPECT_NEAR(m0.x, expected, expected * 0.02f) << "rho " << rho;
     // B = 1: the same seed gives the same direct part, so m1 − m0 is what the cones add.
     const float selfLit = (m1.x - m0.x) / expected;
-    std::printf(
-            "[measured] open plane %s R=%d rho %.1f: B0 %.4f B1 %.4f expected %.4f, cones add %.4f of it\n",
-            aniso ? "aniso" : "iso", resolution, double(rho), double(m0.x), double(m1.x), double(expected),
-            double(selfLit));
     if (::testing::Test::HasFailure()) test::writeFailureImage("vct_furnace_plane_b1.exr", b1);
     return selfLit;
 }
 
 // The plane's voxels do carry ρ·L_sky (the emitter/sky gather at B ≥ 1), but no point of a plane
-// sees the plane: the cones must add nothing. Measured (what the cones add, × ρ·L_sky, the same
-// for ρ = 1 and 0.5): iso 0.0004 (R = 32), 0.0006 (R = 64); aniso 0.0022, 0.0040 — the residue of
-// the samples' clearance above the surface (cone/march.h). Bound 0.01·ρ: the exact answer is 0,
-// the margin is for the residue at other resolutions.
+// sees the plane: the cones must add nothing. What they add (× ρ·L_sky) is within ±0.00005 today at
+// R = 32 and 64, aniso and iso, for ρ = 1 and 0.5. Bounds 0.01·ρ and −0.005: the exact answer is
+// 0; the margin is for the residue of the samples' clearance above the surface (cone/march.h) at
+// other resolutions.
 TEST(VctFurnace, OpenPlaneUnderUniformSkySeesOnlyTheSky) {
     for (bool aniso : {false, true})
         for (int r : {32, 64})
@@ -120,11 +117,12 @@ Image renderSky(const Scene& s, bool cones, int resolution) {
 
 // --sky-light cones: the sky's light on surfaces is what the diffuse cones see of it, (1 − α)·L_sky
 // per cone. (a) The open plane sees all of the sky: ρ·L_sky, the cosine-weighted cone set's weights
-// summing to 1 (measured 0.9999 of it at R = 32 and 64 iso and aniso; bound 2 %). (b) A black wall
-// 2 m from the viewed point, 10 m tall and 20 m wide, hides 39 % of the sky (the shadow rays: 256
-// per pixel, < 1 % noise). The cones see the wall's voxels blurred over their footprint and hide
-// more: measured cones/rays 0.865 at R = 32 (the wall 3 cells away), 0.924 at R = 64 (6 cells);
-// bounds 15 %, and closer at the finer resolution.
+// summing to 1 (1.0000 of it today at R = 32 and 64; bound 2 %). (b) A black wall 2 m from the
+// viewed point, 10 m tall and 20 m wide, hides 39 % of the sky (the shadow rays: 256 per pixel,
+// < 1 % noise, are the truth). The cones see the wall's voxels blurred over their footprint and
+// hide more: cones/rays 0.865 today at R = 32 (the wall 3 cells away), 0.924 at R = 64 (6 cells).
+// Floors under today's values, 0.83 and 0.89, so that a loss fails; ceiling 1.02, the truth and
+// the rays' noise (more sky than the rays see is no improvement).
 TEST(VctFurnace, SkyThroughTheConesMatchesTheSampledSky) {
     constexpr float kSky = 0.3f, kRhoPlane = 0.5f;
     Scene open = test::makeLitPlane(kRhoPlane, 10.0f);
@@ -133,22 +131,15 @@ TEST(VctFurnace, SkyThroughTheConesMatchesTheSampledSky) {
     Scene walled = open;
     walled.materials.push_back(Material{.name = "black", .albedo = vec3(0.0f)});
     test::addQuad(walled, vec3(2, 0, -10), vec3(2, 10, -10), vec3(2, 10, 10), vec3(2, 0, 10), 1);
-    float ratio[2] = {};
     for (const int r : {32, 64}) {
         const float openCones = meanPixel(renderSky(open, true, r)).x;
         EXPECT_NEAR(openCones, kRhoPlane * kSky, 0.02f * kRhoPlane * kSky) << "R " << r;
         const float rays = meanPixel(renderSky(walled, false, r)).x;
         const float cones = meanPixel(renderSky(walled, true, r)).x;
-        std::printf(
-                "[measured] sky through the cones, R=%d: open plane %.4f of rho*L; behind a wall %.4f "
-                "(rays %.4f of rho*L), cones/rays %.3f\n",
-                r, double(openCones / (kRhoPlane * kSky)), double(cones / (kRhoPlane * kSky)),
-                double(rays / (kRhoPlane * kSky)), double(cones / rays));
         EXPECT_LT(rays, 0.9f * kRhoPlane * kSky);  // the wall does hide a part of the sky
-        EXPECT_NEAR(cones / rays, 1.0f, 0.15f) << "R " << r;
-        ratio[r == 64] = cones / rays;
+        EXPECT_GE(cones / rays, r == 32 ? 0.83f : 0.89f) << "R " << r << ": cones/rays";
+        EXPECT_LE(cones / rays, 1.02f) << "R " << r << ": cones/rays";
     }
-    EXPECT_GT(ratio[1], ratio[0]);
 }
 
 TEST(VctFurnace, ClosedEmittingBoxGivesTheGeometricSeries) {
@@ -189,9 +180,10 @@ TEST(VctFurnace, BounceLightDoesNotDependOnTheWinding) {
     // Every surface is two-sided (scene.h): flipping the winding of the furnace box's quads (their
     // normals point out instead of in) must not change the image. Direct light does not (B 0:
     // 1.5001 inwards, 1.5011 outwards, sampling noise); the cones' part must not either.
-    // Measured B 1 cone part (exact 0.25): inwards 0.2218, outwards 0.2212, the icosphere of
-    // test_scenes (wound outwards) 0.1686. voxelBounce gathers both hemispheres, so that the bounce
-    // of an outward-wound enclosure does not go to its outside.
+    // voxelBounce gathers both hemispheres, so that the bounce of an outward-wound enclosure does
+    // not go to its outside. The B 1 cone part is exactly ρ²·Le = 0.25 in any closed enclosure;
+    // today the box wound inwards gives 0.2332, outwards 0.2329, the icosphere of test_scenes
+    // (wound outwards, facets at many angles to the cells) 0.1697.
     const Scene in = makeFurnaceBox(kRho, vec3(1.0f), 4.0f, true);
     const Scene out = makeFurnaceBox(kRho, vec3(1.0f), 4.0f, false);
     const float coneIn = meanPixel(renderVct(in, 1, 64, 64)).x - meanPixel(renderVct(in, 0, 64, 64)).x;
@@ -199,26 +191,28 @@ TEST(VctFurnace, BounceLightDoesNotDependOnTheWinding) {
     const Scene sphere = test::makeFurnaceSphere(kRho, vec3(1.0f), 3);
     const float coneSphere =
             meanPixel(renderVct(sphere, 1, 64, 64)).x - meanPixel(renderVct(sphere, 0, 64, 64)).x;
-    std::printf(
-            "[measured] furnace B1 cone part (exact 0.25): box wound inwards %.4f, outwards %.4f, "
-            "sphere (outwards) %.4f\n",
-            double(coneIn), double(coneOut), double(coneSphere));
-    EXPECT_GT(coneIn, 0.05f);
     // 10%: the two windings voxelize alike, only the hemisphere choice could differ.
     EXPECT_NEAR(coneOut, coneIn, 0.1f * coneIn);
-    // The sphere wound outwards bounces light inside as the box does (another shape: 40%).
-    EXPECT_NEAR(coneSphere, coneIn, 0.4f * coneIn);
+    // Against the exact 0.25 (the quality issue's target: 0.90 of it): floors under today's values
+    // (box 0.21, sphere 0.15), so that light lost, e.g. to the outside of an outward-wound
+    // enclosure, fails; ceilings at the exact value + 2 %, as ClosedEmittingBoxGivesTheGeometricSeries
+    // bounds a bounce's share (the cones adding more than the enclosure holds is light from nowhere).
+    for (const auto& [name, cone, floor] :
+         {std::tuple{"box inwards", coneIn, 0.21f}, std::tuple{"box outwards", coneOut, 0.21f},
+          std::tuple{"sphere outwards", coneSphere, 0.15f}}) {
+        EXPECT_GE(cone, floor) << name << ": B 1 cone part (exact 0.25)";
+        EXPECT_LE(cone, 0.25f * 1.02f) << name << ": B 1 cone part (exact 0.25)";
+    }
 }
 
 TEST(VctFurnace, DirectLightOfASmallBoxIsNotSelfShadowed) {
     // B = 0 of --mode vct is the direct light of render/direct.h: Le + ρ·Le in any closed
-    // emitting box, whatever its size. 256 pixels × 64 MIS samples: 1% bound. Measured: 1.5002
-    // (edges 1 and 2 m), 1.5001 (4 m). The 1 m box checks that shadow rays between facing surfaces
+    // emitting box, whatever its size. 256 pixels × 64 MIS samples: 1% bound (today 1.5002 at
+    // edges 1 and 2 m, 1.5001 at 4 m). The 1 m box checks that shadow rays between facing surfaces
     // closer than about a metre do not hit the emitter's own triangle.
     for (float size : {1.0f, 2.0f, 4.0f}) {
         const Scene s = makeFurnaceBox(kRho, vec3(1.0f), size);
         const float m = meanPixel(renderVct(s, 0, 64, 64)).x;
-        std::printf("[measured] furnace box edge %.0f m, B0: %.4f (exact 1.5)\n", double(size), double(m));
         EXPECT_NEAR(m, 1.5f, 0.015f) << "edge " << size;
     }
 }

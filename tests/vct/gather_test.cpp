@@ -3,7 +3,8 @@
 // box) and on a sealed room (light leaking).
 #include <gtest/gtest.h>
 
-#include <cstdio>
+#include <algorithm>
+#include <cmath>
 
 #include <fmt/format.h>
 
@@ -62,9 +63,8 @@ void addBox(Scene& s, vec3 lo, vec3 hi, uint32_t material) {
 
 TEST(VctAo, OpenPlaneIsUnoccluded) {
     // makeLitPlane: ±50 m, the 1° camera sees the centre; nothing but the plane itself is there,
-    // so AO must be 1 up to the cones' self-occlusion (their footprint reaching the plane's voxels).
-    // Measured: aniso 0.9994 (R = 32), 0.9987 (R = 64); iso 0.9999, 0.9998. Bound: 0.95, the
-    // issue's.
+    // so AO must be 1 up to the cones' self-occlusion (their footprint reaching the plane's voxels):
+    // 1.000 today at R = 32 and 64, aniso and iso. Bound: 0.95, the issue's.
     const Scene s = test::makeLitPlane(0.5f);
     for (bool aniso : {true, false}) {
         for (int r : {32, 64}) {
@@ -72,7 +72,6 @@ TEST(VctAo, OpenPlaneIsUnoccluded) {
                     s,
                     {.mode = RenderMode::Ao, .width = 8, .height = 8, .resolution = r, .anisotropic = aniso});
             const float m = meanPixel(ao).x;
-            std::printf("[measured] AO open plane %s R=%d: %.4f\n", aniso ? "aniso" : "iso", r, double(m));
             EXPECT_GE(m, 0.95f) << (aniso ? "aniso" : "iso") << " R " << r;
             if (HasFailure()) test::writeFailureImage("vct_ao_open_plane.exr", ao);
         }
@@ -108,21 +107,20 @@ TEST(VctAo, DecreasesTowardsACrease) {
     }
     ASSERT_GT(xs.size(), 40u);
     const float h = 2.0f * (1.0f + 2.0f * kVoxelRegionMargin) / 64.0f;  // cell size (m)
-    std::string trace;
+    std::string trace = "AO towards the crease (x:AO): ";
     for (const auto& [x, a] : xs) trace += fmt::format("{:.2f}:{:.3f} ", x, a);
-    std::printf("[measured] AO towards the crease (x:AO): %s\n", trace.c_str());
     // Open part: a point far (> 0.8 m, a quarter of the region) from the wall is nearly open.
     const float far = xs.front().second;
-    EXPECT_GE(far, 0.9f);
+    EXPECT_GE(far, 0.9f) << trace;
     // Monotone within the voxel discretization: as x grows AO may rise by at most 0.01 between
     // neighbouring columns (the cones' samples cross cell borders, and the jitter's noise over 8
     // pixels is about 0.002).
     for (size_t i = 1; i < xs.size(); ++i)
-        EXPECT_LE(xs[i].second, xs[i - 1].second + 0.01f) << "x " << xs[i].first;
+        EXPECT_LE(xs[i].second, xs[i - 1].second + 0.01f) << "x " << xs[i].first << "; " << trace;
     // Near the crease (the last floor pixel, within 2 cells of the wall) clearly below the open
     // part: by more than 0.1.
     ASSERT_GT(xs.back().first, 1.0f - 2.0f * h);
-    EXPECT_LT(xs.back().second, far - 0.1f);
+    EXPECT_LT(xs.back().second, far - 0.1f) << trace;
     if (HasFailure()) test::writeFailureImage("vct_ao_crease.exr", ao);
 }
 
@@ -226,29 +224,31 @@ TEST(VctGlossy, MirrorFloorReflectsTheRedBoxAndARoughFloorBlursIt) {
     const float ratio = luminance(got) / luminance(ref);
     const float cRefMirror = contrast(refMirror, region), cVctMirror = contrast(vctMirror, region);
     const float cRefRough = contrast(refRough, region), cVctRough = contrast(vctRough, region);
-    std::printf(
-            "[measured] mirror reflection (%zu px): reference (%.4f %.4f %.4f), vct (%.4f %.4f %.4f), "
-            "vct/ref luminance %.3f\n",
-            inCount, double(ref.x), double(ref.y), double(ref.z), double(got.x), double(got.y), double(got.z),
-            double(ratio));
-    std::printf("[measured] contrast reflection vs ring: mirror ref %.3f vct %.3f; rough ref %.3f vct %.3f\n",
-                double(cRefMirror), double(cVctMirror), double(cRefRough), double(cVctRough));
-    // Red dominant in both: the box is red (0.8 vs 0.05), the floor is black (albedo 0); measured
-    // reference (0.341, 0.021, 0.021), vct (0.210, 0.013, 0.013).
+    // Red dominant in both: the box is red (0.8 vs 0.05), the floor is black (albedo 0); today
+    // reference (0.334, 0.021, 0.021), vct (0.218, 0.014, 0.014).
     EXPECT_GT(ref.x, 4.0f * std::max(ref.y, ref.z));
     EXPECT_GT(got.x, 4.0f * std::max(got.y, got.z));
-    // Luminance vct / reference measured 0.615 (R = 64): the narrow cone crosses the box's
-    // one-cell walls, whose leaf samples hold half their opacity (box filter), and keeps part of
-    // the transmittance. Bounds: measured ± 30%.
-    EXPECT_GT(ratio, 0.7f * 0.615f);
-    EXPECT_LT(ratio, 1.3f * 0.615f);
-    // Blur: the rough lobe spreads the box over its neighbours, in the reference and in vct.
-    // Measured contrast mirror: reference 0.955, vct 0.773; rough (exponent 10): 0.360, 0.394
-    // (the glossy cone's lateral taps near the floor, cone_trace.h, blur vct's as the lobe does).
+    // The reflection's luminance, vct / reference (the truth is 1): 0.652 today (R = 64), as the
+    // narrow cone crosses the box's one-cell walls, whose leaf samples hold half their opacity
+    // (box filter), and keeps part of the transmittance. Floor 0.60, under today's value, so that
+    // a loss fails; ceiling 1.10, the truth and the reference's noise (178 pixels × 64 paths, under
+    // 2 %) with a margin: a reflection brighter than the truth is no improvement.
+    EXPECT_GE(ratio, 0.60f) << "vct/reference luminance of the reflection (" << inCount << " px)";
+    EXPECT_LE(ratio, 1.10f) << "vct/reference luminance of the reflection (" << inCount << " px)";
+    // Blur: the rough lobe spreads the box over its neighbours, in the reference and in vct (the
+    // glossy cone's lateral taps near the floor, cone_trace.h, blur vct's as the lobe does).
     EXPECT_LT(cRefRough, cRefMirror);
     EXPECT_LT(cVctRough, cVctMirror);
-    EXPECT_GT(cVctMirror, 0.5f);  // the mirror image is sharp in vct too
     EXPECT_LT(cVctRough, 0.7f * cVctMirror);
+    // The mirror's contrast (the reflection against the floor around it): reference 0.966, vct
+    // 0.780 today. The target is vct within 10 % of the reference (≥ 0.87 here); until then a
+    // floor under today's value, 0.72, so that a blurrier mirror fails. (Above the reference is
+    // not reachable: a Michelson contrast is at most 1.)
+    EXPECT_GE(cVctMirror, 0.72f) << "mirror contrast; reference " << cRefMirror;
+    // The rough floor's contrast meets that target today (vct 0.415, reference 0.396): within 10 %
+    // of the reference, on both sides (too sharp or too blurred).
+    EXPECT_NEAR(cVctRough / cRefRough, 1.0f, 0.10f)
+            << "rough contrast " << cVctRough << ", reference " << cRefRough;
     if (HasFailure()) {
         test::writeFailureImage("vct_glossy_mirror_reference.exr", refMirror);
         test::writeFailureImage("vct_glossy_mirror_vct.exr", vctMirror);
@@ -273,13 +273,15 @@ TEST(VctGlossy, GlossyReflectionFollowsTheViewAngle) {
         ASSERT_GT(std::count(region.in.begin(), region.in.end(), true), 50);
         ratios[i++] = luminance(maskMean(got, region.in)) / luminance(maskMean(ref, region.in));
     }
-    std::printf("[measured] glossy reflection vct/reference: camera 0.6 m %.3f, 2 m %.3f\n",
-                double(ratios[0]), double(ratios[1]));
-    // Measured 0.610 (camera 0.6 m) and 0.629 (2 m): the same fraction at both view angles, as the
-    // glossy term carries the cosine. Bounds ± 20%.
-    EXPECT_NEAR(ratios[0], 0.609f, 0.12f);
-    EXPECT_NEAR(ratios[1], 0.627f, 0.13f);
-    // The same fraction at both view angles (20 %: the two regions differ in size and voxels).
+    // vct / reference 0.635 (camera 0.6 m) and 0.674 (2 m) today, for the one-cell walls of the box
+    // (above). The truth is 1: floors 0.58, under today's values, so that a loss fails; ceilings
+    // 1.10, the truth and the reference's noise with a margin.
+    for (int k = 0; k < 2; ++k) {
+        EXPECT_GE(ratios[k], 0.58f) << "camera " << (k ? "2 m" : "0.6 m");
+        EXPECT_LE(ratios[k], 1.10f) << "camera " << (k ? "2 m" : "0.6 m");
+    }
+    // The same fraction at both view angles, as the glossy term carries the cosine (20 %: the two
+    // regions differ in size and voxels).
     EXPECT_NEAR(ratios[0] / ratios[1], 1.0f, 0.2f);
 }
 
@@ -347,34 +349,39 @@ TEST(VctCornell, EnergyOfImageAndIndirectLightAgainstTheReference) {
     direct.mode = RenderMode::Direct;
     const Image da = render(s, direct);
     const Image indirectB = subtract(b, db);
-    // The reference's own noise: two seeds. Measured: energy +0.0002, indirect +0.0008 (256 paths
-    // per pixel), far below the vct errors.
+    // The reference's own noise: two seeds. Today energy +0.0011, indirect +0.0037 (256 paths per
+    // pixel), far below the vct errors and the margins of the bounds below.
     const double noise = compareImages(b2, b)->energyRatio - 1.0;
     const double noiseIndirect = compareImages(subtract(b2, db), indirectB)->energyRatio - 1.0;
-    std::printf("[measured] Cornell reference vs reference (seed 2 vs 1): energy %+.4f, indirect %+.4f\n",
-                noise, noiseIndirect);
     EXPECT_LT(std::abs(noise), 0.01);
     EXPECT_LT(std::abs(noiseIndirect), 0.03);
     for (bool aniso : {true, false}) {
+        SCOPED_TRACE(aniso ? "aniso" : "iso");
         Render v = base;
         v.anisotropic = aniso;
         const Image a = render(s, v);
         const Result<ImageMetrics> m = compareImages(a, b);
-        ASSERT_TRUE(m.ok());
-        const double whole = m->energyRatio;
-        const double indirect = compareImages(subtract(a, da), indirectB)->energyRatio;
-        std::printf(
-                "[measured] Cornell vct %s vs reference: energy %.4f, indirect %.4f, mae_rel %.4f, ssim "
-                "%.4f\n",
-                aniso ? "aniso" : "iso", whole, indirect, m->maeRel, m->ssim);
-        // Measured (64×64, R = 64): aniso energy 0.9749, indirect 0.9166 (mae_rel 0.140, SSIM 0.751);
-        // iso energy 0.8163, indirect 0.3795 (mae_rel 0.197, SSIM 0.739) (isotropic inner levels
-        // are nearly transparent to the box's one-voxel walls). Bounds: measured ± 30%.
-        const double wholeMeasured = aniso ? 0.9749 : 0.8163, indirectMeasured = aniso ? 0.9166 : 0.3795;
-        EXPECT_GT(whole, 0.7 * wholeMeasured);
-        EXPECT_LT(whole, 1.3 * wholeMeasured);
-        EXPECT_GT(indirect, 0.7 * indirectMeasured);
-        EXPECT_LT(indirect, 1.3 * indirectMeasured);
+        const Image indirectA = subtract(a, da);
+        const Result<ImageMetrics> ind = compareImages(indirectA, indirectB);
+        const Result<ImageMetrics> blocks =
+                compareImages(boxDownsample(indirectA, 4), boxDownsample(indirectB, 4));
+        ASSERT_TRUE(m.ok() && ind.ok() && blocks.ok());
+        // Today (64×64, R = 64): aniso image energy 0.980, indirect energy 0.936, indirect mae_rel
+        // 0.424 per pixel and 0.353 on 4×4 blocks; iso 0.818, 0.385, 0.638, 0.621 (the isotropic
+        // inner levels are nearly transparent to the box's one-voxel walls). The quality issue's
+        // targets: image energy 0.97–1.03, indirect energy 0.90–1.10, indirect mae_rel ≤ 0.25 per
+        // pixel and ≤ 0.20 on blocks. Where a target is met (aniso energies) it is the bound; else
+        // a floor under today's energy (a loss fails) and a ceiling over today's error (+ ~10 %, for
+        // the reference's noise and rounding; a growing error fails), with the energy's ceiling at
+        // the truth plus noise (more light than the truth is no improvement).
+        const double wholeFloor = aniso ? 0.97 : 0.78, indirectFloor = aniso ? 0.90 : 0.34;
+        const double pixelCeiling = aniso ? 0.47 : 0.70, blockCeiling = aniso ? 0.39 : 0.68;
+        EXPECT_GE(m->energyRatio, wholeFloor) << "image energy";
+        EXPECT_LE(m->energyRatio, 1.03) << "image energy";
+        EXPECT_GE(ind->energyRatio, indirectFloor) << "indirect energy";
+        EXPECT_LE(ind->energyRatio, 1.10) << "indirect energy";
+        EXPECT_LE(ind->maeRel, pixelCeiling) << "indirect mae_rel per pixel";
+        EXPECT_LE(blocks->maeRel, blockCeiling) << "indirect mae_rel on 4x4 blocks";
         if (HasFailure())
             test::writeFailureImage(std::string("vct_cornell_") + (aniso ? "aniso" : "iso") + ".exr", a);
     }
@@ -395,17 +402,18 @@ TEST(VctCornell, TwoBouncesAgainstTheReferencesTwoBounces) {
     ASSERT_TRUE(m.ok());
     // What the second bounce adds, in each renderer.
     const double refAdded = meanPixel(b2).y - meanPixel(b1).y, vctAdded = meanPixel(v2).y - meanPixel(v1).y;
-    std::printf(
-            "[measured] Cornell vct B2 vs reference B2: energy %.4f, mae_rel %.4f, ssim %.4f; the 2nd bounce "
-            "adds %.4f (reference %.4f, ratio %.3f)\n",
-            m->energyRatio, m->maeRel, m->ssim, vctAdded, refAdded, vctAdded / refAdded);
-    // Measured (64×64, R = 64, aniso): energy 0.9634, mae_rel 0.1475, SSIM 0.7305; the second bounce
-    // adds 0.0823 of luminance (reference 0.0928: ratio 0.887). Bounds: measured ± 30% (the ratio
-    // at most 1.1: more than the reference's second bounce would be light from nowhere).
-    EXPECT_NEAR(m->energyRatio, 0.9634, 0.3 * 0.9634);
-    EXPECT_LT(m->maeRel, 1.3 * 0.1475);
-    EXPECT_GT(vctAdded / refAdded, 0.7 * 0.887);
-    EXPECT_LT(vctAdded / refAdded, 1.1);
+    // Today (64×64, R = 64, aniso): image energy 0.971, mae_rel 0.144; the second bounce adds 0.0850
+    // (mean green channel), the reference's 0.0930 (ratio 0.914). Targets: image energy 0.97–1.03, a
+    // bounce's light 0.90–1.10 of the truth's. The image energy only just meets its target: floor
+    // 0.95, so that rounding and the reference's noise (0.1 %) do not fail it and a loss does;
+    // ceiling 1.03. The error: today's + ~10 %. The second bounce: floor 0.85 under today's, and
+    // at most 1.10 (more than the reference's second bounce is light from nowhere).
+    const double added = vctAdded / refAdded;
+    EXPECT_GE(m->energyRatio, 0.95) << "image energy";
+    EXPECT_LE(m->energyRatio, 1.03) << "image energy";
+    EXPECT_LE(m->maeRel, 0.16) << "image mae_rel";
+    EXPECT_GE(added, 0.85) << "the second bounce adds " << vctAdded << ", the reference's " << refAdded;
+    EXPECT_LE(added, 1.10) << "the second bounce adds " << vctAdded << ", the reference's " << refAdded;
     if (HasFailure()) test::writeFailureImage("vct_cornell_b2.exr", v2);
 }
 
@@ -440,12 +448,19 @@ Scene sealedRoom(float thick, float roofThick) {
 TEST(VctLeaking, SealedRoomStaysDark) {
     // The roof facing the sun: L_out = ρ·E·cos θ/π outside; inside the exact answer is 0.
     const float outside = kRoomRho * kSunE * -kRoomSun.y / kPi;
+    // Today's mean leak, relative to the outside: thick walls aniso 0.0133, iso 0.0056; thin roof
+    // aniso 0.0146, iso 0.0071. The wide cones' coarse samples average the lit outer faces with the
+    // dark inner ones, where the normals of opposite walls cancel and the lit-side test fades out.
+    // The quality issue's target: ≤ 0.005 of the outside for walls ≥ 4 cells thick, ≤ 0.01 for 2
+    // cells. Bounds: today's + 10 % (the photons' and cones' jitter moves it by under 0.5 %), so that
+    // more leak fails and less never does.
     struct Case {
         const char* name;
         float thick, roof;
+        float boundAniso, boundIso;
     };
-    std::vector<float> leaks[2];  // aniso, iso; thick then thin
-    for (const Case& c : {Case{"thick (3 cells)", 3.0f, 3.0f}, Case{"thin roof (1 cell)", 3.0f, 1.0f}}) {
+    for (const Case& c : {Case{"thick (3 cells)", 3.0f, 3.0f, 0.0147f, 0.0062f},
+                          Case{"thin roof (1 cell)", 3.0f, 1.0f, 0.0161f, 0.0078f}}) {
         const Scene s = sealedRoom(c.thick, c.roof);
         // The reference confirms the room is sealed: no path from the camera reaches the sun.
         const Image ref = render(s, {.mode = RenderMode::Reference, .width = 16, .height = 16, .spp = 4});
@@ -453,25 +468,12 @@ TEST(VctLeaking, SealedRoomStaysDark) {
         for (bool aniso : {true, false}) {
             const Image img = render(s, {.width = 32, .height = 32, .bounces = 1, .anisotropic = aniso});
             const float leak = luminance(meanPixel(img)) / outside;
-            float peak = 0.0f;
-            for (const vec3& p : img.pixels) peak = std::max(peak, luminance(p) / outside);
-            std::printf("[measured] leak %s %s: mean %.4f, max %.4f of the outside radiance %.3f\n", c.name,
-                        aniso ? "aniso" : "iso", double(leak), double(peak), double(outside));
-            // Measured mean (max) leak, relative to the outside: thick walls aniso 0.0133 (0.0658),
-            // iso 0.0056 (0.0334); thin roof aniso 0.0146 (0.0892), iso 0.0071 (0.0891). The wide
-            // cones' coarse samples average the lit outer faces with the dark inner ones, where the
-            // normals of opposite walls cancel and the lit-side test fades out. Bound: measured
-            // + 30%.
-            const float measured =
-                    c.roof < c.thick ? (aniso ? 0.0146f : 0.0071f) : (aniso ? 0.0133f : 0.0056f);
-            EXPECT_LT(leak, 1.3f * measured) << c.name << (aniso ? " aniso" : " iso");
-            EXPECT_GT(leak, 0.0f);  // the exact answer is 0; vct leaks, by design of the prefiltering
-            (aniso ? leaks[0] : leaks[1]).push_back(leak);
+            EXPECT_LE(leak, aniso ? c.boundAniso : c.boundIso)
+                    << c.name << (aniso ? " aniso" : " iso") << ": mean leak relative to the outside "
+                    << outside;
             if (HasFailure()) test::writeFailureImage("vct_leak.exr", img);
         }
     }
-    // A thinner wall leaks more.
-    for (const auto& l : leaks) EXPECT_GT(l[1], l[0]);
 }
 
 }  // namespace

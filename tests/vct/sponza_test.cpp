@@ -7,8 +7,6 @@
 
 #include <gtest/gtest.h>
 
-#include <cstdio>
-
 #include "support/test_scenes.h"
 #include "vct/image/image.h"
 #include "vct/image/metrics.h"
@@ -72,12 +70,8 @@ TEST(VctSponza, IndirectLightAndImageAgainstTheReference) {
     const Result<ImageMetrics> noise =
             compareImages(boxDownsample(subtract(ref2, refDirect), kBlock), refIndirect);
     ASSERT_TRUE(noise.ok());
-    std::printf(
-            "[measured] Sponza reference vs reference (seed 2 vs 1), indirect (4x4 blocks): energy %.4f "
-            "mae_rel %.4f\n",
-            noise->energyRatio, noise->maeRel);
-    // The reference's own noise (measured mae_rel 0.098) must stay well below the vct error it
-    // judges (0.48), or the bounds below would measure the reference.
+    // The reference's own noise (mae_rel 0.071 today) must stay well below the vct error it judges
+    // (0.45), or the bounds below would measure the reference.
     EXPECT_LT(noise->maeRel, 0.2);
     for (bool aniso : {true, false}) {
         const Image vct = renderOrDie(*scene, RenderMode::Vct, 0, aniso);
@@ -85,23 +79,25 @@ TEST(VctSponza, IndirectLightAndImageAgainstTheReference) {
         const Result<ImageMetrics> indirect =
                 compareImages(boxDownsample(subtract(vct, direct), kBlock), refIndirect);
         ASSERT_TRUE(whole.ok() && indirect.ok());
-        std::printf(
-                "[measured] Sponza vct %s vs reference (160x90, R=256, B=1): image energy %.4f mae_rel %.4f "
-                "SSIM %.4f; indirect (4x4 blocks) energy %.4f mae_rel %.4f\n",
-                aniso ? "aniso" : "iso", whole->energyRatio, whole->maeRel, whole->ssim,
-                indirect->energyRatio, indirect->maeRel);
-        // Measured (R = 256, 160×90, aa 4): aniso image energy 0.984, mae_rel 0.108, SSIM 0.704,
-        // indirect energy 0.733, mae_rel 0.483; iso 0.990, 0.108, 0.721, indirect 0.821, 0.516.
-        // In Sponza the isotropic levels do as well as the anisotropic ones: its walls are thick
-        // (several voxels at R = 256), where the Cornell box's are one voxel. Bounds: the error
-        // measures + 25% (mae_rel), − 0.07 (SSIM), energy within 25% of the measured.
-        const double indirectMae = aniso ? 0.483 : 0.516, ssimMeasured = aniso ? 0.704 : 0.721;
-        const double indirectEnergy = aniso ? 0.733 : 0.821;
-        EXPECT_LT(indirect->maeRel, 1.25 * indirectMae);
-        EXPECT_GT(whole->ssim, ssimMeasured - 0.07);
-        EXPECT_LT(whole->maeRel, 1.25 * 0.108);
-        EXPECT_NEAR(indirect->energyRatio, indirectEnergy, 0.25 * indirectEnergy);
-        EXPECT_NEAR(whole->energyRatio, 1.0, 0.05);
+        SCOPED_TRACE(aniso ? "aniso" : "iso");
+        // Today (R = 256, 160×90, aa 4): aniso image energy 0.986, mae_rel 0.101, SSIM 0.722,
+        // indirect energy 0.757, mae_rel 0.451 (4×4 blocks); iso 0.992, 0.102, 0.733, indirect
+        // 0.847, 0.491. In Sponza the isotropic levels do as well as the anisotropic ones: its walls
+        // are thick (several voxels at R = 256), where the Cornell box's are one voxel. The quality
+        // issue's targets: image energy 0.97–1.03 (met), indirect energy 0.90–1.10. Bounds: the
+        // image energy's target; the indirect energy a floor under today's (− 0.06: the
+        // reference's noise is 0.1 % of it, the margin is for rounding and small changes), so that a
+        // loss fails, and at most 1.10 (more light than the truth is no improvement); the errors
+        // today's + ~10 % (mae_rel) and − 0.04 (SSIM), so that a growing error fails.
+        const double indirectMae = aniso ? 0.50 : 0.54, ssimFloor = aniso ? 0.68 : 0.69;
+        const double indirectFloor = aniso ? 0.70 : 0.79;
+        EXPECT_LE(indirect->maeRel, indirectMae) << "indirect mae_rel (4x4 blocks)";
+        EXPECT_GE(whole->ssim, ssimFloor) << "image SSIM";
+        EXPECT_LE(whole->maeRel, 0.115) << "image mae_rel";
+        EXPECT_GE(indirect->energyRatio, indirectFloor) << "indirect energy";
+        EXPECT_LE(indirect->energyRatio, 1.10) << "indirect energy";
+        EXPECT_GE(whole->energyRatio, 0.97) << "image energy";
+        EXPECT_LE(whole->energyRatio, 1.03) << "image energy";
         if (HasFailure())
             test::writeFailureImage(std::string("vct_sponza_") + (aniso ? "aniso" : "iso") + ".exr", vct);
     }
