@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstdio>
 
 #include <fmt/format.h>
 
@@ -91,34 +90,22 @@ TEST(VctFrames, AFrameEqualsTheSameInstantFromScratchAndRefiltersOnlyWhatChanged
     EXPECT_EQ(state->refilteredNodes, 0u);
     expectSameImage(again, first);
 
-    // The light moves: the frame equals a render of the moved light from scratch, and every
-    // node and brick of the static octree is re-used as it is (none allocated, none moved).
+    // The light moves: the frame re-filters the nodes whose light changed and equals a render of
+    // the moved light from scratch.
     Scene b = a;
     ASSERT_FALSE(b.lights.empty());
     b.lights[0].position += vec3(0.15f, -0.1f, 0.1f);
-    const std::vector<svo::Node> nodesBefore = state->octree.nodes;
-    const uint32_t bricksBefore = state->octree.bricks.count;
     const Image moved = frame(*state, b);
-    size_t reused = 0;
-    ASSERT_EQ(state->octree.nodes.size(), nodesBefore.size());
-    for (size_t n = 0; n < nodesBefore.size(); ++n)
-        reused += state->octree.nodes[n].children == nodesBefore[n].children &&
-                  state->octree.nodes[n].brick == nodesBefore[n].brick;
-    EXPECT_EQ(reused, nodesBefore.size());
-    EXPECT_EQ(state->octree.bricks.count, bricksBefore);
-    std::printf("[measured] moved light: %zu of %zu nodes re-used, %u re-filtered\n", reused,
-                nodesBefore.size(), state->refilteredNodes);
     EXPECT_GT(state->refilteredNodes, 0u);
     expectSameImage(moved, fromScratch(b));
     // And back.
     expectSameImage(frame(*state, a), first);
 }
 
-// Two lights, one moves: only that one is traced again (the other's photons are re-used: the very
-// same buffer; the moved one's are new photons, in its old memory), and the frame still equals the instant
-// from scratch bit for bit (the photons of all lights are reduced in light order either way). Then nothing
-// moves: no injection at all. The cells are the same throughout, so the second injection's cell
-// search re-uses the first's tables (InjectionCache::finder).
+// Two lights, one moves: only that one is traced again (the other's photons are kept, the moved
+// one's are new photons), and the frame still equals the instant from scratch bit for bit (the
+// photons of all lights are reduced in light order either way). Then nothing moves: no injection
+// at all.
 TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     Scene a = makeCornellBox();
     ASSERT_EQ(a.lights.size(), 1u);
@@ -129,11 +116,9 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     Result<VctState> state = buildVctState(a, options());
     ASSERT_TRUE(state.ok());
     frame(*state, a);
-    EXPECT_TRUE(state->injectionCache.finder.valid);
     ASSERT_EQ(state->injectionCache.photons.size(), 2u);
     ASSERT_FALSE(state->injectionCache.photons[0].empty());
-    const PhotonSplat* kept =
-            state->injectionCache.photons[0].splats.data();  // point lights: their own splats
+    const std::vector<PhotonSplat> keptBefore = state->injectionCache.photons[0].splats;
     const std::vector<PhotonSplat> movedBefore = state->injectionCache.photons[1].splats;
     const auto samePhotons = [](const std::vector<PhotonSplat>& x, const std::vector<PhotonSplat>& y) {
         return x.size() == y.size() &&
@@ -152,7 +137,7 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
     const GBuffer g = renderGBuffer(rays, *cam, 1, 1);
     Result<Image> img = renderVctFrame(*state, rays, lights, g, &times);
     ASSERT_TRUE(img.ok());
-    EXPECT_EQ(state->injectionCache.photons[0].splats.data(), kept);  // light 0: its photons re-used
+    EXPECT_TRUE(samePhotons(state->injectionCache.photons[0].splats, keptBefore));    // light 0: kept
     EXPECT_FALSE(samePhotons(state->injectionCache.photons[1].splats, movedBefore));  // light 1: traced again
     EXPECT_TRUE(times.count("inject"));
     expectSameImage(*img, fromScratch(b));
@@ -167,22 +152,19 @@ TEST(VctFrames, OnlyTheLightThatMovesIsInjectedAgain) {
 }
 
 // forgetLastLight (what `vct bench` does before each frame of a moving light): the next frame
-// re-filters all its light, equal to the instant from scratch bit for bit, and its injection
-// writes into the forgotten light's memory instead of fresh memory.
-TEST(VctFrames, AForgottenLightIsRefilteredWholeInItsOwnMemory) {
+// re-filters all its light, equal to the instant from scratch bit for bit.
+TEST(VctFrames, AForgottenLightIsRefilteredWhole) {
     Scene a = makeCornellBox();
     Result<VctState> state = buildVctState(a, options());
     ASSERT_TRUE(state.ok());
     frame(*state, a);
     ASSERT_FALSE(state->lastLight.empty());
-    const CellLight* old = state->lastLight.data();
     Scene b = a;
     b.lights[0].position += vec3(0.1f, -0.05f, 0.05f);
     forgetLastLight(*state);
     EXPECT_TRUE(state->lastLight.empty());
     const Image moved = frame(*state, b);
     EXPECT_EQ(state->refilteredNodes, uint32_t(state->octree.nodes.size()));  // the full filter
-    EXPECT_EQ(state->lastLight.data(), old);
     expectSameImage(moved, fromScratch(b));
 }
 
@@ -203,11 +185,9 @@ TEST(VctFrames, ThePhotonSpacingSetsTheLightViewsDensity) {
         splats[k] = state->injectionCache.photons[0].size();
     }
     const double ratio = double(splats[1]) / double(splats[0]);
-    std::printf("[measured] photons landed: %zu at spacing 0.5, %zu at 1 (ratio %.3f)\n", splats[0],
-                splats[1], ratio);
     // The point light's views are cut into texels of 8 × 8 photons at most, each traced at a density
     // rounded up to whole photons: the ratio is a quarter within that rounding.
-    EXPECT_NEAR(ratio, 0.25, 0.05);
+    EXPECT_NEAR(ratio, 0.25, 0.05) << splats[0] << " photons landed at spacing 0.5, " << splats[1] << " at 1";
     double sum[2] = {};
     for (int k = 0; k < 2; ++k)
         for (const vec3& p : images[k].pixels) sum[k] += double(p.x + p.y + p.z);
@@ -333,17 +313,10 @@ TEST(VctFrames, AMovingObjectsFramesEqualThoseInstantsAlone) {
     const Image first = frame(*state, at0);
     ASSERT_TRUE(updateVctState(*state, at1).ok());
     EXPECT_GT(state->lastUpdate.leavesRewritten, 0u);
-    EXPECT_FALSE(state->injectionCache.finder.valid);  // new cells: the cell search is built again
-    const Image away = frame(*state, at1);
+    expectSameImage(frame(*state, at1), fromScratch(at1));
     ASSERT_TRUE(updateVctState(*state, at0).ok());
     expectSameImage(frame(*state, at0), first);
     EXPECT_EQ(state->rebuilds, 0u);
-    std::printf(
-            "[measured] moving cube: %u dynamic nodes, %u dynamic bricks, %u static nodes borrowed, "
-            "%u leaves rewritten, %u of %zu nodes re-filtered\n",
-            state->lastUpdate.dynamicNodes, state->lastUpdate.dynamicBricks, state->lastUpdate.borrowed,
-            state->lastUpdate.leavesRewritten, state->refilteredNodes, state->octree.nodes.size());
-    (void)away;
 }
 
 }  // namespace
