@@ -242,5 +242,139 @@ TEST(MetricsTest, BoxDownsampleAveragesBlocksAndDropsPartialOnes) {
     EXPECT_EQ(same.pixels, image.pixels);
 }
 
+// Grey m + a·(−1)^(x+y): a checkerboard of amplitude a about m.
+Image checkerboard(int w, int h, float m, float a) {
+    Image image(w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) image.at(x, y) = vec3((x + y) % 2 == 0 ? m + a : m - a);
+    return image;
+}
+
+// The smooth pixels of a w×h image with no edge: those at least 2 from every border.
+size_t interior(int w, int h) {
+    return size_t(w - 4) * size_t(h - 4);
+}
+
+TEST(GrainTest, ConstantIndirectLightHasNoGrain) {
+    // box5 of a constant is the constant: every residual is 0 up to the rounding of 25 equal
+    // summands (1e-12 relative), and every pixel with a full window is smooth (D is constant).
+    const Grain g = indirectGrain(Image(20, 16, vec3(0.3f)), Image(20, 16, vec3(0.5f)));
+    EXPECT_EQ(g.pixels, interior(20, 16));
+    EXPECT_NEAR(g.grain, 0.0, 1e-12);
+    EXPECT_NEAR(g.meanIndirect, double(luminance(vec3(0.3f))), 1e-9);
+}
+
+TEST(GrainTest, CheckerboardHasTheClosedFormGrain) {
+    // A 5×5 window of a checkerboard holds 13 pixels of the centre's sign and 12 of the other, so
+    // box5 = m ± a/25 and |I − box5(I)| = (24/25)·a at every pixel; over an even number of smooth
+    // pixels the mean of I is m. Grain = (24/25)·a/m. Grey pixels: Y = v to float rounding of the
+    // Rec.709 weights (~1e-7), hence the 1e-6 tolerance.
+    for (const auto& [m, a] : {std::pair{0.5f, 0.1f}, std::pair{2.0f, 1.5f}, std::pair{0.01f, 0.001f}}) {
+        const Grain g = indirectGrain(checkerboard(24, 18, m, a), Image(24, 18, vec3(1.0f)));
+        EXPECT_EQ(g.pixels, interior(24, 18));
+        EXPECT_NEAR(g.grain, 24.0 / 25.0 * double(a) / double(m), 1e-6 * (1.0 + double(a / m)))
+                << m << " " << a;
+    }
+}
+
+TEST(GrainTest, GrainScalesWithTheNoiseAmplitude) {
+    // Relative to the mean: doubling the amplitude doubles the grain, scaling the whole image
+    // leaves it (both exact up to float rounding of the pixel values).
+    const Image d(16, 16, vec3(1.0f));
+    const double g1 = indirectGrain(checkerboard(16, 16, 0.4f, 0.05f), d).grain;
+    EXPECT_NEAR(indirectGrain(checkerboard(16, 16, 0.4f, 0.1f), d).grain, 2.0 * g1, 1e-6);
+    EXPECT_NEAR(indirectGrain(checkerboard(16, 16, 4.0f, 0.5f), d).grain, g1, 1e-6);
+}
+
+TEST(GrainTest, PixelsNearAnEdgeOfTheDirectImageAreLeftOut) {
+    // D steps from 0.2 to 1.0 between columns 15 and 16, and so does I (0.1 to 0.4): an edge,
+    // structure rather than grain. The windows of columns 14..17 straddle it, so their direct
+    // residual is at least 0.8/5 = 0.16, far over 1 % of D's mean (~0.006): those 4 columns are
+    // left out, and every pixel left sees a constant I: grain 0 (to rounding).
+    const int w = 32, h = 20;
+    Image d(w, h), i(w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            d.at(x, y) = vec3(x < 16 ? 0.2f : 1.0f);
+            i.at(x, y) = vec3(x < 16 ? 0.1f : 0.4f);
+        }
+    const Grain g = indirectGrain(i, d);
+    EXPECT_EQ(g.pixels, size_t(w - 4 - 4) * size_t(h - 4));
+    EXPECT_NEAR(g.grain, 0.0, 1e-9);
+    // The same I over a direct image without the edge counts the step's residual as grain: the
+    // four columns have residuals of 0.3·(1, 2, 2, 1)/5 (one-sided: well over 0.01).
+    EXPECT_GT(indirectGrain(i, Image(w, h, vec3(0.6f))).grain, 0.01);
+}
+
+TEST(GrainTest, AnEdgeIsADirectResidualOfOnePercentOfTheMeanOrMore) {
+    // D = 1 left of column 16 and 1 + δ from it on. The straddling columns 14..17 have residuals
+    // δ·(1, 2, 2, 1)/5 and the threshold is 1 % of D's mean (1 + δ/2). δ = 0.02: at most 0.008,
+    // under 0.0101, so nothing is an edge; δ = 0.1: at least 0.02, over 0.0105, so the four
+    // columns are edges. Far from the equality either way.
+    const int w = 32, h = 12;
+    for (const auto& [delta, edgeColumns] : {std::pair{0.02f, 0}, std::pair{0.1f, 4}}) {
+        Image d(w, h);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) d.at(x, y) = vec3(x < 16 ? 1.0f : 1.0f + delta);
+        EXPECT_EQ(indirectGrain(Image(w, h, vec3(0.5f)), d).pixels,
+                  size_t(w - 4 - edgeColumns) * size_t(h - 4))
+                << delta;
+    }
+}
+
+TEST(GrainTest, ALinearGradientOfTheDirectImageIsNoEdge) {
+    // The box mean of a linear function is its centre value: a smoothly shaded surface is smooth.
+    // D = 0.1 + 0.03·x + 0.02·y has a residual of float rounding only (< 1e-6 ≪ 1 % of its mean),
+    // so every interior pixel counts and the checkerboard's grain is the closed form.
+    const int w = 22, h = 14;
+    Image d(w, h);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) d.at(x, y) = vec3(0.1f + 0.03f * float(x) + 0.02f * float(y));
+    const Grain g = indirectGrain(checkerboard(w, h, 0.5f, 0.05f), d);
+    EXPECT_EQ(g.pixels, interior(w, h));
+    EXPECT_NEAR(g.grain, 24.0 / 25.0 * 0.1, 1e-6);
+}
+
+TEST(GrainTest, UndefinedCasesAreDocumentedValues) {
+    // No smooth pixel (a black D, whose threshold is 0; an image under 5×5): NaN. A zero mean over
+    // the smooth pixels: +inf when there is any residual (a checkerboard about 0), 0 when there is none.
+    EXPECT_TRUE(std::isnan(indirectGrain(checkerboard(16, 16, 0.5f, 0.1f), Image(16, 16)).grain));
+    EXPECT_EQ(indirectGrain(checkerboard(16, 16, 0.5f, 0.1f), Image(16, 16)).pixels, 0u);
+    EXPECT_TRUE(std::isnan(indirectGrain(Image(4, 9, vec3(1.0f)), Image(4, 9, vec3(1.0f))).grain));
+    const Image d(16, 16, vec3(1.0f));
+    EXPECT_EQ(indirectGrain(checkerboard(16, 16, 0.0f, 0.1f), d).grain,
+              std::numeric_limits<double>::infinity());
+    EXPECT_EQ(indirectGrain(Image(16, 16), d).grain, 0.0);
+}
+
+TEST(SignedDifferenceTest, RedWhereABrighterBlueWhereDarkerSaturatedAtTheScale) {
+    // The channel is |Y(d)| / scale clamped to 1; grey differences have Y = d to float rounding.
+    Image diff(4, 1);
+    diff.at(0, 0) = vec3(0.25f);
+    diff.at(1, 0) = vec3(-0.125f);
+    diff.at(2, 0) = vec3(3.0f);  // beyond the scale: saturated
+    diff.at(3, 0) = vec3(0.0f);
+    const Image s = signedDifferenceImage(diff, 0.5);
+    EXPECT_NEAR(s.at(0, 0).x, 0.5f, 1e-6f);
+    EXPECT_EQ(s.at(0, 0).z, 0.0f);
+    EXPECT_EQ(s.at(1, 0).x, 0.0f);
+    EXPECT_NEAR(s.at(1, 0).z, 0.25f, 1e-6f);
+    EXPECT_EQ(s.at(2, 0), vec3(1.0f, 0.0f, 0.0f));
+    EXPECT_EQ(s.at(3, 0), vec3(0.0f));
+    for (const vec3& p : s.pixels) EXPECT_EQ(p.y, 0.0f);
+}
+
+TEST(SideBySideTest, PlacesImagesLeftToRightWithGaps) {
+    const Image a(3, 2, vec3(1.0f, 0.0f, 0.0f)), b(2, 4, vec3(0.0f, 1.0f, 0.0f));
+    const Image images[] = {a, b};
+    const Image s = sideBySide(images, 1, vec3(0.5f));
+    ASSERT_EQ(s.width, 3 + 1 + 2);
+    ASSERT_EQ(s.height, 4);
+    EXPECT_EQ(s.at(2, 1), a.at(2, 1));
+    EXPECT_EQ(s.at(3, 0), vec3(0.5f));  // the gap
+    EXPECT_EQ(s.at(4, 3), b.at(0, 3));
+    EXPECT_EQ(s.at(0, 3), vec3(0.5f));  // below the shorter image
+}
+
 }  // namespace
 }  // namespace vct

@@ -148,6 +148,8 @@ Result<ImageMetrics> compareImages(const Image& a, const Image& b) {
     m.relMse = sumRel / (3.0 * n);
     m.rmse = std::sqrt(sumSq / (3.0 * n));
     m.ssim = ssim(a, b);
+    m.meanA = meanYA;
+    m.meanB = meanYB;
     return m;
 }
 
@@ -171,6 +173,95 @@ Image boxDownsample(const Image& image, int factor) {
                 for (int dx = 0; dx < factor; ++dx) sum += image.at(x * factor + dx, y * factor + dy);
             out.at(x, y) = sum * scale;
         }
+    return out;
+}
+
+namespace {
+
+// box5 residual |v − box5(v)| of a row-major width×height plane, for the pixels at least 2 from
+// every border (others: NaN). Summed-area table in double, so sums are exact enough for any size.
+std::vector<double> box5Residual(const std::vector<double>& v, int width, int height) {
+    const size_t w1 = size_t(width) + 1;
+    std::vector<double> sat(w1 * (size_t(height) + 1), 0.0);
+    for (int y = 0; y < height; ++y)
+        for (int x = 0; x < width; ++x)
+            sat[size_t(y + 1) * w1 + size_t(x + 1)] =
+                    v[size_t(y) * size_t(width) + size_t(x)] + sat[size_t(y) * w1 + size_t(x + 1)] +
+                    sat[size_t(y + 1) * w1 + size_t(x)] - sat[size_t(y) * w1 + size_t(x)];
+    std::vector<double> r(v.size(), std::numeric_limits<double>::quiet_NaN());
+    for (int y = 2; y + 2 < height; ++y)
+        for (int x = 2; x + 2 < width; ++x) {
+            const size_t x0 = size_t(x - 2), x1 = size_t(x + 3), y0 = size_t(y - 2), y1 = size_t(y + 3);
+            const double sum = sat[y1 * w1 + x1] - sat[y0 * w1 + x1] - sat[y1 * w1 + x0] + sat[y0 * w1 + x0];
+            const size_t i = size_t(y) * size_t(width) + size_t(x);
+            r[i] = std::abs(v[i] - sum / 25.0);
+        }
+    return r;
+}
+
+std::vector<double> luminancePlane(const Image& image) {
+    std::vector<double> v(image.pixels.size());
+    for (size_t i = 0; i < v.size(); ++i) v[i] = double(luminance(image.pixels[i]));
+    return v;
+}
+
+}  // namespace
+
+Grain indirectGrain(const Image& indirect, const Image& direct) {
+    VCT_CHECK_EQ(indirect.width, direct.width);
+    VCT_CHECK_EQ(indirect.height, direct.height);
+    const int w = indirect.width, h = indirect.height;
+    const std::vector<double> yi = luminancePlane(indirect), yd = luminancePlane(direct);
+    double meanD = 0.0;
+    for (double v : yd) meanD += v;
+    if (!yd.empty()) meanD /= double(yd.size());
+    const double threshold = kGrainEdgeThreshold * meanD;
+    const std::vector<double> ri = box5Residual(yi, w, h), rd = box5Residual(yd, w, h);
+    double sumResidual = 0.0, sumI = 0.0;
+    Grain g;
+    for (size_t i = 0; i < ri.size(); ++i) {
+        if (!(rd[i] < threshold)) continue;  // an edge, or the border (NaN)
+        sumResidual += ri[i];
+        sumI += yi[i];
+        ++g.pixels;
+    }
+    if (g.pixels == 0) {
+        g.grain = g.meanIndirect = std::numeric_limits<double>::quiet_NaN();
+        return g;
+    }
+    g.meanIndirect = sumI / double(g.pixels);
+    if (sumI != 0.0)
+        g.grain = sumResidual / sumI;
+    else
+        g.grain = sumResidual == 0.0 ? 0.0 : std::numeric_limits<double>::infinity();
+    return g;
+}
+
+Image signedDifferenceImage(const Image& diff, double scale) {
+    VCT_CHECK(scale > 0.0 && std::isfinite(scale));
+    Image out(diff.width, diff.height);
+    for (size_t i = 0; i < out.pixels.size(); ++i) {
+        const double t = std::clamp(double(luminance(diff.pixels[i])) / scale, -1.0, 1.0);
+        out.pixels[i] = vec3(float(std::max(t, 0.0)), 0.0f, float(std::max(-t, 0.0)));
+    }
+    return out;
+}
+
+Image sideBySide(std::span<const Image> images, int gap, vec3 gapColor) {
+    VCT_CHECK(!images.empty());
+    VCT_CHECK_GE(gap, 0);
+    int width = gap * int(images.size() - 1), height = 0;
+    for (const Image& im : images) {
+        width += im.width;
+        height = std::max(height, im.height);
+    }
+    Image out(width, height, gapColor);
+    int x0 = 0;
+    for (const Image& im : images) {
+        for (int y = 0; y < im.height; ++y)
+            for (int x = 0; x < im.width; ++x) out.at(x0 + x, y) = im.at(x, y);
+        x0 += im.width + gap;
+    }
     return out;
 }
 
