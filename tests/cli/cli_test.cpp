@@ -67,6 +67,79 @@ TEST(Cli, CompareWithDirectPartsReportsIndirect) {
     EXPECT_GT(nlohmann::json::parse(c2.out)["energy_ratio"].get<double>(), 1.05);
 }
 
+// Writes a w×h EXR of one grey value, with the pixel (px, py) set to `spot`.
+void writeGrey(const std::string& path, int w, int h, float v, int px = -1, int py = -1, float spot = 0.0f) {
+    Image image(w, h, vec3(v));
+    if (px >= 0) image.at(px, py) = vec3(spot);
+    ASSERT_TRUE(writeImage(path, image).ok()) << path;
+}
+
+TEST(Cli, CompareReportsMeansAndTheGrainOfBothIndirectParts) {
+    // A = 0.5 with an indirect part 0.5 − 0.2 = 0.3; B = 0.6 − 0.2 = 0.4: constant, so both grains
+    // are 0 over the 12×12 pixels at least 2 from the borders of 16×16 (to rounding).
+    TempDir dir;
+    writeGrey(dir.file("a.exr"), 16, 16, 0.5f);
+    writeGrey(dir.file("b.exr"), 16, 16, 0.6f);
+    writeGrey(dir.file("d.exr"), 16, 16, 0.2f);
+    const auto c = runVct("compare " + dir.file("a.exr") + " " + dir.file("b.exr") + " --direct " +
+                          dir.file("d.exr") + " " + dir.file("d.exr"));
+    ASSERT_EQ(c.exitCode, 0) << c.err;
+    const auto j = nlohmann::json::parse(c.out);
+    EXPECT_NEAR(j["mean"].get<double>(), 0.5, 1e-6);
+    EXPECT_NEAR(j["reference_mean"].get<double>(), 0.6, 1e-6);
+    EXPECT_NEAR(j["indirect"]["mean"].get<double>(), 0.3, 1e-6);
+    EXPECT_NEAR(j["indirect"]["reference_mean"].get<double>(), 0.4, 1e-6);
+    EXPECT_NEAR(j["indirect_grain"].get<double>(), 0.0, 1e-9);
+    EXPECT_NEAR(j["reference_indirect_grain"].get<double>(), 0.0, 1e-9);
+    EXPECT_EQ(j["indirect_grain_pixels"].get<int>(), 144);
+    EXPECT_EQ(j["reference_indirect_grain_pixels"].get<int>(), 144);
+}
+
+TEST(Cli, SignedDiffImageIsRedWhereABrighterAndBlueWhereDarker) {
+    // Indirect parts: B's is 0.4 everywhere (the scale); A's is 0.4 but 0.6 at (1, 1) and 0.2 at
+    // (2, 2): +0.2 and −0.2, half the scale. The EXR holds the linear picture: 0.5 in red, then in blue.
+    TempDir dir;
+    Image a(4, 4, vec3(0.6f));
+    a.at(1, 1) = vec3(0.8f);
+    a.at(2, 2) = vec3(0.4f);
+    ASSERT_TRUE(writeImage(dir.file("a.exr"), a).ok());
+    writeGrey(dir.file("b.exr"), 4, 4, 0.6f);
+    writeGrey(dir.file("d.exr"), 4, 4, 0.2f);
+    const std::string direct = " --direct " + dir.file("d.exr") + " " + dir.file("d.exr");
+    const auto c =
+            runVct("compare " + dir.file("a.exr") + " " + dir.file("b.exr") + direct + " --diff-image " +
+                   dir.file("s.exr") + " --diff-signed --strip " + dir.file("strip.exr"));
+    ASSERT_EQ(c.exitCode, 0) << c.err;
+    Result<Image> s = readImage(dir.file("s.exr"));
+    ASSERT_TRUE(s.ok());
+    EXPECT_NEAR(s->at(1, 1).x, 0.5f, 1e-5f);
+    EXPECT_EQ(s->at(1, 1).z, 0.0f);
+    EXPECT_NEAR(s->at(2, 2).z, 0.5f, 1e-5f);
+    EXPECT_EQ(s->at(2, 2).x, 0.0f);
+    EXPECT_EQ(s->at(0, 0), vec3(0.0f));
+    // The strip: A | B | the signed picture, 2-pixel gaps.
+    Result<Image> strip = readImage(dir.file("strip.exr"));
+    ASSERT_TRUE(strip.ok());
+    EXPECT_EQ(strip->width, 3 * 4 + 2 * 2);
+    EXPECT_EQ(strip->height, 4);
+    EXPECT_EQ(strip->at(1, 1), a.at(1, 1));
+    EXPECT_EQ(strip->at(12 + 1, 1), s->at(1, 1));
+    // A black reference gives no scale: an error naming --diff-scale, unless it is given.
+    writeGrey(dir.file("black.exr"), 4, 4, 0.0f);
+    const auto black = runVct("compare " + dir.file("a.exr") + " " + dir.file("black.exr") +
+                              " --diff-signed " + "--diff-image " + dir.file("s2.exr"));
+    EXPECT_EQ(black.exitCode, 2);
+    EXPECT_NE(black.err.find("--diff-scale"), std::string::npos) << black.err;
+    EXPECT_FALSE(fs::exists(dir.file("s2.exr")));
+    EXPECT_EQ(runVct("compare " + dir.file("a.exr") + " " + dir.file("black.exr") +
+                     " --diff-signed --diff-scale 1.2 --diff-image " + dir.file("s2.exr"))
+                      .exitCode,
+              0);
+    Result<Image> s2 = readImage(dir.file("s2.exr"));
+    ASSERT_TRUE(s2.ok());
+    EXPECT_NEAR(s2->at(0, 0).x, 0.5f, 1e-5f);  // A − 0 = 0.6, half of 1.2
+}
+
 TEST(Cli, UsageErrorsExitWithOne) {
     EXPECT_EQ(runVct("").exitCode, 1);
     EXPECT_EQ(runVct("render --no-such-flag").exitCode, 1);

@@ -388,10 +388,10 @@ int runInfo(const InfoArgs& args) {
     return 0;
 }
 
-int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct,
-               const std::string& diffImage, int block) {
+int runCompare(const CompareArgs& args) {
+    if (!std::isfinite(args.exposure)) return fail("--exposure is not finite");
     auto load = [](const std::string& p) { return readImage(p); };
-    Result<Image> ia = load(a), ib = load(b);
+    Result<Image> ia = load(args.a), ib = load(args.b);
     if (!ia) return fail(ia.error().message);
     if (!ib) return fail(ib.error().message);
     auto toJson = [](const ImageMetrics& m) {
@@ -399,30 +399,80 @@ int runCompare(const std::string& a, const std::string& b, const std::vector<std
                     {"mae_rel", m.maeRel},
                     {"relmse", m.relMse},
                     {"rmse", m.rmse},
-                    {"ssim", m.ssim}};
+                    {"ssim", m.ssim},
+                    {"mean", m.meanA},
+                    {"reference_mean", m.meanB}};
     };
     Result<ImageMetrics> m = compareImages(*ia, *ib);
-    if (!m) return fail(fmt::format("{} vs {}: {}", a, b, m.error().message));
+    if (!m) return fail(fmt::format("{} vs {}: {}", args.a, args.b, m.error().message));
     json j = toJson(*m);
-    if (direct.size() == 2) {
-        Result<Image> da = load(direct[0]), db = load(direct[1]);
+    // The light the pictures show: the indirect parts with --direct, else the whole images.
+    Image shownA = *ia, shownB = *ib;
+    if (args.direct.size() == 2) {
+        Result<Image> da = load(args.direct[0]), db = load(args.direct[1]);
         if (!da) return fail(da.error().message);
         if (!db) return fail(db.error().message);
         if (da->width != ia->width || da->height != ia->height || db->width != ib->width ||
             db->height != ib->height)
             return fail("--direct images must have the sizes of A and B");
+        const int block = args.block;
         if (block < 1 || block > std::min(ia->width, ia->height))
             return fail(fmt::format("--block {} is outside 1..{}", block, std::min(ia->width, ia->height)));
-        Result<ImageMetrics> mi = compareImages(boxDownsample(subtract(*ia, *da), block),
-                                                boxDownsample(subtract(*ib, *db), block));
+        shownA = subtract(*ia, *da);
+        shownB = subtract(*ib, *db);
+        Result<ImageMetrics> mi = compareImages(boxDownsample(shownA, block), boxDownsample(shownB, block));
         if (!mi) return fail(mi.error().message);
         j["indirect"] = toJson(*mi);
         if (block > 1) j["indirect"]["block"] = block;
+        // Grain per pixel (never on blocks, which would average it away); each side's smooth
+        // pixels are those of its own direct image.
+        const Grain ga = indirectGrain(shownA, *da), gb = indirectGrain(shownB, *db);
+        j["indirect_grain"] = ga.grain;
+        j["indirect_grain_pixels"] = ga.pixels;
+        j["reference_indirect_grain"] = gb.grain;
+        j["reference_indirect_grain_pixels"] = gb.pixels;
     }
-    if (!diffImage.empty()) {
-        Image d = subtract(*ia, *ib);
-        for (vec3& p : d.pixels) p = glm::abs(p);
-        if (Status s = writeImage(diffImage, d); !s) return fail(s.error().message);
+    // The signed picture's scale: --diff-scale, else the reference's mean luminance of what it
+    // shows.
+    double scale = 0.0;
+    if (args.diffScale) {
+        scale = *args.diffScale;
+    } else {
+        for (const vec3& p : shownB.pixels) scale += double(luminance(p));
+        scale /= double(shownB.pixels.size());
+    }
+    const std::string scaleName = args.diffScale            ? "--diff-scale"
+                                  : args.direct.size() == 2 ? "the reference's mean indirect light"
+                                                            : "the reference's mean luminance";
+    const auto signedPicture = [&]() -> Result<Image> {
+        if (!(scale > 0.0) || !std::isfinite(scale))
+            return Error{
+                    fmt::format("{} is {}: no scale for the signed difference (need > 0; see --diff-scale)",
+                                scaleName, scale)};
+        return signedDifferenceImage(subtract(shownA, shownB), scale);
+    };
+    if (!args.diffImage.empty()) {
+        Image d;
+        if (args.diffSigned) {
+            Result<Image> s = signedPicture();
+            if (!s) return fail(s.error().message);
+            d = std::move(s).value();
+        } else {
+            d = subtract(*ia, *ib);
+            for (vec3& p : d.pixels) p = glm::abs(p);
+        }
+        if (Status s = writeImage(args.diffImage, d); !s) return fail(s.error().message);
+    }
+    if (!args.strip.empty()) {
+        Result<Image> s = signedPicture();
+        if (!s) return fail(s.error().message);
+        const float k = std::exp2(args.exposure);  // A and B as `vct render --exposure` shows them
+        Image ea = *ia, eb = *ib;
+        for (vec3& p : ea.pixels) p *= k;
+        for (vec3& p : eb.pixels) p *= k;
+        const Image panels[] = {ea, eb, *s};
+        if (Status w = writeImage(args.strip, sideBySide(panels, std::max(2, ia->width / 100))); !w)
+            return fail(w.error().message);
     }
     printJson(j);
     return 0;

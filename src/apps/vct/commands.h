@@ -76,7 +76,18 @@ int prepareRender(const RenderArgs& args, Scene& scene, RenderOptions& options);
 int runRender(const RenderArgs& args);
 int runBench(const BenchArgs& args);
 int runInfo(const InfoArgs& args);
-int runCompare(const std::string& a, const std::string& b, const std::vector<std::string>& direct,
-               const std::string& diffImage, int block = 1);
+// `vct compare A B`: A the image under test, B the reference.
+struct CompareArgs {
+    std::string a, b;
+    std::vector<std::string> direct;  // DA DB: also compare the indirect parts A − DA, B − DB
+    std::string diffImage;            // |A − B|, or with diffSigned the signed picture
+    bool diffSigned = false;  // signedDifferenceImage of the indirect parts (of A − B without --direct)
+    std::optional<double> diffScale;  // the signed picture's saturation, W/(m²·sr); default B's mean
+    std::string strip;                // A | B | the signed picture, one PNG or EXR
+    float exposure = 0.0f;            // EV for A and B in the strip (a PNG)
+    int block = 1;                    // the indirect metrics on N×N block means
+};
+
+int runCompare(const CompareArgs& args);
 
 }  // namespace vct::cli

@@ -94,17 +94,27 @@ int main(int argc, char** argv) {
     info->add_option("--anisotropic", ia.anisotropic, "true | false");
     info->add_option("--max-memory", ia.maxMemoryMiB, "Octree pool limit in MiB (default: 3/4 of the RAM)");
 
-    std::string a, b;
-    std::vector<std::string> direct;
+    vct::cli::CompareArgs ca;
     CLI::App* compare = app.add_subcommand("compare", "Compare image A against reference B (JSON)");
-    compare->add_option("a", a, "Image under test (.exr for linear radiance)")->required();
-    compare->add_option("b", b, "Reference image")->required();
-    compare->add_option("--direct", direct, "DA DB: also compare the indirect parts A−DA against B−DB")
+    compare->add_option("a", ca.a, "Image under test (.exr for linear radiance)")->required();
+    compare->add_option("b", ca.b, "Reference image")->required();
+    compare->add_option("--direct", ca.direct,
+                        "DA DB: also compare the indirect parts A−DA against B−DB, and report the grain of "
+                        "each")
             ->expected(2);
-    std::string diffImage;
-    compare->add_option("--diff-image", diffImage, "Write |A − B| per pixel (.png or .exr)");
-    int block = 1;
-    compare->add_option("--block", block,
+    CLI::Option* diffImage =
+            compare->add_option("--diff-image", ca.diffImage, "Write |A − B| per pixel (.png or .exr)");
+    compare->add_flag("--diff-signed", ca.diffSigned,
+                      "--diff-image writes the signed difference of the indirect parts (of A − B without "
+                      "--direct): red where A is brighter, blue where darker, saturated at B's mean")
+            ->needs(diffImage);
+    compare->add_option("--diff-scale", ca.diffScale,
+                        "The signed difference's saturation in W/(m²·sr) (default: B's mean of what it "
+                        "shows; for a black reference)");
+    compare->add_option("--strip", ca.strip,
+                        "Write A | B | the signed difference side by side (.png or .exr)");
+    compare->add_option("--exposure", ca.exposure, "--strip: A and B multiplied by 2^EV (default 0)");
+    compare->add_option("--block", ca.block,
                         "With --direct: compare the indirect parts as means of N×N pixel blocks (a noisy "
                         "reference's per-pixel noise averages out)");
 
@@ -118,7 +128,7 @@ int main(int argc, char** argv) {
         if (*render) return vct::cli::runRender(r);
         if (*bench) return vct::cli::runBench(ba);
         if (*info) return vct::cli::runInfo(ia);
-        if (*compare) return vct::cli::runCompare(a, b, direct, diffImage, block);
+        if (*compare) return vct::cli::runCompare(ca);
     } catch (const std::bad_alloc&) {
         std::fprintf(stderr, "vct: error: out of memory\n");
         return 2;
