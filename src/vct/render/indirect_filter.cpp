@@ -17,6 +17,10 @@ constexpr int kRadius = 2;
 // Per axis: the pattern's period is 4, so the two ends of a 5-wide window share a phase and weigh
 // half each.
 constexpr float kTap[2 * kRadius + 1] = {0.5f, 1.0f, 1.0f, 1.0f, 0.5f};
+// The low-resolution gather's pattern has period 2 (its samples are 2 or 4 pixels apart: a wider
+// window would blur the light over too many pixels), its window 3 wide.
+constexpr int kLowRadius = 1;
+constexpr float kLowTap[2 * kLowRadius + 1] = {0.5f, 1.0f, 0.5f};
 
 }  // namespace
 
@@ -63,6 +67,37 @@ void filterIndirect(const GBuffer& g, const VoxelGrid& grid, std::span<const vec
                     }
                     out[i] = sum / total;  // the sample itself has affinity 1: total ≥ ¼
                 }
+            }
+        }
+    });
+}
+
+void filterLowResolution(LowResGather& low) {
+    // The filtered values go to a copy: every sample reads its neighbours' unfiltered ones.
+    std::vector<LowResSample> in = low.samples;
+    tbb::parallel_for(tbb::blocked_range<int>(0, low.height, 8), [&](const tbb::blocked_range<int>& r) {
+        for (int y = r.begin(); y < r.end(); ++y) {
+            const int v0 = std::max(0, y - kLowRadius), v1 = std::min(low.height - 1, y + kLowRadius);
+            for (int x = 0; x < low.width; ++x) {
+                const LowResSample& here = in[size_t(y) * size_t(low.width) + size_t(x)];
+                if (!here.valid) continue;
+                const int u0 = std::max(0, x - kLowRadius), u1 = std::min(low.width - 1, x + kLowRadius);
+                vec3 sum(0.0f);
+                float extra = 0.0f, total = 0.0f;
+                for (int v = v0; v <= v1; ++v)
+                    for (int u = u0; u <= u1; ++u) {
+                        const LowResSample& there = in[size_t(v) * size_t(low.width) + size_t(u)];
+                        if (!there.valid) continue;
+                        const float w =
+                                kLowTap[v - y + kLowRadius] * kLowTap[u - x + kLowRadius] *
+                                surfaceAffinity(here.position, here.normal, there.position, there.normal);
+                        sum += w * there.value;
+                        extra += w * there.extra;
+                        total += w;
+                    }
+                LowResSample& out = low.samples[size_t(y) * size_t(low.width) + size_t(x)];
+                out.value = sum / total;  // the sample itself has affinity 1: total ≥ ¼
+                out.extra = extra / total;
             }
         }
     });

@@ -14,6 +14,7 @@
 
 #include "vct/core/math.h"
 #include "vct/render/gbuffer.h"
+#include "vct/render/upsample.h"
 #include "vct/voxelize/voxelize.h"
 
 namespace vct {
@@ -22,5 +23,12 @@ namespace vct {
 /// value, valid and out hold g.samples.size() entries; out must not alias value.
 void filterIndirect(const GBuffer& g, const VoxelGrid& grid, std::span<const vec3> value,
                     std::span<const uint8_t> valid, std::span<vec3> out);
+
+/// The same over a low-resolution gather (the interactive setting, render/upsample.h), whose
+/// starts follow a 2×2 pattern (interleavedConeStart of the pixel's coordinates mod 2): each valid
+/// sample's value and extra channel averaged with the valid samples of the 3×3 low-resolution
+/// pixels around it on its surface, weighted (½, 1, ½) per axis, before the upsampling reads them.
+/// In place.
+void filterLowResolution(LowResGather& low);
 
 }  // namespace vct

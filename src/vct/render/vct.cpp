@@ -566,7 +566,8 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                                     slots.push_back(i);
                                     points.push_back(ls.position);
                                     normals.push_back(ls.normal);
-                                    starts.push_back(interleavedConeStart(uint32_t(X), uint32_t(Y), 0));
+                                    starts.push_back(
+                                            interleavedConeStart(uint32_t(X) & 1u, uint32_t(Y) & 1u, 0));
                                 }
                             gatherPoints(points, normals, starts, buffers, out);
                             for (size_t k = 0; k < out.size(); ++k) {
@@ -580,6 +581,7 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                         lookups += localLookups;
                         gathered += localGathered;
                     });
+            filterLowResolution(low);  // the interleaved starts averaged, as at full resolution
         }
         std::atomic<int64_t> glossyNs{0};
         const int spp = g.samplesPerPixel;
