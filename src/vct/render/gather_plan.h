@@ -16,6 +16,7 @@
 
 #include "vct/core/math.h"
 #include "vct/render/gbuffer.h"
+#include "vct/render/indirect_filter.h"
 #include "vct/render/upsample.h"
 #include "vct/voxelize/voxelize.h"
 
@@ -65,6 +66,7 @@ struct GatherPlan {
     // value filtered (render/indirect_filter.h); kept for their memory.
     std::vector<vec3> indirect, filtered;
     std::vector<uint8_t> indirectValid;
+    IndirectFilterScratch filterScratch;
 
     bool holds(const GatherPlanKey& k) const { return k.gbuffer != 0 && k == key; }
 };

@@ -25,7 +25,7 @@ constexpr float kLowTap[2 * kLowRadius + 1] = {0.5f, 1.0f, 0.5f};
 }  // namespace
 
 void filterIndirect(const GBuffer& g, const VoxelGrid& grid, std::span<const vec3> value,
-                    std::span<const uint8_t> valid, std::span<vec3> out) {
+                    std::span<const uint8_t> valid, std::span<vec3> out, IndirectFilterScratch& scratch) {
     const size_t n = g.samples.size();
     VCT_CHECK_EQ(value.size(), n);
     VCT_CHECK_EQ(valid.size(), n);
@@ -33,7 +33,8 @@ void filterIndirect(const GBuffer& g, const VoxelGrid& grid, std::span<const vec
     const int spp = g.samplesPerPixel;
     const size_t row = size_t(g.width) * size_t(spp);
     // The samples' positions (voxel units) and normals, compact: each is read by 25 neighbours.
-    std::vector<vec3> position, normal;
+    std::vector<vec3>& position = scratch.position;
+    std::vector<vec3>& normal = scratch.normal;
     position.resize(n);
     normal.resize(n);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
@@ -72,9 +73,10 @@ void filterIndirect(const GBuffer& g, const VoxelGrid& grid, std::span<const vec
     });
 }
 
-void filterLowResolution(LowResGather& low) {
-    // The filtered values go to a copy: every sample reads its neighbours' unfiltered ones.
-    std::vector<LowResSample> in = low.samples;
+void filterLowResolution(LowResGather& low, IndirectFilterScratch& scratch) {
+    // Every sample reads its neighbours' unfiltered values: from a copy.
+    scratch.low.assign(low.samples.begin(), low.samples.end());
+    const std::vector<LowResSample>& in = scratch.low;
     tbb::parallel_for(tbb::blocked_range<int>(0, low.height, 8), [&](const tbb::blocked_range<int>& r) {
         for (int y = r.begin(); y < r.end(); ++y) {
             const int v0 = std::max(0, y - kLowRadius), v1 = std::min(low.height - 1, y + kLowRadius);

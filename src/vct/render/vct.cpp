@@ -581,7 +581,8 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
                         lookups += localLookups;
                         gathered += localGathered;
                     });
-            filterLowResolution(low);  // the interleaved starts averaged, as at full resolution
+            filterLowResolution(
+                    low, plan.filterScratch);  // the interleaved starts averaged, as at full resolution
         }
         std::atomic<int64_t> glossyNs{0};
         const int spp = g.samplesPerPixel;
@@ -661,7 +662,8 @@ Result<Image> renderVctFrame(VctState& state, const RayScene& rays, const LightS
         double filterMs = 0.0;
         if (filterGathers) {
             const auto tf = Clock::now();
-            filterIndirect(g, state.grid, plan.indirect, plan.indirectValid, plan.filtered);
+            filterIndirect(g, state.grid, plan.indirect, plan.indirectValid, plan.filtered,
+                           plan.filterScratch);
             tbb::parallel_for(tbb::blocked_range<int>(0, g.height, 8), [&](const tbb::blocked_range<int>& r) {
                 for (int y = r.begin(); y < r.end(); ++y)
                     for (int x = 0; x < g.width; ++x) {
